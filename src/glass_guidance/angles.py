@@ -1,0 +1,58 @@
+"""Angle wrapping and saturation: the one helper for each idea.
+
+Both functions are Numba ufuncs, so the same code runs on Python scalars, NumPy
+arrays and inside compiled kernels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+__all__ = ["wrap_angle", "saturate", "TWO_PI"]
+
+TWO_PI = 2.0 * math.pi
+
+
+@nb.vectorize(["float64(float64)"], cache=True)
+def wrap_angle(angle):  # pragma: no cover - compiled
+    """Wrap an angle to the half-open interval [-pi, pi).
+
+    Parameters
+    ----------
+    angle : float or ndarray
+        Angle in radians (any real value).
+
+    Returns
+    -------
+    float or ndarray
+        Equivalent angle in [-pi, pi), radians. +pi maps to -pi.
+    """
+    w = (angle + math.pi) % (2.0 * math.pi)
+    if w >= 2.0 * math.pi:  # rounding of tiny negative inputs
+        w -= 2.0 * math.pi
+    return w - math.pi
+
+
+@nb.vectorize(["float64(float64, float64)"], cache=True)
+def saturate(value, limit):  # pragma: no cover - compiled
+    """Clip ``value`` to the symmetric band [-limit, limit].
+
+    Parameters
+    ----------
+    value : float or ndarray
+        Quantity to clip (any unit).
+    limit : float or ndarray
+        Non-negative bound in the same unit; ``inf`` disables the limit.
+
+    Returns
+    -------
+    float or ndarray
+        ``min(max(value, -limit), limit)``.
+    """
+    if value > limit:
+        return limit
+    if value < -limit:
+        return -limit
+    return value

@@ -1,0 +1,119 @@
+"""Arcsine look-angle law of the paper's comparative study ("Jha et al. 2024").
+
+λ_d = s·(π/2 + asin(k_D e_D)), e_D = r_d/d − 1 (the normalised error the GLASS paper uses),
+χ_d = γ + λ_d, on a circle of radius r_d. With this sign convention a negative k_D converges:
+ḋ = −V k_D e_D. The law is only defined while |k_D e_D| < 1; outside the orbit e_D ∈ (−1, 0), but
+inside it grows without bound as d → 0, so the law becomes infeasible near the centre. The kernel
+returns NaN there and the simulator reports the run as ``infeasible``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+
+from glass_guidance.angles import wrap_angle
+from glass_guidance.geometry.curves import Circle
+from glass_guidance.laws.base import GuidanceLaw
+
+__all__ = ["Arcsine", "arcsine_kernel", "matched_arcsine_gain", "arcsine_feasible"]
+
+
+@nb.njit(cache=True)
+def arcsine_kernel(lp, cp, x, y, chi, speed, ideal):
+    """Compiled arcsine course command; ``lp = [k_D, s]``; NaN where |k_D e_D| >= 1."""
+    kd = lp[0]
+    s = lp[1]
+    rd = cp[4]
+    px = x - cp[1]
+    py = y - cp[2]
+    d = math.hypot(px, py)
+    g = math.atan2(py, px)
+    u = kd * (rd / d - 1.0)
+    if not (abs(u) < 1.0):
+        return math.nan, math.nan
+    root = math.sqrt(1.0 - u * u)
+    lam_d = s * (0.5 * math.pi + math.asin(u))
+    chi_d = g + lam_d
+    if ideal:
+        chi = chi_d
+    lam = chi - g
+    ddot = speed * math.cos(lam)
+    gdot = speed * math.sin(lam) / d
+    udot = -kd * rd * ddot / (d * d)
+    rate = gdot + s * udot / root
+    return wrap_angle(chi_d), rate
+
+
+def arcsine_feasible(k_d: float, d0: float, r_d: float) -> bool:
+    """Whether the arcsine law is defined at range ``d0``: |k_D (r_d/d0 − 1)| < 1."""
+    return abs(k_d * (r_d / d0 - 1.0)) < 1.0
+
+
+def matched_arcsine_gain(k_glass: float, d0: float, r_d: float) -> float:
+    """Arcsine gain k_D that gives the same initial look angle as GLASS (paper's mapping).
+
+    ``k_D = sin(σ_G(0) − π/2)/e_D(0)`` with ``cos σ_G = −tanh(k_G (d0 − r_d))`` and
+    ``e_D(0) = r_d/d0 − 1``. For d0 = 650 m, r_d = 200 m, k_G = 0.007 it is −1.43915.
+
+    Parameters
+    ----------
+    k_glass : float
+        GLASS gain k_G [1/m].
+    d0, r_d : float
+        Initial range and circle radius [m]; d0 ≠ r_d.
+    """
+    if d0 == r_d:
+        raise ValueError("d0 must differ from r_d to match gains")
+    sigma_g = math.acos(-math.tanh(k_glass * (d0 - r_d)))
+    return math.sin(sigma_g - 0.5 * math.pi) / (r_d / d0 - 1.0)
+
+
+@dataclass(frozen=True)
+class Arcsine(GuidanceLaw):
+    """Arcsine look-angle law on a circle (comparative-study baseline).
+
+    Parameters
+    ----------
+    curve : Circle
+        Standoff circle (the law is defined for circles only).
+    direction : int
+        +1 CCW, −1 CW.
+    k : float
+        Gain k_D (dimensionless); negative values converge with e_D = r_d/d − 1.
+    """
+
+    k: float = -1.0
+
+    name: ClassVar[str] = "arcsine"
+    rate_native: ClassVar[bool] = False
+    kernel: ClassVar[Any] = arcsine_kernel
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.curve, Circle):
+            raise ValueError("the arcsine law is defined for circles only (curve.type = 'circle')")
+        if not math.isfinite(float(self.k)) or float(self.k) == 0.0:
+            raise ValueError(f"k must be a finite non-zero number, got {self.k!r}")
+
+    def params(self) -> NDArray[np.float64]:  # noqa: D102
+        return np.array([float(self.k), float(self.direction)])
+
+    def check_feasible(self, x: float, y: float) -> None:
+        """Raise ``ValueError`` if |k_D e_D| >= 1 at the start (x, y)."""
+        cx, cy = self.curve.center
+        d0 = math.hypot(x - cx, y - cy)
+        if d0 == 0.0 or not arcsine_feasible(self.k, d0, self.curve.radius):
+            bound = math.inf if d0 == self.curve.radius else 1.0 / abs(self.curve.radius / d0 - 1)
+            raise ValueError(
+                f"guidance.k: arcsine law infeasible at the start: |k_D e_D(0)| must be < 1, "
+                f"i.e. |k| < {bound:.6g} for d0 = {d0:.6g} m"
+            )
+
+    def describe(self) -> dict[str, Any]:  # noqa: D102
+        return {**super().describe(), "k": float(self.k)}

@@ -1,0 +1,125 @@
+"""The guidance-law protocol every law implements, and its shared evaluation helper.
+
+A law maps the vehicle's planar relative state to a command. Two kinds exist:
+
+* **course laws** (``rate_native = False``) return a commanded course χ_d [rad] and its
+  analytic rate χ̇_d [rad/s] along the vehicle's *actual* velocity;
+* **rate laws** (``rate_native = True``, e.g. autopilot loiter controllers that produce a
+  lateral acceleration) return the vehicle's current course and a commanded turn rate
+  ω_cmd = a_lat / V [rad/s].
+
+Each law owns a compiled scalar kernel with the signature::
+
+    kernel(lp, cp, x, y, chi, speed, ideal) -> (chi_d, rate)
+
+``lp`` are the law's packed parameters, ``cp`` the packed curve
+(:mod:`glass_guidance.geometry.kernels`), ``(x, y)`` the vehicle position [m] in the math frame,
+``chi`` its course [rad, CCW from +x], ``speed`` its ground speed [m/s]. With ``ideal=True`` the
+rate is evaluated along the commanded course itself (ideal kinematics, χ = χ_d). A law returns
+NaN where it is undefined (e.g. the arcsine law beyond its feasibility bound); the simulator turns
+that into a run status, never a NaN that travels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from glass_guidance.geometry.curves import Curve
+
+__all__ = ["GuidanceLaw", "LawCommand", "evaluate_kernel"]
+
+
+@nb.njit(cache=True)
+def evaluate_kernel(kernel, lp, cp, x, y, chi, speed, ideal):
+    """Evaluate a scalar law kernel over flat arrays (compiled loop, one code path)."""
+    n = x.size
+    chi_d = np.empty(n)
+    rate = np.empty(n)
+    for i in range(n):
+        chi_d[i], rate[i] = kernel(lp, cp, x[i], y[i], chi[i], speed[i], ideal)
+    return chi_d, rate
+
+
+@dataclass(frozen=True)
+class LawCommand:
+    """Output of a law evaluated on arrays of states.
+
+    Attributes
+    ----------
+    course : ndarray
+        Commanded course χ_d [rad] in [-π, π) (rate laws: the current course).
+    course_rate : ndarray
+        χ̇_d [rad/s] along the actual velocity (rate laws: commanded turn rate).
+    """
+
+    course: NDArray[np.float64]
+    course_rate: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class GuidanceLaw:
+    """Base class of guidance laws; subclasses set ``kernel`` and :meth:`params`.
+
+    Attributes
+    ----------
+    curve : Curve
+        The standoff curve the law steers onto.
+    direction : int
+        Orbit direction s: +1 counter-clockwise (CCW), −1 clockwise (CW).
+    """
+
+    curve: Curve
+    direction: int = 1
+
+    name: ClassVar[str] = "law"
+    rate_native: ClassVar[bool] = False
+    kernel: ClassVar[Any] = None
+
+    def __post_init__(self) -> None:
+        if self.direction not in (1, -1):
+            raise ValueError(f"direction must be +1 (ccw) or -1 (cw), got {self.direction!r}")
+
+    def params(self) -> NDArray[np.float64]:
+        """Packed law parameters passed to the compiled kernel."""
+        raise NotImplementedError
+
+    def command(
+        self, x: ArrayLike, y: ArrayLike, course: ArrayLike | None = None, speed: ArrayLike = 1.0
+    ) -> LawCommand:
+        """Evaluate the law on arrays of positions.
+
+        Parameters
+        ----------
+        x, y : array_like
+            Vehicle position [m], math frame.
+        course : array_like, optional
+            Actual course χ [rad]; ``None`` evaluates the rate along the commanded course
+            (ideal kinematics).
+        speed : array_like
+            Ground speed V [m/s] used for the rate.
+        """
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        shape = np.broadcast_shapes(x.shape, y.shape, np.shape(speed),
+                                    () if course is None else np.shape(course))
+        ideal = course is None
+        chi = np.zeros(shape) if ideal else np.broadcast_to(np.asarray(course, float), shape)
+        xs = np.broadcast_to(x, shape).ravel().astype(float)
+        ys = np.broadcast_to(y, shape).ravel().astype(float)
+        vs = np.broadcast_to(np.asarray(speed, float), shape).ravel().astype(float)
+        cd, rt = evaluate_kernel(self.kernel, self.params(), self.curve.params(), xs, ys,
+                                 np.ascontiguousarray(chi, dtype=float).ravel(), vs, ideal)
+        return LawCommand(cd.reshape(shape), rt.reshape(shape))
+
+    def initial_course(self, x: float, y: float, speed: float = 1.0) -> float:
+        """Course [rad] a vehicle starting at (x, y) takes by default: the commanded course."""
+        return float(self.command(x, y, None, speed).course)
+
+    def describe(self) -> dict[str, Any]:
+        """Parameters of the law as a plain dict (for summaries and reports)."""
+        return {"law": self.name, "direction": "ccw" if self.direction == 1 else "cw"}

@@ -1,0 +1,251 @@
+"""Compiled batch integrator joining a law and a vehicle (the only place they meet).
+
+Fixed-step classical Runge–Kutta (RK4). Each run is integrated independently (runs are spread
+over threads with ``prange``), so a result never depends on how runs are batched. Tube events
+(|e| = ε) are located inside the step on the cubic Hermite interpolant of e(t) built from e and
+ė at both ends of the step (ė from the exact state derivative), to ~1e-10 of the step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from glass_guidance.geometry.kernels import polar_state
+from glass_guidance.vehicles.base import U_LEN
+
+# metric columns (see glass_guidance.sim.result.METRIC_NAMES)
+M_FIRST, M_LAST_EXIT, M_SETTLE, M_PEAK, M_SATFRAC, M_PATH, M_EFFORT = range(7)
+M_E0, M_EF, M_ESS, M_STATUS, M_TEND, M_MINR, M_MAXR = range(7, 14)
+N_METRICS = 14
+
+STATUS_OK = 0
+STATUS_INFEASIBLE = 1
+STATUS_CENTRE = 2
+STATUS_NONFINITE = 3
+
+# recorded channels before the state and aux blocks
+R_X, R_Y, R_CHI, R_CHI_D, R_RATE, R_OMEGA, R_E, R_D, R_GAMMA = range(9)
+N_BASE_CHANNELS = 9
+
+
+@nb.njit(cache=True)
+def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux):
+    x, y, chi, spd = pose(vp, s)
+    d, g, e, r, r1, r2 = polar_state(cp, x, y)
+    chi_d, rate = law(lp, cp, x, y, chi, spd, ideal)
+    u[0] = chi_d
+    u[1] = rate
+    u[2] = rate_native
+    u[3] = e
+    u[4] = g
+    u[5] = d
+    w, sat = rhs(vp, t, s, u, sdot, aux)
+    px = x - cp[1]
+    py = y - cp[2]
+    if d > 0.0:
+        ddot = (px * sdot[0] + py * sdot[1]) / d
+        gdot = (px * sdot[1] - py * sdot[0]) / (d * d)
+    else:
+        ddot = math.nan
+        gdot = math.nan
+    edot = ddot - r1 * gdot
+    return e, edot, d, g, w, sat, chi_d, rate
+
+
+@nb.njit(cache=True)
+def _hermite_root(e0, de0, e1, de1, h, target):
+    """τ ∈ [0, 1] where the cubic Hermite interpolant of e crosses ``target`` (bisection)."""
+    lo = 0.0
+    hi = 1.0
+    f_lo = e0 - target
+    for _ in range(60):
+        tau = 0.5 * (lo + hi)
+        t2 = tau * tau
+        t3 = t2 * tau
+        p = ((2 * t3 - 3 * t2 + 1) * e0 + (t3 - 2 * t2 + tau) * h * de0
+             + (-2 * t3 + 3 * t2) * e1 + (t3 - t2) * h * de1) - target
+        if (p > 0.0) == (f_lo > 0.0):
+            lo = tau
+            f_lo = p
+        else:
+            hi = tau
+    return 0.5 * (lo + hi)
+
+
+@nb.njit(cache=True)
+def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
+    rec[j, R_X] = s[0]
+    rec[j, R_Y] = s[1]
+    rec[j, R_CHI] = math.atan2(sdot[1], sdot[0])
+    rec[j, R_CHI_D] = chi_d
+    rec[j, R_RATE] = rate
+    rec[j, R_OMEGA] = w
+    rec[j, R_E] = e
+    rec[j, R_D] = d
+    rec[j, R_GAMMA] = g
+    for m in range(ns):
+        rec[j, N_BASE_CHANNELS + m] = s[m]
+    for m in range(naux):
+        rec[j, N_BASE_CHANNELS + ns + m] = aux[m]
+
+
+@nb.njit(cache=True)
+def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
+            rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean):
+    """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``."""
+    ns = s0.size
+    s = s0.copy()
+    tmp = np.empty(ns)
+    k1 = np.empty(ns)
+    k2 = np.empty(ns)
+    k3 = np.empty(ns)
+    k4 = np.empty(ns)
+    u = np.empty(U_LEN)
+    aux = np.zeros(max(naux, 1))
+    t_final = n_steps * dt
+
+    e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
+                                             0.0, s, u, k1, aux)
+    status = STATUS_OK
+    if not math.isfinite(chi_d) or not math.isfinite(rate):
+        status = STATUS_INFEASIBLE
+    inside = abs(e) <= eps
+    first = 0.0 if inside else math.nan
+    last_exit = math.nan
+    settle = 0.0 if inside else math.nan
+    peak = abs(w)
+    nsat = sat
+    nsamp = 1.0
+    path = 0.0
+    effort = 0.0
+    ss_sum = 0.0
+    ss_n = 0.0
+    if t_final - t_ss <= 0.0:
+        ss_sum = abs(e)
+        ss_n = 1.0
+    minr = d
+    maxr = d
+    e0 = e
+    for m in range(naux):
+        aux_max[m] = aux[m]
+        aux_min[m] = aux[m]
+        aux_mean[m] = aux[m]
+    if do_rec:
+        _record(rec, 0, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+    t = 0.0
+    i = 0
+    while i < n_steps and status == STATUS_OK:
+        w1 = w
+        sp1 = math.hypot(k1[0], k1[1])
+        for m in range(ns):
+            tmp[m] = s[m] + 0.5 * dt * k1[m]
+        _, _, _, _, w2, _, c2, r2_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
+                                            t + 0.5 * dt, tmp, u, k2, aux)
+        sp2 = math.hypot(k2[0], k2[1])
+        for m in range(ns):
+            tmp[m] = s[m] + 0.5 * dt * k2[m]
+        _, _, _, _, w3, _, c3, r3_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
+                                            t + 0.5 * dt, tmp, u, k3, aux)
+        sp3 = math.hypot(k3[0], k3[1])
+        for m in range(ns):
+            tmp[m] = s[m] + dt * k3[m]
+        _, _, _, _, w4, _, c4, r4_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
+                                            t + dt, tmp, u, k4, aux)
+        sp4 = math.hypot(k4[0], k4[1])
+        if not (math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
+                and math.isfinite(r2_) and math.isfinite(r3_) and math.isfinite(r4_)):
+            status = STATUS_INFEASIBLE
+            break
+        for m in range(ns):
+            s[m] = s[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+        path += dt / 6.0 * (sp1 + 2.0 * sp2 + 2.0 * sp3 + sp4)
+        effort += dt / 6.0 * (w1 * w1 + 2.0 * w2 * w2 + 2.0 * w3 * w3 + w4 * w4)
+        i += 1
+        t_new = i * dt
+        e_old = e
+        ed_old = ed
+        e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp,
+                                                 vp, t_new, s, u, k1, aux)
+        if not (math.isfinite(chi_d) and math.isfinite(rate)):
+            status = STATUS_INFEASIBLE
+            break
+        finite = True
+        for m in range(ns):
+            if not math.isfinite(s[m]):
+                finite = False
+        if not finite or not math.isfinite(e):
+            status = STATUS_NONFINITE
+            break
+        if d < 1e-9:
+            status = STATUS_CENTRE
+            break
+        now_inside = abs(e) <= eps
+        if now_inside != inside:
+            if now_inside:
+                target = eps if e_old > 0.0 else -eps
+            else:
+                target = eps if e > 0.0 else -eps
+            tau = _hermite_root(e_old, ed_old, e, ed, dt, target)
+            tc = t + tau * dt
+            if now_inside:
+                if math.isnan(first):
+                    first = tc
+                settle = tc
+            else:
+                last_exit = tc
+                settle = math.nan
+            inside = now_inside
+        t = t_new
+        aw = abs(w)
+        if aw > peak:
+            peak = aw
+        nsat += sat
+        nsamp += 1.0
+        if t >= t_final - t_ss - 1e-12:
+            ss_sum += abs(e)
+            ss_n += 1.0
+        if d < minr:
+            minr = d
+        if d > maxr:
+            maxr = d
+        for m in range(naux):
+            a = aux[m]
+            if a > aux_max[m]:
+                aux_max[m] = a
+            if a < aux_min[m]:
+                aux_min[m] = a
+            aux_mean[m] += a
+        if do_rec and i % rec_every == 0:
+            _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+    for m in range(naux):
+        aux_mean[m] /= nsamp
+    met[M_FIRST] = first
+    met[M_LAST_EXIT] = last_exit
+    met[M_SETTLE] = settle
+    met[M_PEAK] = peak
+    met[M_SATFRAC] = nsat / nsamp
+    met[M_PATH] = path
+    met[M_EFFORT] = effort
+    met[M_E0] = e0
+    met[M_EF] = e
+    met[M_ESS] = ss_sum / ss_n if ss_n > 0 else math.nan
+    met[M_STATUS] = status
+    met[M_TEND] = t
+    met[M_MINR] = minr
+    met[M_MAXR] = maxr
+    return i
+
+
+@nb.njit(cache=True, parallel=True)
+def run_batch(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
+              rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done):
+    """Integrate ``s0.shape[0]`` independent runs in parallel (see :func:`run_one`)."""
+    n = s0.shape[0]
+    for j in nb.prange(n):
+        rj = rec[j] if do_rec else rec[0]
+        n_done[j] = run_one(law, pose, rhs, ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
+                            eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
+                            aux_max[j], aux_min[j], aux_mean[j])

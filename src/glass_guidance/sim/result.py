@@ -1,0 +1,119 @@
+"""Result objects of batch simulations: per-run metrics and optional labelled time series."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from glass_guidance.angles import wrap_angle
+from glass_guidance.sim import kernel as _k
+
+__all__ = ["SimResult", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES"]
+
+#: Metric columns, in the order of the kernel's metric array; SI units.
+METRIC_NAMES = (
+    "tube_entry_time_s",        # first time |e| <= ε (NaN: never)
+    "tube_last_exit_time_s",    # last time |e| rose above ε after an entry (NaN: never left)
+    "tube_settle_time_s",       # start of the final stay inside the tube (NaN: outside at end)
+    "peak_turn_rate_rad_s",     # max |χ̇| over the samples
+    "saturated_fraction",       # fraction of samples at the turn-rate limit
+    "path_length_m",            # ∫|v| dt
+    "turn_effort_rad2_s",       # ∫χ̇² dt
+    "initial_error_m",
+    "final_error_m",
+    "steady_state_error_m",     # mean |e| over the last ``steady_window`` seconds
+    "status_code",
+    "end_time_s",
+    "min_range_m",
+    "max_range_m",
+)
+
+STATUS_NAMES = {
+    _k.STATUS_OK: "ok",
+    _k.STATUS_INFEASIBLE: "infeasible",
+    _k.STATUS_CENTRE: "reached-centre",
+    _k.STATUS_NONFINITE: "non-finite",
+}
+
+BASE_CHANNELS = ("x", "y", "chi", "chi_d", "chi_d_rate", "turn_rate", "e", "d", "gamma")
+
+
+@dataclass
+class RunTimeSeries:
+    """Labelled time series of one run (SI units, radians).
+
+    Columns: ``t, x, y, chi, chi_d, chi_d_rate, turn_rate, e, d, gamma, lambda, curvature`` plus
+    the vehicle's state (``state_<name>``) and auxiliary outputs.
+    """
+
+    data: pd.DataFrame
+
+    def __getitem__(self, key: str) -> NDArray[np.float64]:
+        return self.data[key].to_numpy()
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The series as a DataFrame (one row per sample)."""
+        return self.data
+
+
+@dataclass
+class SimResult:
+    """Output of :func:`glass_guidance.sim.simulate` for N runs.
+
+    Attributes
+    ----------
+    metrics : pandas.DataFrame
+        One row per run, columns :data:`METRIC_NAMES` plus ``status``.
+    time : ndarray or None
+        Sample times [s] of the recorded series, shape (n_samples,).
+    records : ndarray or None
+        Recorded channels, shape (N, n_samples, n_channels), or None when not recorded.
+    channels : tuple of str
+        Names of the recorded channels.
+    aux_stats : dict
+        Per-run max/min/mean of each auxiliary vehicle output, ``{name: (max, min, mean)}``.
+    info : dict
+        Law, vehicle, step and tube used.
+    """
+
+    metrics: pd.DataFrame
+    time: NDArray[np.float64] | None
+    records: NDArray[np.float64] | None
+    channels: tuple[str, ...]
+    aux_stats: dict[str, tuple[NDArray, NDArray, NDArray]] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.metrics)
+
+    def metric(self, name: str) -> NDArray[np.float64]:
+        """Column ``name`` of the metrics table as an array (NaN where undefined)."""
+        return self.metrics[name].to_numpy()
+
+    def run(self, i: int = 0) -> RunTimeSeries:
+        """Time series of run ``i`` (requires ``record=True``)."""
+        if self.records is None or self.time is None:
+            raise ValueError("time series were not recorded (simulate(..., record=True))")
+        n = int(np.searchsorted(self.time, self.metrics["end_time_s"].iloc[i], side="right"))
+        block = self.records[i, :n]
+        df = pd.DataFrame(block, columns=list(self.channels))
+        df.insert(0, "t", self.time[:n])
+        speed = self.info.get("speed", math.nan)
+        df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
+        with np.errstate(invalid="ignore", divide="ignore"):
+            df["curvature"] = df["turn_rate"].to_numpy() / speed
+        return RunTimeSeries(df)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """Long table of every recorded sample with a ``run`` column."""
+        frames = []
+        for i in range(len(self)):
+            df = self.run(i).to_pandas()
+            df.insert(0, "run", i)
+            frames.append(df)
+        return pd.concat(frames, ignore_index=True)

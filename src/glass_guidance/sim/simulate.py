@@ -1,0 +1,177 @@
+"""Python entry points of the simulator: pack law + vehicle + starts, call the kernel."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike, NDArray
+
+from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.sim import kernel as _k
+from glass_guidance.sim.result import BASE_CHANNELS, METRIC_NAMES, STATUS_NAMES, SimResult
+from glass_guidance.vehicles.base import Vehicle
+
+__all__ = ["simulate", "simulate_packed", "initial_states"]
+
+
+def _as_rows(a: ArrayLike, n: int, name: str) -> NDArray[np.float64]:
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim == 1:
+        arr = np.broadcast_to(arr, (n, arr.size))
+    if arr.shape[0] != n:
+        raise ValueError(f"{name}: expected {n} rows, got {arr.shape[0]}")
+    return np.ascontiguousarray(arr)
+
+
+def initial_states(
+    law: GuidanceLaw, vehicle: Vehicle, positions: ArrayLike, courses: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """Initial state vectors for starts at ``positions`` (N, 2) [m] with ``courses`` [rad].
+
+    ``courses=None`` (or NaN entries) start on the law's commanded course. A start exactly at
+    the curve centre is rejected: the LOS angle is undefined there.
+    """
+    pos = np.atleast_2d(np.asarray(positions, dtype=float))
+    n = pos.shape[0]
+    if not np.all(np.isfinite(pos)):
+        raise ValueError("initial.position must be finite")
+    cx, cy = law.curve.center
+    d0 = np.hypot(pos[:, 0] - cx, pos[:, 1] - cy)
+    if np.any(d0 == 0.0):
+        raise ValueError(
+            "initial.position is exactly at the curve centre, where the LOS angle is undefined"
+        )
+    cmd = law.command(pos[:, 0], pos[:, 1], None, vehicle.speed).course
+    if courses is None:
+        chi0 = cmd.copy()
+    else:
+        chi0 = np.broadcast_to(np.asarray(courses, dtype=float), (n,)).copy()
+        chi0 = np.where(np.isnan(chi0), cmd, chi0)
+    if law.rate_native:
+        cmd = chi0
+    return np.array([vehicle.initial_state(p, c, m) for p, c, m in zip(pos, chi0, cmd)])
+
+
+def simulate_packed(
+    law_kernel: Any,
+    rate_native: bool,
+    vehicle_type: type[Vehicle],
+    lp: ArrayLike,
+    cp: ArrayLike,
+    vp: ArrayLike,
+    s0: ArrayLike,
+    tube: ArrayLike,
+    t_final: float,
+    dt: float,
+    record: bool = False,
+    record_dt: float | None = None,
+    steady_window: float = 20.0,
+    speed: float = math.nan,
+    info: dict[str, Any] | None = None,
+) -> SimResult:
+    """Low-level batch simulation on packed parameter rows (one row per run).
+
+    All runs share one law kernel and one vehicle type but may differ in every parameter: this
+    is what sweeps use. See :func:`simulate` for the meaning of the arguments.
+    """
+    s0 = np.atleast_2d(np.asarray(s0, dtype=float))
+    n = s0.shape[0]
+    lp = _as_rows(lp, n, "law parameters")
+    cp = _as_rows(cp, n, "curve parameters")
+    vp = _as_rows(vp, n, "vehicle parameters")
+    eps = np.ascontiguousarray(np.broadcast_to(np.asarray(tube, dtype=float), (n,)))
+    if not (math.isfinite(t_final) and t_final > 0):
+        raise ValueError(f"t_final must be a finite number > 0, got {t_final!r}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
+    if np.any(~np.isfinite(eps)) or np.any(eps <= 0):
+        raise ValueError("tube must be a finite number > 0")
+    n_steps = max(1, int(math.ceil(t_final / dt - 1e-9)))
+    h = t_final / n_steps
+    rec_every = 1 if record_dt is None else max(1, int(round(record_dt / h)))
+    naux = len(vehicle_type.aux_names)
+    ns = s0.shape[1]
+    nch = _k.N_BASE_CHANNELS + ns + naux
+    n_rec = n_steps // rec_every + 1
+    rec = np.full((n, n_rec, nch) if record else (1, 1, nch), np.nan)
+    met = np.empty((n, _k.N_METRICS))
+    amax = np.zeros((n, max(naux, 1)))
+    amin = np.zeros_like(amax)
+    amean = np.zeros_like(amax)
+    done = np.zeros(n, dtype=np.int64)
+    ideal = bool(vehicle_type.ideal_course and not rate_native)
+    _k.run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_type.rhs_kernel, ideal,
+                 1.0 if rate_native else 0.0, lp, cp, vp, s0, eps, n_steps, h, rec_every,
+                 record, rec, float(steady_window), naux, met, amax, amin, amean, done)
+    metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
+    metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
+    channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
+        + vehicle_type.aux_names
+    aux_stats = {name: (amax[:, m], amin[:, m], amean[:, m])
+                 for m, name in enumerate(vehicle_type.aux_names)}
+    meta = {"dt": h, "t_final": float(t_final), "speed": float(speed),
+            "steady_window": float(steady_window), **(info or {})}
+    return SimResult(
+        metrics=metrics,
+        time=np.arange(n_rec) * h * rec_every if record else None,
+        records=rec if record else None,
+        channels=channels if len(channels) == nch else tuple(f"c{i}" for i in range(nch)),
+        aux_stats=aux_stats,
+        info=meta,
+    )
+
+
+def simulate(
+    law: GuidanceLaw,
+    vehicle: Vehicle,
+    positions: ArrayLike,
+    courses: ArrayLike | None = None,
+    *,
+    t_final: float = 80.0,
+    tube: float = 0.05,
+    dt: float | None = None,
+    record: bool = True,
+    record_dt: float | None = None,
+    steady_window: float = 20.0,
+) -> SimResult:
+    """Simulate ``law`` on ``vehicle`` from one or many starts (one code path for both).
+
+    Parameters
+    ----------
+    law : GuidanceLaw
+        Guidance law (carries the standoff curve).
+    vehicle : Vehicle
+        Vehicle model.
+    positions : array_like, shape (2,) or (N, 2)
+        Start positions [m] (math frame).
+    courses : array_like, optional
+        Initial courses [rad]; default (or NaN): the law's commanded course at the start.
+    t_final : float
+        Simulated time [s].
+    tube : float
+        Tube half-width ε [m] for the entry/exit events.
+    dt : float, optional
+        Fixed RK4 step [s]; default :meth:`Vehicle.default_dt`.
+    record : bool
+        Keep time series (memory N × samples × channels).
+    record_dt : float, optional
+        Sampling interval of the recorded series [s] (default: every step).
+    steady_window : float
+        Length [s] of the final window for ``steady_state_error_m``.
+
+    Returns
+    -------
+    SimResult
+    """
+    pos = np.atleast_2d(np.asarray(positions, dtype=float))
+    s0 = initial_states(law, vehicle, pos, courses)
+    info = {"law": law.describe(), "vehicle": vehicle.describe(), "tube": float(tube)}
+    return simulate_packed(
+        law.kernel, law.rate_native, type(vehicle), law.params(), law.curve.params(),
+        vehicle.params(), s0, tube, t_final, vehicle.default_dt() if dt is None else dt,
+        record=record, record_dt=record_dt, steady_window=steady_window,
+        speed=float(vehicle.speed), info=info,
+    )

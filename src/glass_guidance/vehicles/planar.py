@@ -1,0 +1,161 @@
+"""Planar vehicles at constant ground speed: ideal kinematics and a rate-limited course loop.
+
+Both move as ẋ = V cos χ, ẏ = V sin χ (math frame, χ CCW from +x).
+
+* :class:`Kinematic` — ideal: for a course law χ = χ_d at every instant (the paper's "ideal
+  dynamics"); for a rate-native law χ̇ = ω_cmd.
+* :class:`CourseLoop` — χ̇ = sat(f + k_χ·wrap(χ_c − χ), ω_max) with χ_c the command, optionally
+  passed through a first-order filter χ̇_f = wrap(χ_d − χ_f)/τ (then χ_c = χ_f), and an optional
+  feed-forward f of the command's rate (χ̇_d, or χ̇_f when filtered). Without feed-forward the loop
+  lags by χ̇_d/k_χ on the orbit and the error settles at ≈ (V/r_d)/(k_χ k_G) (errata item 5).
+  Rate-native laws drive it as χ̇ = sat(ω_cmd, ω_max).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+
+from glass_guidance.angles import saturate, wrap_angle
+from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE, Vehicle
+
+__all__ = ["Kinematic", "CourseLoop"]
+
+
+def _positive(name: str, value: float, allow_inf: bool = False) -> float:
+    v = float(value)
+    if math.isnan(v) or v <= 0.0 or (math.isinf(v) and not allow_inf):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return v
+
+
+@nb.njit(cache=True)
+def planar_pose(vp, s):
+    """Position, course and speed of a planar vehicle state ``[x, y, chi, ...]``."""
+    return s[0], s[1], s[2], vp[0]
+
+
+@nb.njit(cache=True)
+def kinematic_rhs(vp, t, s, u, sdot, aux):
+    """Ideal kinematics; ``vp = [V]``, state ``[x, y, chi]``."""
+    v = vp[0]
+    if u[U_RATE_NATIVE] > 0.5:
+        chi = s[2]
+    else:
+        chi = u[U_CHI_D]
+    sdot[0] = v * math.cos(chi)
+    sdot[1] = v * math.sin(chi)
+    sdot[2] = u[U_RATE]
+    return u[U_RATE], 0.0
+
+
+@nb.njit(cache=True)
+def course_loop_rhs(vp, t, s, u, sdot, aux):
+    """Rate-limited course loop; ``vp = [V, k_chi, omega_max, tau, feedforward]``.
+
+    State ``[x, y, chi, chi_f]`` (``chi_f`` is the filtered command, unused when τ = 0).
+    """
+    v = vp[0]
+    k = vp[1]
+    wmax = vp[2]
+    tau = vp[3]
+    chi = s[2]
+    if u[U_RATE_NATIVE] > 0.5:
+        raw = u[U_RATE]
+        sdot[3] = 0.0
+    else:
+        if tau > 0.0:
+            fdot = wrap_angle(u[U_CHI_D] - s[3]) / tau
+            sdot[3] = fdot
+            cmd = s[3]
+            ff = fdot
+        else:
+            sdot[3] = 0.0
+            cmd = u[U_CHI_D]
+            ff = u[U_RATE]
+        raw = vp[4] * ff + k * wrap_angle(cmd - chi)
+    w = saturate(raw, wmax)
+    sdot[0] = v * math.cos(chi)
+    sdot[1] = v * math.sin(chi)
+    sdot[2] = w
+    return w, 1.0 if abs(raw) >= wmax else 0.0
+
+
+@dataclass(frozen=True)
+class Kinematic(Vehicle):
+    """Ideal kinematics at constant ground speed ``speed`` [m/s]: χ = χ_d exactly."""
+
+    name: ClassVar[str] = "kinematic"
+    pose_kernel: ClassVar[Any] = planar_pose
+    rhs_kernel: ClassVar[Any] = kinematic_rhs
+    state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi")
+    ideal_course: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        _positive("speed", self.speed)
+
+    def params(self) -> NDArray[np.float64]:  # noqa: D102
+        return np.array([float(self.speed)])
+
+    def initial_state(self, position, course, course_command):  # noqa: D102
+        return np.array([position[0], position[1], course], dtype=float)
+
+
+@dataclass(frozen=True)
+class CourseLoop(Vehicle):
+    """First-order, rate-limited course loop (paper's "nonideal" case).
+
+    Parameters
+    ----------
+    speed : float
+        Ground speed V [m/s].
+    k_chi : float
+        Course-loop gain k_χ [1/s].
+    omega_max : float
+        Turn-rate limit ω_max [rad/s]; ``inf`` for none.
+    tau_filter : float
+        Time constant τ [s] of the command filter; 0 disables it.
+    feedforward : bool
+        Feed the command's rate forward (removes the steady bias of errata item 5).
+    """
+
+    k_chi: float = 50.0
+    omega_max: float = 0.5
+    tau_filter: float = 0.0
+    feedforward: bool = False
+
+    name: ClassVar[str] = "course-loop"
+    pose_kernel: ClassVar[Any] = planar_pose
+    rhs_kernel: ClassVar[Any] = course_loop_rhs
+    state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi", "chi_f")
+
+    def __post_init__(self) -> None:
+        _positive("speed", self.speed)
+        _positive("k_chi", self.k_chi)
+        _positive("omega_max", self.omega_max, allow_inf=True)
+        tau = float(self.tau_filter)
+        if not math.isfinite(tau) or tau < 0.0:
+            raise ValueError(f"tau_filter must be a finite number >= 0, got {self.tau_filter!r}")
+
+    def params(self) -> NDArray[np.float64]:  # noqa: D102
+        return np.array([float(self.speed), float(self.k_chi), float(self.omega_max),
+                         float(self.tau_filter), 1.0 if self.feedforward else 0.0])
+
+    def initial_state(self, position, course, course_command):  # noqa: D102
+        return np.array([position[0], position[1], course, course_command], dtype=float)
+
+    def default_dt(self) -> float:  # noqa: D102
+        return min(0.01, 0.5 / float(self.k_chi))
+
+    def turn_rate_limit(self) -> float:  # noqa: D102
+        return float(self.omega_max)
+
+    def describe(self) -> dict[str, Any]:  # noqa: D102
+        return {**super().describe(), "k_chi": float(self.k_chi),
+                "omega_max": float(self.omega_max), "tau_filter": float(self.tau_filter),
+                "feedforward": bool(self.feedforward)}
