@@ -101,8 +101,12 @@ def arcsine_tube_time(d0: float, r_d: float, k_d: float, speed: float, tube: flo
 def course_loop_bias(speed: float, r_d: float, k_chi: float, k: float) -> float:
     """Steady standoff bias of the course loop without feed-forward (errata item 5) [m].
 
-    On the orbit χ lags χ_d by (V/r_d)/k_χ; the GLASS law then balances it at
-    ``e_ss ≈ (V/r_d)/(k_χ k_G)`` (exactly: tanh(k_G e_ss) = sin((V/r_d)/k_χ)).
+    On the orbit (d = r_d + e) χ lags χ_d by δ = V/(d k_χ); with ė = 0 the flown look angle is
+    π/2, so the commanded one is π/2 + δ and ``tanh(k_G e_ss) = sin δ``, solved here by fixed-point
+    iteration; to first order ``e_ss ≈ (V/r_d)/(k_χ k_G)``. Circle, ideal course loop, no
+    saturation on the orbit.
     """
-    lag = (speed / r_d) / k_chi
-    return math.atanh(math.sin(lag)) / k
+    e = 0.0
+    for _ in range(50):
+        e = math.atanh(math.sin(speed / ((r_d + e) * k_chi))) / k
+    return e

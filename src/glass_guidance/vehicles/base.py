@@ -67,6 +67,10 @@ class Vehicle:
         """Course-rate limit ω_max [rad/s] (``inf`` if none)."""
         return float("inf")
 
+    def extra_summary(self, result: Any, i: int) -> dict[str, Any]:
+        """Vehicle-specific summary metrics of run ``i`` of a :class:`SimResult` (default none)."""
+        return {}
+
     def describe(self) -> dict[str, Any]:
         """Parameters as a plain dict."""
         return {"model": self.name, "speed": float(self.speed)}
