@@ -1,0 +1,252 @@
+"""Compute any set of sweep runs: expand, group into vectorised kernel batches, summarise.
+
+:func:`compute_runs` is the unit of work of every executor (local chunks, Dask tasks) and the
+runner ``glass compare`` may share: give it a spec and run indices, get one table row per run.
+Runs that share a law kernel, vehicle model and run settings go through one
+:func:`~glass_guidance.sim.simulate_packed` call with one parameter row per run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from glass_guidance.analysis.closed_form import tube_entry_time
+from glass_guidance.io.scenario import ScenarioError
+from glass_guidance.laws.glass import Glass
+from glass_guidance.scenario_run import SUMMARY_METRICS, analytic_tube_entry_time
+from glass_guidance.sim.simulate import initial_states, simulate_packed
+from glass_guidance.sweep.expand import (
+    apply_extensions,
+    apply_overrides,
+    build_scenario,
+    run_inputs,
+)
+from glass_guidance.sweep.spec import SweepSpec
+
+__all__ = ["compute_runs", "ChunkResult", "METRIC_COLUMNS", "input_columns"]
+
+NOISE_FIELD = "run.position_noise_std"
+#: metric columns of the sweep table (the scenario summary's metrics), SI units
+METRIC_COLUMNS = tuple(SUMMARY_METRICS) + ("analytic_tube_entry_time_s",)
+
+
+@dataclass
+class ChunkResult:
+    """Rows of a set of runs.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row per run: ``run, seed``, grid/draw indices, input columns, metrics, ``status``,
+        ``message``.
+    timeseries : pandas.DataFrame or None
+        Long table (``run, t, x, y, e, ...``) when asked for, else None.
+    """
+
+    table: pd.DataFrame
+    timeseries: pd.DataFrame | None = None
+
+
+def _hashable(v: Any) -> Any:
+    return tuple(_hashable(x) for x in v) if isinstance(v, list) else v
+
+
+def input_columns(spec: SweepSpec, values: list[dict[str, Any]]) -> dict[str, NDArray]:
+    """Flatten the varied inputs: numbers -> float64, vectors -> ``field[k]`` columns."""
+    cols: dict[str, NDArray] = {}
+    for name in spec.fields:
+        vals = [v[name] for v in values]
+        first = vals[0] if vals else None
+        if isinstance(first, list):
+            width = max(len(v) for v in vals)
+            arr = np.full((len(vals), width), np.nan)
+            for j, v in enumerate(vals):
+                arr[j, :len(v)] = v
+            for k in range(width):
+                cols[f"{name}[{k}]"] = arr[:, k]
+        elif all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals):
+            cols[name] = np.asarray(vals, dtype=float)
+        else:
+            cols[name] = np.asarray([str(v) for v in vals], dtype=object)
+    return cols
+
+
+def _analytic(law: Any, speed: NDArray, e0: NDArray, d0: NDArray, tube: NDArray) -> NDArray:
+    if isinstance(law, Glass) and not law.paper_sign and np.all(speed == speed[0]) \
+            and np.all(tube == tube[0]):
+        return np.asarray(tube_entry_time(e0, law.k, float(speed[0]), float(tube[0])), float)
+    out = np.full(e0.size, np.nan)
+    for j in range(e0.size):
+        if math.isfinite(e0[j]):
+            v = analytic_tube_entry_time(law, float(speed[j]), float(e0[j]), float(d0[j]),
+                                         float(tube[j]))
+            out[j] = np.nan if v is None else v
+    return out
+
+
+@dataclass
+class _Batch:
+    law_kernel: Any
+    rate_native: bool
+    vehicle_type: type
+    t_final: float
+    dt: float
+    steady_window: float
+    record_dt: float
+    rows: list[int]
+    lp: list[NDArray]
+    cp: list[NDArray]
+    vp: list[NDArray]
+    s0: list[NDArray]
+    tube: list[float]
+    noise: list[float]
+    seed: list[int]
+    laws: list[Any]
+    speed: list[float]
+
+
+def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: bool = False
+                 ) -> ChunkResult:
+    """Simulate runs ``index`` of ``spec`` and return their table rows (and series if asked).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        Validated sweep.
+    index : array of int
+        Global run indices (any order, any subset).
+    keep_timeseries : bool
+        Also return every run's time series, sampled every ``run.record_dt`` seconds.
+
+    Returns
+    -------
+    ChunkResult
+        Rows in the order of ``index``. Runs whose drawn inputs make an invalid scenario get
+        ``status = "invalid"`` and the validation message; the others the simulator's status.
+    """
+    index = np.asarray(index, dtype=np.int64)
+    n = index.size
+    values, seeds = run_inputs(spec, index)
+    met = {name: np.full(n, np.nan) for name in METRIC_COLUMNS}
+    status = np.array(["invalid"] * n, dtype=object)
+    message = np.array([""] * n, dtype=object)
+
+    groups: dict[tuple, list[int]] = {}
+    for j, v in enumerate(values):
+        key = tuple((f, _hashable(x)) for f, x in v.items()
+                    if not f.startswith("initial.") and f != NOISE_FIELD)
+        groups.setdefault(key, []).append(j)
+
+    batches: dict[tuple, _Batch] = {}
+    for rows in groups.values():
+        first = values[rows[0]]
+        data = apply_overrides(spec.base, first)
+        try:
+            scn, ext = build_scenario(data, f"run {int(index[rows[0]])}")
+            law, vehicle = scn.build()
+            vehicle = apply_extensions(vehicle, ext)
+        except ScenarioError as exc:
+            message[rows] = str(exc).splitlines()[0]
+            continue
+        cx, cy = law.curve.center
+        ok_rows, pos, crs, noise = [], [], [], []
+        for j in rows:
+            p = values[j].get("initial.position", scn.initial.position)
+            c = values[j].get("initial.course_deg", scn.initial.course_deg)
+            s = values[j].get(NOISE_FIELD, ext.position_noise_std)
+            if not (isinstance(p, list) and len(p) == 2 and all(math.isfinite(x) for x in p)):
+                message[j] = f"run {int(index[j])}: initial.position: need two finite numbers"
+            elif p[0] == cx and p[1] == cy:
+                message[j] = (f"run {int(index[j])}: initial.position: start is exactly at the "
+                              "curve centre, where the line-of-sight angle is undefined")
+            elif c is not None and not math.isfinite(c):
+                message[j] = f"run {int(index[j])}: initial.course_deg: must be finite"
+            elif not (math.isfinite(s) and s >= 0):
+                message[j] = f"run {int(index[j])}: {NOISE_FIELD}: must be >= 0"
+            else:
+                ok_rows.append(j)
+                pos.append(p)
+                crs.append(math.nan if c is None else math.radians(c))
+                noise.append(float(s))
+        if not ok_rows:
+            continue
+        s0 = initial_states(law, vehicle, np.asarray(pos, float), np.asarray(crs, float))
+        run = scn.run
+        dt = float(vehicle.default_dt() if run.dt is None else run.dt)
+        bkey = (id(law.kernel), law.rate_native, type(vehicle), run.t_final, dt,
+                run.steady_window, run.record_dt)
+        b = batches.get(bkey)
+        if b is None:
+            b = batches[bkey] = _Batch(law.kernel, law.rate_native, type(vehicle), run.t_final,
+                                       dt, run.steady_window, run.record_dt,
+                                       *[[] for _ in range(10)])
+        lp, cp, vp = law.params(), law.curve.params(), vehicle.params()
+        for k, j in enumerate(ok_rows):
+            b.rows.append(j)
+            b.lp.append(lp)
+            b.cp.append(cp)
+            b.vp.append(vp)
+            b.s0.append(s0[k])
+            b.tube.append(run.tube)
+            b.noise.append(noise[k])
+            b.seed.append(int(seeds[j]))
+            b.laws.append(law)
+            b.speed.append(float(vehicle.speed))
+
+    series = []
+    for b in batches.values():
+        rows = np.asarray(b.rows)
+        kw: dict[str, Any] = {}
+        noise = np.asarray(b.noise)
+        if np.any(noise > 0):
+            kw = {"noise_std": noise, "noise_seed": np.asarray(b.seed, dtype=np.uint64)}
+        res = simulate_packed(b.law_kernel, b.rate_native, b.vehicle_type, np.vstack(b.lp),
+                              np.vstack(b.cp), np.vstack(b.vp), np.vstack(b.s0),
+                              np.asarray(b.tube), b.t_final, b.dt, record=keep_timeseries,
+                              record_dt=b.record_dt, steady_window=b.steady_window,
+                              speed=b.speed[0], **kw)
+        m = res.metrics
+        for name in SUMMARY_METRICS:
+            met[name][rows] = m[name].to_numpy()
+        status[rows] = m["status"].to_numpy()
+        e0 = m["initial_error_m"].to_numpy()
+        s0 = np.vstack(b.s0)
+        cp = np.vstack(b.cp)
+        d0 = np.hypot(s0[:, 0] - cp[:, 1], s0[:, 1] - cp[:, 2])
+        speed = np.asarray(b.speed)
+        tube = np.asarray(b.tube)
+        # laws in a batch share a kernel but may differ in gain: evaluate per law object
+        by_law: dict[int, list[int]] = {}
+        for k, law in enumerate(b.laws):
+            by_law.setdefault(id(law), []).append(k)
+        for ks in by_law.values():
+            ks_a = np.asarray(ks)
+            met["analytic_tube_entry_time_s"][rows[ks_a]] = _analytic(
+                b.laws[ks[0]], speed[ks_a], e0[ks_a], d0[ks_a], tube[ks_a])
+        if keep_timeseries:
+            ts = res.to_pandas()
+            ts["run"] = index[rows][ts["run"].to_numpy()]
+            series.append(ts)
+
+    table: dict[str, Any] = {"run": index, "seed": seeds}
+    if spec.grid:
+        table["grid_index"] = index // spec.n_mc
+    if spec.mc_n:
+        table["mc_index"] = index % spec.n_mc
+    table.update(input_columns(spec, values))
+    table.update(met)
+    table["status"] = status.astype(str)
+    table["message"] = message.astype(str)
+    df = pd.DataFrame(table)
+    ts_df = None
+    if keep_timeseries:
+        ts_df = (pd.concat(series, ignore_index=True) if series
+                 else pd.DataFrame({"run": np.array([], dtype=np.int64)}))
+        ts_df = ts_df.sort_values(["run", "t"], kind="stable").reset_index(drop=True)
+    return ChunkResult(df, ts_df)

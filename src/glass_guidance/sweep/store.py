@@ -1,0 +1,168 @@
+"""On-disk state of a sweep: manifest, one atomically written Parquet file per finished chunk,
+and the assembled table.
+
+Layout of ``OUT``::
+
+    sweep.json                          manifest (spec, digest, number of runs)
+    chunks/runs-<start>-<stop>.parquet  rows of runs [start, stop), written temp + rename
+    timeseries/ts-<start>-<stop>.parquet  (only with keep_timeseries) written before its chunk
+    runs.parquet                        every run exactly once, sorted by run index
+
+A chunk file exists only once complete, so after Ctrl-C or ``kill -9`` the finished chunks are
+exactly the files present; a rerun computes the complement (whatever the chunk size).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from glass_guidance.io.writers import atomic_write, write_json
+from glass_guidance.sweep.spec import SweepError, SweepSpec
+
+__all__ = ["SweepStore", "missing_ranges"]
+
+_CHUNK_RE = re.compile(r"^runs-(\d{10})-(\d{10})\.parquet$")
+MANIFEST_VERSION = 1
+
+
+def missing_ranges(done: list[tuple[int, int]], n: int, chunk_size: int
+                   ) -> list[tuple[int, int]]:
+    """Split the complement of the ``done`` ranges in [0, n) into chunks of ≤ ``chunk_size``."""
+    out: list[tuple[int, int]] = []
+    pos = 0
+    for a, b in sorted(done) + [(n, n)]:
+        while pos < a:
+            stop = min(a, pos + chunk_size)
+            out.append((pos, stop))
+            pos = stop
+        pos = max(pos, b)
+    return out
+
+
+class SweepStore:
+    """Directory holding one sweep's results (see the module docstring)."""
+
+    def __init__(self, out: str | os.PathLike, spec: SweepSpec, keep_timeseries: bool = False):
+        self.out = Path(out)
+        self.spec = spec
+        self.keep_timeseries = keep_timeseries
+        self.chunk_dir = self.out / "chunks"
+        self.ts_dir = self.out / "timeseries"
+
+    # ------------------------------------------------------------------ manifest
+    def open(self) -> None:
+        """Create the directory or check that it holds this very sweep; drop stale temp files.
+
+        Raises
+        ------
+        SweepError
+            ``--out`` holds a different sweep (or is not a directory).
+        """
+        if self.out.exists() and not self.out.is_dir():
+            raise SweepError(f"--out: {self.out} exists and is not a directory")
+        manifest = self.out / "sweep.json"
+        want = {"version": MANIFEST_VERSION, "digest": self.spec.digest(),
+                "n_runs": self.spec.n_runs, "keep_timeseries": self.keep_timeseries}
+        if manifest.exists():
+            have = json.loads(manifest.read_text())
+            for key in ("digest", "n_runs", "keep_timeseries"):
+                if have.get(key) != want[key]:
+                    raise SweepError(
+                        f"--out: {self.out} holds results of a different sweep ({key} differs); "
+                        "use a new --out directory or delete it")
+        else:
+            if self.out.exists() and any(self.out.iterdir()):
+                raise SweepError(f"--out: {self.out} is not empty and holds no sweep.json")
+            write_json({**want, "source": self.spec.source, "spec": self.spec.to_dict()},
+                       manifest)
+        self.chunk_dir.mkdir(parents=True, exist_ok=True)
+        if self.keep_timeseries:
+            self.ts_dir.mkdir(parents=True, exist_ok=True)
+        for d in (self.chunk_dir, self.ts_dir, self.out):
+            if d.is_dir():
+                for f in d.glob(".*.tmp"):
+                    f.unlink(missing_ok=True)
+
+    # ------------------------------------------------------------------ chunks
+    def chunk_path(self, start: int, stop: int) -> Path:
+        """File of the rows of runs [start, stop)."""
+        return self.chunk_dir / f"runs-{start:010d}-{stop:010d}.parquet"
+
+    def done_ranges(self) -> list[tuple[int, int]]:
+        """Run ranges whose chunk file is complete, sorted."""
+        out = []
+        if self.chunk_dir.is_dir():
+            for f in self.chunk_dir.iterdir():
+                m = _CHUNK_RE.match(f.name)
+                if m:
+                    out.append((int(m.group(1)), int(m.group(2))))
+        return sorted(out)
+
+    def n_done(self) -> int:
+        """Number of runs with a finished chunk."""
+        return sum(b - a for a, b in self.done_ranges())
+
+    def missing(self, chunk_size: int) -> list[tuple[int, int]]:
+        """Chunks still to compute."""
+        return missing_ranges(self.done_ranges(), self.spec.n_runs, chunk_size)
+
+    def write_chunk(self, start: int, stop: int, table: Any, timeseries: Any = None) -> None:
+        """Write a finished chunk atomically (series first: the chunk file marks completion)."""
+        if timeseries is not None and self.keep_timeseries:
+            atomic_write(self.ts_dir / f"ts-{start:010d}-{stop:010d}.parquet",
+                         lambda p: timeseries.to_parquet(p, index=False, engine="pyarrow"))
+        atomic_write(self.chunk_path(start, stop),
+                     lambda p: table.to_parquet(p, index=False, engine="pyarrow"))
+
+    # ------------------------------------------------------------------ assembly
+    def assemble(self) -> Path:
+        """Stream every chunk, in run order, into ``runs.parquet`` (checks exactly-once).
+
+        Raises
+        ------
+        RuntimeError
+            If chunks are missing or overlap.
+        """
+        ranges = self.done_ranges()
+        pos = 0
+        for a, b in ranges:
+            if a != pos:
+                raise RuntimeError(f"sweep chunks {'overlap' if a < pos else 'missing'} at run "
+                                   f"{min(a, pos)}")
+            pos = b
+        if pos != self.spec.n_runs:
+            raise RuntimeError(f"sweep incomplete: {pos} of {self.spec.n_runs} runs on disk")
+
+        def write(tmp: Path) -> None:
+            writer = None
+            try:
+                for a, b in ranges:
+                    t = pq.read_table(self.chunk_path(a, b))
+                    runs = t.column("run").to_numpy()
+                    if len(runs) != b - a or runs[0] != a or runs[-1] != b - 1:
+                        raise RuntimeError(f"chunk {a}-{b} holds the wrong runs")
+                    if writer is None:
+                        writer = pq.ParquetWriter(tmp, t.schema)
+                    elif t.schema != writer.schema:
+                        t = t.cast(writer.schema)
+                    writer.write_table(t)
+            finally:
+                if writer is not None:
+                    writer.close()
+
+        return atomic_write(self.out / "runs.parquet", write)
+
+    def read_columns(self, columns: list[str] | None = None) -> pa.Table:
+        """Columns of the assembled table (only the ones asked for: memory stays small)."""
+        path = self.out / "runs.parquet"
+        if columns is not None:
+            names = set(pq.read_schema(path).names)
+            columns = [c for c in columns if c in names]
+        return pq.read_table(path, columns=columns)
