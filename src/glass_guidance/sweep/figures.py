@@ -41,8 +41,7 @@ def heatmap_figure(table: pd.DataFrame, x: str, y: str,
     xs, ys = piv.columns.to_numpy(float), piv.index.to_numpy(float)
     z = np.ma.masked_invalid(piv.to_numpy(float))
     fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.8")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
     im = ax.imshow(z, origin="lower", aspect="auto", cmap=cmap,
                    extent=(-0.5, len(xs) - 0.5, -0.5, len(ys) - 0.5))
     ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs], rotation=45 if len(xs) > 8 else 0)
