@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from glass_guidance.geometry.curves import Circle, Curve, Ellipse, Lame
 from glass_guidance.laws.arcsine import Arcsine

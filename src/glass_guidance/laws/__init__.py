@@ -2,7 +2,6 @@
 
 from glass_guidance.laws.arcsine import Arcsine, matched_arcsine_gain
 from glass_guidance.laws.base import GuidanceLaw, LawCommand
-from glass_guidance.laws.glass import Glass, glass_look_angle
+from glass_guidance.laws.glass import Glass
 
-__all__ = ["GuidanceLaw", "LawCommand", "Glass", "Arcsine", "matched_arcsine_gain",
-           "glass_look_angle"]
+__all__ = ["GuidanceLaw", "LawCommand", "Glass", "Arcsine", "matched_arcsine_gain"]

@@ -34,9 +34,13 @@ from glass_guidance.geometry.curves import Curve
 __all__ = ["GuidanceLaw", "LawCommand", "evaluate_kernel"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=False)
 def evaluate_kernel(kernel, lp, cp, x, y, chi, speed, ideal):
-    """Evaluate a scalar law kernel over flat arrays (compiled loop, one code path)."""
+    """Evaluate a scalar law kernel over flat arrays (compiled loop, one code path).
+
+    Not cached on disk: functions taking a kernel argument are keyed by that kernel's identity,
+    and such cache entries go stale (and fail to re-save) when a kernel's source changes.
+    """
     n = x.size
     chi_d = np.empty(n)
     rate = np.empty(n)

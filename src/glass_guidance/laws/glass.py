@@ -20,13 +20,13 @@ from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from glass_guidance.angles import wrap_angle
 from glass_guidance.geometry.kernels import polar_state
 from glass_guidance.laws.base import GuidanceLaw
 
-__all__ = ["Glass", "glass_kernel", "glass_look_angle"]
+__all__ = ["Glass", "glass_kernel"]
 
 
 @nb.njit(cache=True)
@@ -41,17 +41,14 @@ def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
     a = r1 / d
     th = math.tanh(k * e)
-    ch = math.cosh(k * e)
+    ch = math.cosh(k * e)  # sech² from cosh: (1 − th²) loses all precision in the far field
     sech2 = 1.0 / (ch * ch) if ch < 1e150 else 0.0
     sig = -th * sgn
     onea = 1.0 + a * a
-    sq = math.sqrt(onea)
-    q = sig / sq
-    if q > 1.0:
-        q = 1.0
-    elif q < -1.0:
-        q = -1.0
-    lam_d = -math.atan(a) + s * math.acos(q)
+    # acos(σ/√(1+a²)) = atan2(√(1+a²−σ²), σ) and 1 − σ² = sech², so the sine side
+    # √(a² + sech²) keeps full precision where tanh rounds to ±1 (far field)
+    den = math.sqrt(a * a + sech2)
+    lam_d = -math.atan(a) + s * math.atan2(den, sig)
     chi_d = g + lam_d
     if ideal:
         chi = chi_d
@@ -61,34 +58,11 @@ def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     edot = ddot - r1 * gdot
     adot = (r2 * gdot * d - r1 * ddot) / (d * d)
     sigdot = -k * sech2 * edot * sgn
-    # d/dt acos(q) = -q̇/√(1-q²), with √(1-q²) = √(a² + 1 - σ²)/√(1+a²) computed without cancellation
-    den = math.sqrt(a * a + sech2) if sgn > 0 else math.sqrt(max(onea - sig * sig, 0.0))
+    # d/dt acos(q), q = σ/√(1+a²):  −q̇/√(1−q²) = −(σ̇ − σ a ȧ/(1+a²)) / √(a² + 1 − σ²)
     num = sigdot - sig * a * adot / onea
     dacos = 0.0 if den == 0.0 else -num / den
     rate = gdot - adot / onea + s * dacos
     return wrap_angle(chi_d), rate
-
-
-def glass_look_angle(
-    e: ArrayLike, a: ArrayLike, k: float, direction: int = 1
-) -> NDArray[np.float64]:
-    """Commanded GLASS look angle λ_d [rad] for standoff error ``e`` [m] and coupling ``a``.
-
-    Parameters
-    ----------
-    e : array_like
-        Standoff error d − r(γ) [m], positive outside.
-    a : array_like
-        Geometry coupling r'(γ)/d [1/rad].
-    k : float
-        Shaping gain k_G [1/m].
-    direction : int
-        +1 CCW, −1 CW.
-    """
-    e = np.asarray(e, dtype=float)
-    a = np.asarray(a, dtype=float)
-    sig = -np.tanh(k * e)
-    return -np.arctan(a) + direction * np.arccos(np.clip(sig / np.sqrt(1 + a * a), -1.0, 1.0))
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ R_X, R_Y, R_CHI, R_CHI_D, R_RATE, R_OMEGA, R_E, R_D, R_GAMMA = range(9)
 N_BASE_CHANNELS = 9
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=False)
 def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux):
     x, y, chi, spd = pose(vp, s)
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
@@ -92,7 +92,7 @@ def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
         rec[j, N_BASE_CHANNELS + ns + m] = aux[m]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=False)
 def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
             rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean):
     """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``."""
@@ -239,13 +239,41 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
     return i
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=False, nogil=True)
 def run_batch(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
               rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done):
-    """Integrate ``s0.shape[0]`` independent runs in parallel (see :func:`run_one`)."""
+    """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL."""
     n = s0.shape[0]
-    for j in nb.prange(n):
+    for j in range(n):
         rj = rec[j] if do_rec else rec[0]
         n_done[j] = run_one(law, pose, rhs, ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
                             eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
                             aux_max[j], aux_min[j], aux_mean[j])
+
+
+def call_run_batch(*args, threads: int | None = None) -> None:
+    """Run :func:`run_batch` over slices of the runs on a pool of threads (GIL released).
+
+    Runs are independent, so the split never changes a result.
+    """
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    (law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec,
+     rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done) = args
+    n = s0.shape[0]
+    threads = threads or min(os.cpu_count() or 1, 8)
+    threads = max(1, min(threads, n))
+    if threads == 1:
+        run_batch(*args)
+        return
+    bounds = np.linspace(0, n, threads + 1).astype(np.int64)
+
+    def part(i: int) -> None:
+        a, b = bounds[i], bounds[i + 1]
+        run_batch(law, pose, rhs, ideal, rate_native, lp[a:b], cp[a:b], vp[a:b], s0[a:b],
+                  eps[a:b], n_steps, dt, rec_every, do_rec, rec[a:b] if do_rec else rec,
+                  t_ss, naux, met[a:b], aux_max[a:b], aux_min[a:b], aux_mean[a:b], n_done[a:b])
+
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(part, range(threads)))

@@ -52,7 +52,8 @@ def initial_states(
         chi0 = np.where(np.isnan(chi0), cmd, chi0)
     if law.rate_native:
         cmd = chi0
-    return np.array([vehicle.initial_state(p, c, m) for p, c, m in zip(pos, chi0, cmd)])
+    rows = zip(pos, chi0, cmd, strict=True)
+    return np.array([vehicle.initial_state(p, c, m) for p, c, m in rows])
 
 
 def simulate_packed(
@@ -103,7 +104,7 @@ def simulate_packed(
     amean = np.zeros_like(amax)
     done = np.zeros(n, dtype=np.int64)
     ideal = bool(vehicle_type.ideal_course and not rate_native)
-    _k.run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_type.rhs_kernel, ideal,
+    _k.call_run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_type.rhs_kernel, ideal,
                  1.0 if rate_native else 0.0, lp, cp, vp, s0, eps, n_steps, h, rec_every,
                  record, rec, float(steady_window), naux, met, amax, amin, amean, done)
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
