@@ -92,7 +92,7 @@ def _error_scale(ax: Axes, scale: str, tube: float | None, lo: float, hi: float)
 
 def _draw_curve(ax: Axes, curve: Curve) -> None:
     pts = curve.points(721)
-    ax.plot(pts[:, 0], pts[:, 1], "k--", lw=1.2, label="standoff curve")
+    ax.plot(pts[:, 0], pts[:, 1], "k--", lw=1.2, label="standoff curve", zorder=5)
     ax.plot(*curve.center, "k+", ms=8)
 
 

@@ -1,0 +1,173 @@
+"""Reproduction of the GLASS paper: tables, figures and one report, regenerated from scratch.
+
+``reproduce(out_dir)`` runs every section of :data:`SECTIONS` in order and writes
+``out_dir/report.md`` (each reproduced number beside the paper's), ``out_dir/tables/*.csv|md``,
+``out_dir/runs/*.parquet|csv`` (one row per simulated run), ``out_dir/figures/*.png`` and
+``out_dir/reproduce.json`` (section status and timings).
+
+Adding a section
+----------------
+Write a module ``glass_guidance/reproduce/<name>.py`` with::
+
+    def section(out_dir: Path, progress: bool) -> str:   # returns Markdown
+        ...
+
+and add one line to :data:`SECTIONS`: ``("Title", "<name>")``. An entry may also be a callable,
+or ``"package.module:function"``. Entries given by name are imported only when they run, so a
+section that fails (even at import) is reported in ``report.md`` without stopping the others;
+:func:`reproduce` raises :class:`ReproductionError` at the end if any section failed.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import platform
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from glass_guidance.io.writers import write_json, write_text
+
+__all__ = ["reproduce", "SECTIONS", "SectionFn", "SectionOutcome", "ReproductionError",
+           "resolve_section", "run_sections"]
+
+SectionFn = Callable[[Path, bool], str]
+
+#: Registry of report sections, in report order: ``(title, module name | "mod:func" | callable)``.
+SECTIONS: list[tuple[str, SectionFn | str]] = [
+    ("Table 1 — initial conditions", "table1"),
+    ("Table 2 — tube-entry times, ideal kinematics", "table2"),
+    ("Table 3 — heading mismatch with a first-order course loop", "table3"),
+    ("Comparative study — GLASS vs arcsine at matched initial heading", "arcsine_study"),
+    ("Ellipse and Lamé standoff curves", "curves"),
+    ("The paper's printed sign diverges (errata item 1)", "paper_sign"),
+]
+
+
+class ReproductionError(RuntimeError):
+    """One or more report sections failed (the report was still written)."""
+
+
+@dataclass
+class SectionOutcome:
+    """Result of running one section."""
+
+    title: str
+    markdown: str
+    seconds: float
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True if the section ran without raising."""
+        return self.error is None
+
+
+def resolve_section(entry: SectionFn | str) -> SectionFn:
+    """Turn a registry entry into its callable (imports the module when given by name)."""
+    if callable(entry):
+        return entry
+    module, _, func = entry.partition(":")
+    if "." not in module:
+        module = f"{__name__}.{module}"
+    return getattr(importlib.import_module(module), func or "section")
+
+
+def run_sections(
+    out_dir: Path,
+    sections: Sequence[tuple[str, SectionFn | str]],
+    progress: bool = True,
+) -> list[SectionOutcome]:
+    """Run ``sections`` in order, catching each one's failure; show a tqdm bar if asked."""
+    outcomes = []
+    bar = tqdm(sections, desc="reproduce", unit="section", disable=not progress,
+               dynamic_ncols=True)
+    for title, entry in bar:
+        bar.set_postfix_str(title[:40])
+        t0 = time.perf_counter()
+        try:
+            markdown = resolve_section(entry)(out_dir, progress)
+            error = None
+        except Exception as exc:  # noqa: BLE001 - reported in the report, re-raised at the end
+            error = f"{type(exc).__name__}: {exc}"
+            tb = traceback.format_exc(limit=6)
+            markdown = (f"**This section failed:** `{error}`\n\n```text\n{tb}```\n")
+        outcomes.append(SectionOutcome(title, markdown, time.perf_counter() - t0, error))
+    bar.close()
+    return outcomes
+
+
+def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime) -> str:
+    from glass_guidance import __version__
+
+    lines = [
+        "# GLASS paper reproduction",
+        "",
+        f"Generated {started.strftime('%Y-%m-%d %H:%M:%S UTC')} by `glass reproduce` "
+        f"(glass-guidance {__version__}, Python {platform.python_version()}, "
+        f"{os.cpu_count()} CPU cores) in **{total_s:.1f} s**, every number computed in this run.",
+        "",
+        "How to read: *ours* = computed now by this package; *paper* = printed in "
+        "`glass_paper.tex`; *authors' code* / *errata* = the reference values of `errata.md` "
+        "(the authors' MATLAB scripts run in GNU Octave). Differences are ours − reference.",
+        "",
+        "| section | status | time [s] |",
+        "|---|---|---|",
+    ]
+    for i, o in enumerate(outcomes, 1):
+        lines.append(f"| {i}. {o.title} | {'ok' if o.ok else 'FAILED'} | {o.seconds:.1f} |")
+    lines.append("")
+    for i, o in enumerate(outcomes, 1):
+        lines += [f"## {i}. {o.title}", "", o.markdown.rstrip(), ""]
+    return "\n".join(lines) + "\n"
+
+
+def reproduce(
+    out_dir: str | os.PathLike,
+    progress: bool = True,
+    sections: Sequence[tuple[str, SectionFn | str]] | None = None,
+    strict: bool = True,
+) -> Path:
+    """Regenerate the paper's tables and figures and write ``out_dir/report.md``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output directory (created if needed; files in it are overwritten).
+    progress : bool
+        Show a tqdm progress bar over the sections (and nested bars over their runs).
+    sections : sequence of (title, entry), optional
+        Sections to run; default :data:`SECTIONS`.
+    strict : bool
+        Raise :class:`ReproductionError` after writing the report if a section failed.
+
+    Returns
+    -------
+    pathlib.Path
+        Path of ``report.md``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    started = datetime.now(timezone.utc)
+    t0 = time.perf_counter()
+    outcomes = run_sections(out, list(SECTIONS if sections is None else sections), progress)
+    total = time.perf_counter() - t0
+    report = write_text(_report(outcomes, total, started), out / "report.md")
+    write_json({
+        "started_utc": started.isoformat(),
+        "total_seconds": total,
+        "cpu_count": os.cpu_count(),
+        "sections": [{"title": o.title, "ok": o.ok, "seconds": o.seconds, "error": o.error}
+                     for o in outcomes],
+    }, out / "reproduce.json")
+    failed = [o.title for o in outcomes if not o.ok]
+    if failed and strict:
+        raise ReproductionError(f"{len(failed)} section(s) failed: {'; '.join(failed)} "
+                                f"(details in {report})")
+    return report
