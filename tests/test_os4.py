@@ -1,0 +1,259 @@
+"""OS4 6-DOF quadrotor: plant physics, sign convention, validation, and closed-loop flights."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from glass_guidance.geometry.curves import Circle
+from glass_guidance.laws.glass import Glass
+from glass_guidance.vehicles import OS4
+from glass_guidance.vehicles.os4_control import AUX_NAMES, N_PARAMS, os4_rhs
+from glass_guidance.vehicles.os4_model import (
+    N_STATE,
+    S_P,
+    S_PHI,
+    S_Q,
+    S_R,
+    S_TH,
+    S_VX,
+    S_VY,
+    S_VZ,
+    S_Z,
+    allocate,
+    plant_rhs,
+    residual_speed,
+    rotor_forces,
+    rotor_plant_rhs,
+)
+
+#: rotor spin directions about +z_body under the module's convention (1, 3 CCW; 2, 4 CW)
+SPIN = np.array([1.0, -1.0, 1.0, -1.0])
+
+
+def _vp(**kw) -> np.ndarray:
+    return OS4(**kw).params()
+
+
+def _deriv(vp, s, w):
+    sdot = np.zeros(N_STATE)
+    rotor_plant_rhs(vp, s, *map(float, w), sdot)
+    return sdot
+
+
+def test_params_pack_length():
+    assert OS4().params().size == N_PARAMS
+    assert len(AUX_NAMES) == len(set(AUX_NAMES))
+
+
+def test_hover_is_equilibrium():
+    v = OS4()
+    vp = v.params()
+    w = v.hover_speed()
+    assert w == pytest.approx(math.sqrt(0.24 * 9.81 / (4 * 3e-6)))
+    s = np.zeros(N_STATE)
+    s[S_Z] = 10.0
+    sdot = _deriv(vp, s, [w] * 4)
+    assert np.max(np.abs(sdot[:12])) < 1e-12
+    # 1 % more thrust climbs, 1 % less sinks
+    assert _deriv(vp, s, [1.01 * w] * 4)[S_VZ] > 0.1
+    assert _deriv(vp, s, [0.99 * w] * 4)[S_VZ] < -0.1
+
+
+@pytest.mark.parametrize("attitude", [(0.0, 0.0, 0.0), (0.3, -0.4, 2.0)])
+def test_rotors_off_free_fall(attitude):
+    vp = _vp()
+    s = np.zeros(N_STATE)
+    s[S_PHI], s[S_TH], s[8] = attitude
+    sdot = _deriv(vp, s, [0.0] * 4)
+    assert sdot[S_VZ] == pytest.approx(-9.81, abs=1e-12)
+    assert sdot[S_VX] == 0.0 and sdot[S_VY] == 0.0
+    assert np.all(sdot[S_P:S_R + 1] == 0.0)
+
+
+def test_allocation_round_trip():
+    vp = _vp()
+    u = (2.6, 0.012, -0.008, 0.0021)
+    q = allocate(vp, *u)
+    assert min(q) > 0
+    back = rotor_forces(vp, *np.sqrt(q))
+    np.testing.assert_allclose(back, u, rtol=1e-12)
+
+
+def test_yaw_torque_and_gyro_signs_are_physical():
+    """Plant torques equal first-principles torques for spins SPIN (one consistent convention)."""
+    ix = iy = iz = 3.0e-3  # isotropic: no Euler coupling terms, isolates rotor effects
+    v = OS4(ixx=ix, iyy=iy, izz=iz)
+    vp = v.params()
+    b, d, jr, arm = v.thrust_factor, v.drag_factor, v.rotor_inertia, v.arm
+    w = np.array([430.0, 470.0, 455.0, 410.0])
+    omega = np.array([0.7, -1.3, 0.4])  # body rates p, q, r
+    s = np.zeros(N_STATE)
+    s[S_P], s[S_Q], s[S_R] = omega
+    sdot = _deriv(vp, s, w)
+    # first principles: drag reaction opposite to each rotor's spin; rotor momentum along z_body
+    tau_yaw = -np.sum(SPIN * d * w**2)
+    h = np.array([0.0, 0.0, jr * np.sum(SPIN * w)])
+    tau_gyro = -np.cross(omega, h)
+    thrust = b * w**2
+    tau_roll = arm * (thrust[3] - thrust[1])
+    tau_pitch = arm * (thrust[2] - thrust[0])
+    expected = np.array([tau_roll + tau_gyro[0], tau_pitch + tau_gyro[1], tau_yaw + tau_gyro[2]])
+    np.testing.assert_allclose(sdot[S_P:S_R + 1] * np.array([ix, iy, iz]), expected, rtol=1e-12)
+    assert residual_speed(*w) == pytest.approx(np.sum(SPIN * w))
+    # allocation agrees: a positive yaw command speeds up rotors 2 and 4 and yaws CCW
+    q = np.array(allocate(vp, 2.4, 0.0, 0.0, 1e-3))
+    assert q[1] > q[0] and q[3] > q[2]
+    assert _deriv(vp, np.zeros(N_STATE), np.sqrt(q))[S_R] > 0
+
+
+def test_torque_free_body_conserves_angular_momentum():
+    """U = 0, Ω_r = 0: |I ω| and ω·I ω stay constant (Euler's equations with ω = Euler rates)."""
+    vp = _vp()
+    inertia = vp[1:4]
+
+    def f(t, y):
+        s = np.zeros(N_STATE)
+        s[S_PHI:S_PHI + 3] = y[:3]
+        s[S_P:S_R + 1] = y[3:]
+        sdot = np.zeros(N_STATE)
+        plant_rhs(vp, s, 0.0, 0.0, 0.0, 0.0, 0.0, sdot)
+        return np.concatenate([sdot[S_PHI:S_PHI + 3], sdot[S_P:S_R + 1]])
+
+    y0 = np.array([0.0, 0.0, 0.0, 1.5, -0.8, 2.2])
+    sol = solve_ivp(f, (0.0, 20.0), y0, rtol=1e-11, atol=1e-12, t_eval=np.linspace(0, 20, 50))
+    w = sol.y[3:]
+    mom = np.linalg.norm(inertia[:, None] * w, axis=0)
+    energy = np.sum(inertia[:, None] * w * w, axis=0)
+    assert np.ptp(w[0]) > 0.1  # the rates do change (not a trivial rotation)
+    np.testing.assert_allclose(mom, mom[0], rtol=1e-8)
+    np.testing.assert_allclose(energy, energy[0], rtol=1e-8)
+
+
+def test_cascade_hover_on_station():
+    """Paper cascade at rest on the orbit at z_d: thrust = weight, pitch toward the course."""
+    v = OS4(mode="paper")
+    vp = v.params()
+    s = np.zeros(N_STATE)
+    s[S_Z] = v.target_altitude
+    s[0] = 20.0
+    s[8] = s[12] = s[13] = math.pi / 2  # psi, chi, chi_f tangent (CCW) at gamma = 0
+    u = np.array([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 20.0])
+    sdot = np.zeros(N_STATE)
+    aux = np.zeros(len(AUX_NAMES))
+    os4_rhs(vp, 0.0, s, u, sdot, aux)
+    assert aux[AUX_NAMES.index("U1")] == pytest.approx(v.mass * v.gravity)
+    assert aux[AUX_NAMES.index("altitude_error")] == 0.0
+    assert sdot[S_VZ] == pytest.approx(0.0, abs=1e-12)
+    # the velocity loop asks for acceleration along the course (+y; at rest, V0 = 2 m/s):
+    # pitch command theta_d = k_v V0 / g, no roll, and the body starts pitching
+    assert aux[AUX_NAMES.index("theta_cmd")] == pytest.approx(2.5 * 2.0 / 9.81)
+    assert aux[AUX_NAMES.index("phi_cmd")] == pytest.approx(0.0, abs=1e-12)
+    assert sdot[S_Q] > 0 and sdot[S_P] == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("mass", 0.0, "mass"),
+        ("mass", -1.0, "mass"),
+        ("ixx", 0.0, "ixx"),
+        ("izz", -1e-3, "izz"),
+        ("arm", 0.0, "arm"),
+        ("omega_max", 400.0, "cannot lift"),
+        ("target_altitude", math.nan, "target_altitude"),
+        ("target_altitude", math.inf, "target_altitude"),
+        ("mode", "fast", "mode"),
+        ("rotor_limits", "none", "rotor_limits"),
+    ],
+)
+def test_impossible_vehicles_rejected(field, value, match):
+    with pytest.raises(ValueError, match=match) as info:
+        OS4(**{field: value})
+    assert "\n" not in str(info.value)
+
+
+def test_heavy_vehicle_rejected():
+    with pytest.raises(ValueError, match="cannot lift"):
+        OS4(mass=0.45)
+
+
+def test_mode_defaults():
+    assert OS4().resolved_rotor_limits == "saturated"
+    assert OS4(mode="paper").resolved_rotor_limits == "ideal-commands"
+    assert OS4(mode="paper").attitude_gains() == (12.0, 6.0, 12.0, 6.0)
+    assert OS4(mode="paper", rotor_limits="saturated").params()[N_PARAMS - 3] == 1.0
+    s0 = OS4().initial_state([40.0, 0.0, 2.0], 1.0, 1.2)
+    assert s0[2] == 2.0 and s0[8] == 1.0 and s0[12] == 1.0 and s0[13] == 1.2
+    assert OS4(initial_altitude=5.0).initial_state([1.0, 2.0], 0.0, 0.0)[2] == 5.0
+
+
+def _fly(vehicle, starts, direction=1, t_final=140.0, dt=0.05):
+    from glass_guidance.sim.simulate import simulate
+
+    law = Glass(Circle(radius=20.0), k=0.08, direction=direction)
+    return simulate(law, vehicle, starts, t_final=t_final, tube=0.5, dt=dt, record=True,
+                    record_dt=0.1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("direction", [1, -1])
+def test_improved_orbit_converges_inside_outside(direction):
+    starts = np.array([(40.0, 0.0, 2.0), (5.0, 0.0, 2.0), (-10.0, 35.0, 14.0), (0.5, -0.5, 10.0)])
+    res = _fly(OS4(), starts, direction)
+    m = res.metrics
+    assert (m["status"] == "ok").all()
+    assert (m["steady_state_error_m"] < 1e-3).all()
+    assert (m["tube_entry_time_s"] < 10.0).all()
+    for i in range(len(starts)):
+        ts = res.run(i).to_pandas()
+        last = ts[ts["t"] >= 120.0]
+        assert np.abs(last["altitude_error"]).mean() < 1e-3
+        # orbit direction: gamma advances with the sign of s
+        assert np.sign(np.mean(np.diff(np.unwrap(last["gamma"])))) == direction
+    tilt_cmd = res.aux_stats["tilt_cmd"][0]
+    assert (tilt_cmd <= math.radians(40.0) + 1e-12).all()
+    assert (res.aux_stats["omega_cmd_max"][0] <= 600.0).all()
+    assert (res.aux_stats["omega_cmd_min"][1] >= 0.0).all()
+    assert (res.aux_stats["rotor_saturated"][2] == 0.0).all()
+
+
+@pytest.mark.slow
+def test_paper_mode_reproduces_authors():
+    start = [(40.0, 0.0, 2.0)]
+    on = _fly(OS4(mode="paper"), start).metrics.iloc[0]
+    off = _fly(OS4(mode="paper", phase_lock=False), start).metrics.iloc[0]
+    assert on["final_error_m"] == pytest.approx(0.281, abs=0.02)
+    assert off["final_error_m"] == pytest.approx(0.273, abs=0.02)
+    assert on["tube_entry_time_s"] == pytest.approx(2.8, abs=0.3)
+    # a standing bias, not a transient: the last 20 s sit at the same error
+    assert on["steady_state_error_m"] == pytest.approx(on["final_error_m"], abs=1e-3)
+    # the improved cascade removes it
+    imp = _fly(OS4(), start).metrics.iloc[0]
+    assert imp["steady_state_error_m"] < on["steady_state_error_m"] / 280.0
+
+
+@pytest.mark.slow
+def test_paper_mode_saturated_rotors_differ_only_in_transient():
+    start = [(40.0, 0.0, 2.0)]
+    ideal = _fly(OS4(mode="paper"), start)
+    sat = _fly(OS4(mode="paper", rotor_limits="saturated"), start)
+    # the authors' commands exceed the rotor limit during the climb ...
+    assert ideal.aux_stats["omega_cmd_max"][0][0] > 600.0
+    assert sat.aux_stats["omega_2"][0][0] <= 600.0
+    # ... so the saturated body responds differently early, but the same standing bias remains
+    assert sat.metrics["tube_entry_time_s"][0] != pytest.approx(
+        ideal.metrics["tube_entry_time_s"][0], abs=1e-3)
+    assert sat.metrics["final_error_m"][0] == pytest.approx(
+        ideal.metrics["final_error_m"][0], abs=1e-3)
+
+
+@pytest.mark.slow
+def test_step_convergence():
+    start = [(40.0, 0.0, 2.0)]
+    a = _fly(OS4(mode="paper"), start, dt=0.05).metrics["steady_state_error_m"][0]
+    b = _fly(OS4(mode="paper"), start, dt=0.025).metrics["steady_state_error_m"][0]
+    assert abs(a - b) < 1e-4
