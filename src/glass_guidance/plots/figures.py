@@ -231,12 +231,14 @@ def scenario_figure(
         raise ValueError(f"scenario_figure draws one run, got {len(runs)}")
     series = runs[0]
     fig = Figure(figsize=(15.0, 8.5), layout="constrained")
-    grid = fig.subplots(2, 3)
-    panels = [grid[0, 0], grid[0, 1], grid[1, 0], grid[1, 1]]
-    _draw_panels(panels, [series], [label], curve, tube, omega_max, "symlog")
+    gs = fig.add_gridspec(2, 3)
+    # creation order = fig.axes order: the four paper panels first, then course, look angle
+    cells = (gs[0, 0], gs[0, 1], gs[1, 0], gs[1, 1], gs[0, 2], gs[1, 2])
+    axes = [fig.add_subplot(cell) for cell in cells]
+    _draw_panels(axes[:4], [series], [label], curve, tube, omega_max, "symlog")
     df = series.to_pandas()
     t = df["t"].to_numpy()
-    ax_chi, ax_lam = grid[0, 2], grid[1, 2]
+    ax_chi, ax_lam = axes[4], axes[5]
     ax_chi.plot(t, np.degrees(np.unwrap(df["chi"].to_numpy())), lw=1.3, label="course χ")
     ax_chi.plot(t, np.degrees(np.unwrap(df["chi_d"].to_numpy())), "--", lw=1.1,
                 label="command χ_d")

@@ -129,6 +129,11 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "final e [m]": [fmt(v, ".2e") for v in df.final_error_m],
     })
     worst = float(np.nanmax(np.abs(ideal.sim_minus_errata_s)))
+    ff = df[df.vehicle == "course loop, feed-forward"].set_index(["law", "tube_m"]).T_sim_s
+    ff_dev = float(np.nanmax(np.abs(ff - ideal.set_index(["law", "tube_m"]).T_sim_s)))
+    paper_mode = df[df.vehicle == "course loop, paper mode"]
+    missed = ", ".join(f"{r.law} ε = {r.tube_m:g} m" for r in paper_mode.itertuples()
+                       if not np.isfinite(r.T_sim_s)) or "none"
     speedup = {eps: closed["arcsine", eps] - closed["GLASS", eps] for eps in ref.TUBES_COMPARE}
 
     figs = []
@@ -157,7 +162,8 @@ def section(out_dir: Path, progress: bool = False) -> str:
         + md_table(all_disp)
         + "\nIn paper mode (no feed-forward) the course loop's steady bias (errata item 5; "
         f"≈ (V/r_d)/(k_χ k_G) = {(ref.SPEED / ref.R_D) / (ref.K_CHI * ref.K_COMPARE):.3f} m "
-        "for GLASS at k_G = 0.007) can keep a run out of the 0.05 m tube; with feed-forward the "
-        "course loop follows the ideal times closely.\n\n"
+        f"for GLASS at k_G = {ref.K_COMPARE:g}) keeps runs out of the tube (never entered: "
+        f"{missed}); with feed-forward the course-loop entry times differ from the ideal ones by "
+        f"at most {ff_dev:.1e} s.\n\n"
         + "\n".join(figs)
     )
