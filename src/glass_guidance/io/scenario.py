@@ -168,8 +168,61 @@ class CourseLoopSpec(VehicleSpec):
                           tau_filter=self.tau_filter, feedforward=self.feedforward)
 
 
+class Os4Spec(VehicleSpec):
+    """``[vehicle] model = "os4"``: the OS4 6-DOF quadrotor (defaults: the paper's values).
+
+    ``[initial] position = [x, y, z]`` (z up, m). Parameters: see :class:`~glass_guidance.OS4`.
+    """
+
+    model: Literal["os4"]
+    position_dim: ClassVar[int] = 3
+    speed: Pos = 2.0
+    mode: Literal["improved", "paper"] = "improved"
+    rotor_limits: Literal["saturated", "ideal-commands"] | None = None
+    phase_lock: bool | None = None
+    target_altitude: float = 10.0
+    mass: Pos = 0.24
+    ixx: Pos = 2.3e-3
+    iyy: Pos = 2.3e-3
+    izz: Pos = 4.0e-3
+    arm: Pos = 0.20
+    thrust_factor: Pos = 3.0e-6
+    drag_factor: Pos = 1.0e-7
+    rotor_inertia: NonNeg = 2.0e-5
+    gravity: Pos = 9.81
+    omega_min: NonNeg = 0.0
+    omega_max: Pos = 600.0
+    k_chi: Pos = 3.0
+    omega_course_max: Pos = 0.8
+    tau_filter: Pos = 0.6
+    k_v: Pos = 2.5
+    a_max: Pos = 8.0
+    k_rad: NonNeg = 0.8
+    phi_max_deg: Pos = 40.0
+    theta_max_deg: Pos = 40.0
+    k_gamma: NonNeg = 0.6
+    v_min: NonNeg = 0.5
+    v_max: Pos = 4.0
+    k_z: NonNeg = 2.0
+    k_vz: NonNeg = 4.0
+    kp_phi: NonNeg | None = None
+    kd_phi: NonNeg | None = None
+    kp_theta: NonNeg | None = None
+    kd_theta: NonNeg | None = None
+    kp_psi: NonNeg = 20.0
+    kd_psi: NonNeg = 10.0
+    az_max: Pos = 3.0
+    yaw_accel_max: Pos = 2.0
+
+    def build(self) -> Vehicle:
+        from glass_guidance.vehicles.os4 import OS4
+
+        return OS4(**self.model_dump(exclude={"model"}))
+
+
 VEHICLE_SPECS: dict[str, type[VehicleSpec]] = {"kinematic": KinematicSpec,
-                                               "course-loop": CourseLoopSpec}
+                                               "course-loop": CourseLoopSpec,
+                                               "os4": Os4Spec}
 
 
 def register_law(name: str, spec: type[LawSpec]) -> None:

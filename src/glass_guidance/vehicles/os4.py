@@ -239,6 +239,19 @@ class OS4(Vehicle):
     def turn_rate_limit(self) -> float:  # noqa: D102
         return float(self.omega_course_max)
 
+    def extra_summary(self, result: Any, i: int) -> dict[str, Any]:
+        """OS4 metrics of run ``i`` of a SimResult (SI units; NaN where undefined).
+
+        ``altitude_error_m`` is the mean |z − z_d| over the result's steady window (from the
+        recorded series; NaN when not recorded). ``peak_tilt_deg`` is the largest |φ| or |θ|
+        flown, ``peak_tilt_command_deg`` the largest commanded. Rotor speeds are the realised
+        (clipped) speeds; ``rotor_command_speed_*`` the speeds the allocation asked for (signed
+        √ of Ω², so below 0 or above ``omega_max`` means a limit was hit).
+        ``rotor_saturated_fraction`` is the fraction of samples at which the requested speeds
+        left [omega_min, omega_max].
+        """
+        return os4_summary(result, i, self)
+
     def describe(self) -> dict[str, Any]:  # noqa: D102
         d: dict[str, Any] = {"model": self.name}
         for f in fields(self):
@@ -247,3 +260,30 @@ class OS4(Vehicle):
         d["phase_lock"] = self.resolved_phase_lock
         d["kp_phi"], d["kd_phi"], d["kp_theta"], d["kd_theta"] = self.attitude_gains()
         return d
+
+
+def os4_summary(result: Any, i: int, vehicle: OS4) -> dict[str, Any]:
+    """Named OS4 metrics of run ``i`` (see :meth:`OS4.extra_summary`)."""
+    st = result.aux_stats
+    w_max = max(float(st[f"omega_{k}"][0][i]) for k in range(1, 5))
+    w_min = min(float(st[f"omega_{k}"][1][i]) for k in range(1, 5))
+    alt = math.nan
+    if result.records is not None:
+        ts = result.run(i).to_pandas()
+        window = float(result.info.get("steady_window", 20.0))
+        last = ts[ts["t"] >= ts["t"].iloc[-1] - window - 1e-9]
+        alt = float(np.mean(np.abs(last["altitude_error"])))
+    return {
+        "steady_state_error_m": float(result.metrics["steady_state_error_m"].iloc[i]),
+        "altitude_error_m": alt,
+        "peak_tilt_deg": math.degrees(float(st["tilt"][0][i])),
+        "peak_tilt_command_deg": math.degrees(float(st["tilt_cmd"][0][i])),
+        "rotor_speed_min_rad_s": w_min,
+        "rotor_speed_max_rad_s": w_max,
+        "rotor_command_speed_min_rad_s": float(st["omega_cmd_min"][1][i]),
+        "rotor_command_speed_max_rad_s": float(st["omega_cmd_max"][0][i]),
+        "rotor_saturated_fraction": float(st["rotor_saturated"][2][i]),
+        "os4_mode": vehicle.mode,
+        "rotor_limits": vehicle.resolved_rotor_limits,
+        "phase_lock": vehicle.resolved_phase_lock,
+    }
