@@ -98,15 +98,18 @@ def arcsine_tube_time(d0: float, r_d: float, k_d: float, speed: float, tube: flo
     return ((d0 - r_d - tube) + r_d * math.log((d0 - r_d) / tube)) / (speed * abs(k_d))
 
 
-def course_loop_bias(speed: float, r_d: float, k_chi: float, k: float) -> float:
-    """Steady standoff bias of the course loop without feed-forward (errata item 5) [m].
+def course_loop_bias(speed: float, r_d: float, k_chi: float, k: float, tau: float = 0.0,
+                     feedforward: bool = False) -> float:
+    """Steady standoff bias of the course loop on a circle (errata item 5) [m].
 
-    On the orbit (d = r_d + e) χ lags χ_d by δ = V/(d k_χ); with ė = 0 the flown look angle is
-    π/2, so the commanded one is π/2 + δ and ``tanh(k_G e_ss) = sin δ``, solved here by fixed-point
-    iteration; to first order ``e_ss ≈ (V/r_d)/(k_χ k_G)``. Circle, ideal course loop, no
-    saturation on the orbit.
+    On the orbit (d = r_d + e, χ̇ = V/d) the flown course lags the law's command by
+    δ = (V/d)(τ + 1/k_χ) without feed-forward, or δ = (V/d) τ with it (the first-order filter's
+    own lag is not fed forward). With ė = 0 the flown look angle is π/2, so the commanded one is
+    π/2 + δ and ``tanh(k_G e_ss) = sin δ``, solved here by fixed-point iteration; to first order
+    ``e_ss ≈ (V/r_d)/(k_χ k_G)`` for the paper's loop (τ = 0, no feed-forward).
     """
+    lag_time = tau + (0.0 if feedforward else 1.0 / k_chi)
     e = 0.0
     for _ in range(50):
-        e = math.atanh(math.sin(speed / ((r_d + e) * k_chi))) / k
+        e = math.atanh(math.sin(speed / (r_d + e) * lag_time)) / k
     return e

@@ -179,7 +179,9 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
         if not finite or not math.isfinite(e):
             status = STATUS_NONFINITE
             break
-        if d < 1e-9:
+        # the LOS angle is undefined at the centre and γ̇ = V sin λ / d is unresolvable once the
+        # vehicle is within two steps of it: stop the run with an explicit status
+        if d < 2.0 * dt * math.hypot(k1[0], k1[1]) or d < 1e-9:
             status = STATUS_CENTRE
             break
         now_inside = abs(e) <= eps
