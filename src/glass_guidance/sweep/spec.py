@@ -149,6 +149,8 @@ class Distribution:
         """One value (float or list of floats) from ``rng``; ``center`` for ``annulus``."""
         p = self.params
         if self.kind == "uniform":
+            if not isinstance(p["low"], list) and not isinstance(p["high"], list):
+                return float(p["low"]) + (float(p["high"]) - float(p["low"])) * rng.random()
             lo, hi = np.asarray(p["low"], float), np.asarray(p["high"], float)
             return _plain(rng.uniform(lo, hi))
         if self.kind == "loguniform":
@@ -161,7 +163,8 @@ class Distribution:
             return copy.deepcopy(p["values"][int(rng.integers(len(p["values"])))])
         r0, r1 = float(p["r_min"]), float(p["r_max"])
         cx, cy = p.get("center", center)
-        u, th = rng.uniform(), rng.uniform(-math.pi, math.pi)
+        u, v = rng.random(2)
+        th = math.pi * (2.0 * v - 1.0)
         r = math.sqrt(r0 * r0 + u * (r1 * r1 - r0 * r0))
         return [float(cx) + r * math.cos(th), float(cy) + r * math.sin(th)]
 

@@ -1,6 +1,9 @@
-"""Planar vehicles at constant ground speed: ideal kinematics and a rate-limited course loop.
+"""Planar vehicles at constant speed: ideal kinematics and a rate-limited course loop.
 
-Both move as ẋ = V cos χ, ẏ = V sin χ (math frame, χ CCW from +x).
+Both move as ẋ = V cos χ + w_x, ẏ = V sin χ + w_y (math frame, χ CCW from +x), with an optional
+constant wind w = (w_x, w_y) [m/s] (default zero). With wind, χ is the heading through the air mass
+and V the air speed; the ground course differs from χ. The wind follows the other parameters in
+the packed vector, and the kernels treat a shorter vector as windless (backward compatible).
 
 * :class:`Kinematic` — ideal: for a course law χ = χ_d at every instant (the paper's "ideal
   dynamics"); for a rate-native law χ̇ = ω_cmd.
@@ -27,6 +30,13 @@ from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE, Vehicle
 __all__ = ["Kinematic", "CourseLoop"]
 
 
+def _wind(value) -> tuple[float, float]:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"wind must be two finite numbers (w_x, w_y) m/s, got {value!r}")
+    return float(arr[0]), float(arr[1])
+
+
 def _positive(name: str, value: float, allow_inf: bool = False) -> float:
     v = float(value)
     if math.isnan(v) or v <= 0.0 or (math.isinf(v) and not allow_inf):
@@ -42,21 +52,24 @@ def planar_pose(vp, s):
 
 @nb.njit(cache=True)
 def kinematic_rhs(vp, t, s, u, sdot, aux):
-    """Ideal kinematics; ``vp = [V]``, state ``[x, y, chi]``."""
+    """Ideal kinematics; ``vp = [V, w_x, w_y]`` (wind optional), state ``[x, y, chi]``."""
     v = vp[0]
     if u[U_RATE_NATIVE] > 0.5:
         chi = s[2]
     else:
         chi = u[U_CHI_D]
-    sdot[0] = v * math.cos(chi)
-    sdot[1] = v * math.sin(chi)
+    wx = vp[1] if vp.size > 2 else 0.0
+    wy = vp[2] if vp.size > 2 else 0.0
+    sdot[0] = v * math.cos(chi) + wx
+    sdot[1] = v * math.sin(chi) + wy
     sdot[2] = u[U_RATE]
     return u[U_RATE], 0.0
 
 
 @nb.njit(cache=True)
 def course_loop_rhs(vp, t, s, u, sdot, aux):
-    """Rate-limited course loop; ``vp = [V, k_chi, omega_max, tau, feedforward]``.
+    """Rate-limited course loop; ``vp = [V, k_chi, omega_max, tau, feedforward, w_x, w_y]``
+    (wind optional).
 
     State ``[x, y, chi, chi_f]`` (``chi_f`` is the filtered command, unused when τ = 0).
     """
@@ -80,15 +93,22 @@ def course_loop_rhs(vp, t, s, u, sdot, aux):
             ff = u[U_RATE]
         raw = vp[4] * ff + k * wrap_angle(cmd - chi)
     w = saturate(raw, wmax)
-    sdot[0] = v * math.cos(chi)
-    sdot[1] = v * math.sin(chi)
+    wx = vp[5] if vp.size > 6 else 0.0
+    wy = vp[6] if vp.size > 6 else 0.0
+    sdot[0] = v * math.cos(chi) + wx
+    sdot[1] = v * math.sin(chi) + wy
     sdot[2] = w
     return w, 1.0 if abs(raw) >= wmax else 0.0
 
 
 @dataclass(frozen=True)
 class Kinematic(Vehicle):
-    """Ideal kinematics at constant ground speed ``speed`` [m/s]: χ = χ_d exactly."""
+    """Ideal kinematics at constant speed ``speed`` [m/s]: χ = χ_d exactly.
+
+    ``wind`` = (w_x, w_y) [m/s] adds a constant drift to the velocity (default none).
+    """
+
+    wind: tuple[float, float] = (0.0, 0.0)
 
     name: ClassVar[str] = "kinematic"
     pose_kernel: ClassVar[Any] = planar_pose
@@ -98,9 +118,16 @@ class Kinematic(Vehicle):
 
     def __post_init__(self) -> None:
         _positive("speed", self.speed)
+        object.__setattr__(self, "wind", _wind(self.wind))
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
-        return np.array([float(self.speed)])
+        return np.array([float(self.speed), *self.wind])
+
+    def describe(self) -> dict[str, Any]:  # noqa: D102
+        out = super().describe()
+        if self.wind != (0.0, 0.0):
+            out["wind"] = list(self.wind)
+        return out
 
     def initial_state(self, position, course, course_command):  # noqa: D102
         return np.array([position[0], position[1], course], dtype=float)
@@ -122,12 +149,15 @@ class CourseLoop(Vehicle):
         Time constant τ [s] of the command filter; 0 disables it.
     feedforward : bool
         Feed the command's rate forward (removes the steady bias of errata item 5).
+    wind : tuple of float
+        Constant wind (w_x, w_y) [m/s] added to the velocity; default none.
     """
 
     k_chi: float = 50.0
     omega_max: float = 0.5
     tau_filter: float = 0.0
     feedforward: bool = False
+    wind: tuple[float, float] = (0.0, 0.0)
 
     name: ClassVar[str] = "course-loop"
     pose_kernel: ClassVar[Any] = planar_pose
@@ -141,10 +171,11 @@ class CourseLoop(Vehicle):
         tau = float(self.tau_filter)
         if not math.isfinite(tau) or tau < 0.0:
             raise ValueError(f"tau_filter must be a finite number >= 0, got {self.tau_filter!r}")
+        object.__setattr__(self, "wind", _wind(self.wind))
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.speed), float(self.k_chi), float(self.omega_max),
-                         float(self.tau_filter), 1.0 if self.feedforward else 0.0])
+                         float(self.tau_filter), 1.0 if self.feedforward else 0.0, *self.wind])
 
     def initial_state(self, position, course, course_command):  # noqa: D102
         return np.array([position[0], position[1], course, course_command], dtype=float)
@@ -158,4 +189,5 @@ class CourseLoop(Vehicle):
     def describe(self) -> dict[str, Any]:  # noqa: D102
         return {**super().describe(), "k_chi": float(self.k_chi),
                 "omega_max": float(self.omega_max), "tau_filter": float(self.tau_filter),
-                "feedforward": bool(self.feedforward)}
+                "feedforward": bool(self.feedforward),
+                **({"wind": list(self.wind)} if self.wind != (0.0, 0.0) else {})}

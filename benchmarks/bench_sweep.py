@@ -1,0 +1,215 @@
+"""Sweep throughput benchmark (prints its figures; not a timed test).
+
+10,000 course-loop runs (V = 20 m/s, r_d = 200 m, k_G = 0.02, k_chi = 50 1/s,
+omega_max = 0.5 rad/s, no feed-forward, 60 s, starts 20-600 m from the centre uniform in area,
+headings uniform, tube 0.5 m), seeded through the sweep engine:
+
+1. compile / warm-up time (excluded from the rest, reported separately);
+2. wall time of the 10,000 runs: the compiled kernel alone (``simulate_packed``) and the whole
+   sweep runner (expansion + seeding + packing + kernel + table, ``compute_runs``);
+3. accuracy of the tube-entry time against a fine-step reference (dt / ``--ref-factor``) over
+   ``--ref-runs`` of the same runs (percentiles of |ΔT|, fraction within 1 ms), with a check
+   that the reference itself has converged (dt/f vs dt/2f);
+4. the ratio against a plain ``scipy.integrate.solve_ivp`` loop (RK45, pure-Python right-hand
+   side, tube event, same 60 s horizon) over ``--ivp-runs`` of the same runs, measured here;
+5. optionally (``--memory N``), a streamed N-run sweep through ``run_sweep`` into a temporary
+   directory with its peak resident memory (run it alone: ``--memory 1000000 --only-memory``).
+
+Usage::
+
+    python benchmarks/bench_sweep.py [--dt 0.04] [--ref-runs 10000] [--ivp-runs 40]
+    python benchmarks/bench_sweep.py --only-memory --memory 1000000 --memory-t-final 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import resource
+import tempfile
+import time
+
+import numpy as np
+
+from glass_guidance.sweep import compute_runs, parse_sweep, run_sweep
+from glass_guidance.sweep.expand import run_inputs
+
+V, R_D, K_G, K_CHI, W_MAX, T_F, TUBE = 20.0, 200.0, 0.02, 50.0, 0.5, 60.0, 0.5
+
+
+def make_spec(n: int, dt: float, t_final: float = T_F, seed: int = 2026):
+    """The benchmark's sweep (inline base scenario + Monte Carlo over start and heading)."""
+    return parse_sweep({
+        "name": "bench",
+        "curve": {"type": "circle", "radius": R_D},
+        "guidance": {"law": "glass", "k": K_G},
+        "vehicle": {"model": "course-loop", "speed": V, "k_chi": K_CHI, "omega_max": W_MAX},
+        "initial": {"position": [450.0, -250.0]},
+        "run": {"t_final": t_final, "tube": TUBE, "dt": dt},
+        "monte_carlo": {"n": n, "seed": seed,
+                        "initial.position": {"dist": "annulus", "r_min": 20.0, "r_max": 600.0},
+                        "initial.course_deg": {"dist": "uniform", "low": -180.0, "high": 180.0}},
+    }, "bench")
+
+
+def packed_inputs(spec, idx):
+    """Packed rows for ``simulate_packed`` (what the runner builds), for the kernel-only time."""
+    from glass_guidance.geometry import Circle
+    from glass_guidance.laws import Glass
+    from glass_guidance.sim.simulate import initial_states
+    from glass_guidance.vehicles import CourseLoop
+
+    law = Glass(Circle(radius=R_D), k=K_G)
+    veh = CourseLoop(speed=V, k_chi=K_CHI, omega_max=W_MAX)
+    vals, _ = run_inputs(spec, idx)
+    pos = np.array([v["initial.position"] for v in vals])
+    crs = np.radians([v["initial.course_deg"] for v in vals])
+    return law, veh, initial_states(law, veh, pos, crs), pos, crs
+
+
+def kernel_run(law, veh, s0, dt, t_final=T_F):
+    from glass_guidance.sim import simulate_packed
+
+    return simulate_packed(law.kernel, law.rate_native, type(veh), law.params(),
+                           law.curve.params(), veh.params(), s0, TUBE, t_final, dt,
+                           speed=V).metrics["tube_entry_time_s"].to_numpy()
+
+
+def ivp_loop(pos, crs, rtol: float, atol: float):
+    """Plain solve_ivp: pure-Python GLASS (circle) + course loop, event |e| = ε."""
+    from scipy.integrate import solve_ivp
+
+    def rhs(t, s):
+        x, y, chi = s
+        d = math.hypot(x, y)
+        g = math.atan2(y, x)
+        lam_d = math.acos(-math.tanh(K_G * (d - R_D)))
+        err = (g + lam_d - chi + math.pi) % (2 * math.pi) - math.pi
+        w = min(max(K_CHI * err, -W_MAX), W_MAX)
+        return [V * math.cos(chi), V * math.sin(chi), w]
+
+    def entry(t, s):
+        return abs(math.hypot(s[0], s[1]) - R_D) - TUBE
+
+    entry.direction = -1
+    out = np.full(len(pos), np.nan)
+    for j, (p, c) in enumerate(zip(pos, crs, strict=True)):
+        sol = solve_ivp(rhs, (0.0, T_F), [p[0], p[1], c], method="RK45", events=entry,
+                        rtol=rtol, atol=atol)
+        if sol.t_events[0].size:
+            out[j] = sol.t_events[0][0]
+    return out
+
+
+def entry_error(t, ref):
+    """|ΔT| per run (inf where only one of them enters), and the number where neither does."""
+    both_nan = np.isnan(t) & np.isnan(ref)
+    err = np.abs(t - ref)
+    err[np.isnan(err) & ~both_nan] = np.inf
+    return err[~both_nan], int(both_nan.sum())
+
+
+def pct_line(err):
+    p = np.percentile(err, [50, 90, 99, 99.9, 100])
+    return ("p50 {:.2e} s, p90 {:.2e} s, p99 {:.2e} s, p99.9 {:.2e} s, max {:.2e} s; "
+            "within 1 ms: {:.2f} %").format(*p, 100.0 * np.mean(err <= 1e-3))
+
+
+def rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def memory_run(n: int, dt: float, t_final: float, chunk: int) -> None:
+    spec = make_spec(n, dt, t_final)
+    before = rss_mb()
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        res = run_sweep(spec, tmp, chunk_size=chunk, progress=True)
+        wall = time.perf_counter() - t0
+        import pyarrow.parquet as pq
+
+        rows = pq.read_metadata(f"{tmp}/runs.parquet").num_rows
+    print(f"memory: {n} runs streamed ({rows} rows in runs.parquet, {t_final:g} s each, "
+          f"chunk {chunk}) in {wall:.1f} s (compute {res.wall_s:.1f} s); peak RSS "
+          f"{rss_mb():.0f} MB (before the sweep {before:.0f} MB)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=10_000)
+    ap.add_argument("--dt", type=float, default=0.04, help="RK4 step [s]")
+    ap.add_argument("--ref-factor", type=int, default=8, help="reference step = dt / factor")
+    ap.add_argument("--ref-runs", type=int, default=10_000)
+    ap.add_argument("--ivp-runs", type=int, default=40)
+    ap.add_argument("--ivp-rtol", type=float, default=1e-8)
+    ap.add_argument("--repeat", type=int, default=3, help="timed repetitions (best reported)")
+    ap.add_argument("--memory", type=int, default=0, help="also stream an N-run sweep")
+    ap.add_argument("--memory-t-final", type=float, default=2.0)
+    ap.add_argument("--memory-chunk", type=int, default=5000)
+    ap.add_argument("--only-memory", action="store_true")
+    a = ap.parse_args()
+    import numba
+
+    print(f"threads: {numba.get_num_threads()} (numba), runs: {a.runs}, dt = {a.dt} s, "
+          f"t_final = {T_F} s")
+    spec = make_spec(a.runs, a.dt)
+    t0 = time.perf_counter()
+    compute_runs(make_spec(4, a.dt), np.arange(4))
+    print(f"compile/warm-up: {time.perf_counter() - t0:.2f} s (excluded below)")
+    if a.only_memory:
+        memory_run(a.memory, a.dt, a.memory_t_final, a.memory_chunk)
+        return
+
+    idx = np.arange(a.runs)
+    law, veh, s0, pos, crs = packed_inputs(spec, idx)
+    kt, rt = [], []
+    for _ in range(a.repeat):
+        t0 = time.perf_counter()
+        t_kernel = kernel_run(law, veh, s0, a.dt)
+        kt.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        table = compute_runs(spec, idx).table
+        rt.append(time.perf_counter() - t0)
+    t_sweep = table["tube_entry_time_s"].to_numpy()
+    assert np.array_equal(t_sweep, t_kernel, equal_nan=True), "runner and kernel disagree"
+    k_best, r_best = min(kt), min(rt)
+    ks = ", ".join(f"{x:.2f}" for x in kt)
+    rs = ", ".join(f"{x:.2f}" for x in rt)
+    print(f"wall time, {a.runs} runs (best of {a.repeat}): kernel {k_best:.2f} s ({ks}), "
+          f"sweep runner {r_best:.2f} s ({rs}); target <= 5 s")
+    print(f"  status: {table['status'].value_counts().to_dict()}, entered the tube: "
+          f"{np.isfinite(t_sweep).sum()} of {a.runs}")
+
+    nref = min(a.ref_runs, a.runs)
+    t0 = time.perf_counter()
+    ref = kernel_run(law, veh, s0[:nref], a.dt / a.ref_factor)
+    tref = time.perf_counter() - t0
+    err, neither = entry_error(t_kernel[:nref], ref)
+    print(f"accuracy vs dt/{a.ref_factor} = {a.dt / a.ref_factor:g} s reference over {nref} "
+          f"runs ({neither} never enter in either; ref took {tref:.1f} s):")
+    print("  " + pct_line(err))
+    nconv = min(500, nref)
+    ref2 = kernel_run(law, veh, s0[:nconv], a.dt / (2 * a.ref_factor))
+    cerr, _ = entry_error(ref[:nconv], ref2)
+    print(f"  reference convergence (dt/{a.ref_factor} vs dt/{2 * a.ref_factor}, {nconv} runs):"
+          f" max {np.max(cerr):.1e} s")
+
+    m = min(a.ivp_runs, a.runs)
+    t0 = time.perf_counter()
+    t_ivp = ivp_loop(pos[:m], crs[:m], a.ivp_rtol, a.ivp_rtol)
+    tivp = time.perf_counter() - t0
+    per_ivp = tivp / m
+    per_kernel = k_best / a.runs
+    per_runner = r_best / a.runs
+    ierr, _ = entry_error(t_ivp, ref[:m]) if m <= nref else (np.array([np.nan]), 0)
+    print(f"solve_ivp (RK45, rtol = atol = {a.ivp_rtol:g}, event |e| = eps, 60 s) over {m} "
+          f"runs: {per_ivp * 1e3:.1f} ms/run (max |dT| vs reference {np.max(ierr):.1e} s)")
+    print(f"  ratio: {per_ivp / per_kernel:.0f}x (kernel, {per_kernel * 1e6:.0f} us/run), "
+          f"{per_ivp / per_runner:.0f}x (sweep runner, {per_runner * 1e6:.0f} us/run); "
+          f"target >= 300x")
+    if a.memory:
+        memory_run(a.memory, a.dt, a.memory_t_final, a.memory_chunk)
+
+
+if __name__ == "__main__":
+    main()

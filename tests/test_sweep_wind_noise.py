@@ -1,0 +1,70 @@
+"""Kernel additions for sweeps: constant wind on the planar vehicles, position noise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from glass_guidance.geometry import Circle
+from glass_guidance.laws import Glass
+from glass_guidance.sim import simulate, simulate_packed
+from glass_guidance.sim.simulate import initial_states
+from glass_guidance.sweep import compute_runs, parse_sweep
+from glass_guidance.vehicles import CourseLoop, Kinematic
+
+LAW = Glass(Circle(radius=200.0), k=0.02)
+STARTS = np.array([[450.0, -250.0], [50.0, -25.0], [-300.0, 120.0]])
+
+
+@pytest.mark.parametrize("veh", [CourseLoop(), Kinematic()])
+def test_zero_wind_is_bit_identical_to_the_old_packed_vector(veh):
+    s0 = initial_states(LAW, veh, STARTS, None)
+    vp = veh.params()
+    old = vp[:-2]  # the packed vector before wind existed
+    args = (LAW.kernel, False, type(veh), LAW.params(), LAW.curve.params())
+    a = simulate_packed(*args, vp, s0, 0.5, 20.0, 0.01).metrics
+    b = simulate_packed(*args, old, s0, 0.5, 20.0, 0.01).metrics
+    pd.testing.assert_frame_equal(a, b)
+
+
+@pytest.mark.parametrize("cls", [CourseLoop, Kinematic])
+def test_wind_drifts_the_ground_track(cls):
+    w = (3.0, -2.0)
+    veh = cls(speed=20.0, wind=w)
+    assert np.allclose(veh.params()[-2:], w)
+    r = simulate(LAW, veh, STARTS[:1], [2.0], t_final=10.0, tube=0.5, dt=0.005).run(0)
+    t, x, y = r["t"], r["x"], r["y"]
+    # air-relative velocity from the heading state (ideal: the flown course is the command)
+    head = r["state_chi"] if cls is CourseLoop else r["chi_d"]
+    ax = np.concatenate([[0], np.cumsum(0.5 * np.diff(t) * (np.cos(head[1:]) + np.cos(head[:-1])))])
+    ay = np.concatenate([[0], np.cumsum(0.5 * np.diff(t) * (np.sin(head[1:]) + np.sin(head[:-1])))])
+    np.testing.assert_allclose(x - x[0], 20.0 * ax + w[0] * t, atol=0.05)
+    np.testing.assert_allclose(y - y[0], 20.0 * ay + w[1] * t, atol=0.05)
+    calm = simulate(LAW, cls(speed=20.0), STARTS[:1], [2.0], t_final=10.0, tube=0.5,
+                    dt=0.005).run(0)
+    assert np.hypot(x[-1] - calm["x"][-1], y[-1] - calm["y"][-1]) > 1.0
+
+
+def test_wind_rejects_bad_values():
+    with pytest.raises(ValueError, match="wind"):
+        CourseLoop(wind=(1.0, float("nan")))
+    with pytest.raises(ValueError, match="wind"):
+        Kinematic(wind=(1.0,))
+
+
+def test_sweep_over_wind_field():
+    spec = parse_sweep({
+        "curve": {"type": "circle", "radius": 200.0}, "guidance": {"law": "glass", "k": 0.02},
+        "vehicle": {"model": "course-loop", "feedforward": True},
+        "initial": {"position": [450.0, -250.0]}, "run": {"t_final": 40.0, "tube": 0.5,
+                                                          "dt": 0.02},
+        "grid": {"vehicle.wind": [[0.0, 0.0], [4.0, 0.0], [0.0, -4.0]]}})
+    t = compute_runs(spec, np.arange(3)).table
+    assert t["vehicle.wind[0]"].tolist() == [0.0, 4.0, 0.0]
+    calm = simulate(LAW, CourseLoop(feedforward=True), STARTS[:1], None, t_final=40.0,
+                    tube=0.5, dt=0.02, record=False).metrics
+    assert t["final_error_m"][0] == calm["final_error_m"][0]
+    # a steady wind makes the orbit error oscillate: the final error differs from calm
+    assert abs(t["final_error_m"][1] - t["final_error_m"][0]) > 0.05
+    assert abs(t["final_error_m"][2] - t["final_error_m"][1]) > 0.05
