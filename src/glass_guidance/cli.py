@@ -86,5 +86,9 @@ def reproduce_cmd(out: Path, no_progress: bool) -> None:
     click.echo(f"report: {report}")
 
 
+from glass_guidance.cli_sweep import sweep as _sweep  # noqa: E402
+
+main.add_command(_sweep)
+
 if __name__ == "__main__":  # pragma: no cover
     main()
