@@ -47,6 +47,7 @@ SECTIONS: list[tuple[str, SectionFn | str]] = [
     ("Comparative study — GLASS vs arcsine at matched initial heading", "arcsine_study"),
     ("Ellipse and Lamé standoff curves", "curves"),
     ("The paper's printed sign diverges (errata item 1)", "paper_sign"),
+    ("6-DOF OS4 quadrotor — paper cascade vs improved (Figs. 7–8)", "os4"),
 ]
 
 
