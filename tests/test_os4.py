@@ -257,3 +257,93 @@ def test_step_convergence():
     a = _fly(OS4(mode="paper"), start, dt=0.05).metrics["steady_state_error_m"][0]
     b = _fly(OS4(mode="paper"), start, dt=0.025).metrics["steady_state_error_m"][0]
     assert abs(a - b) < 1e-4
+
+
+# ----------------------------------------------------------------------------- scenario files
+def _scenario(vehicle=None, position=(40.0, 0.0, 2.0)):
+    return {
+        "curve": {"type": "circle", "radius": 20.0},
+        "guidance": {"law": "glass", "k": 0.08},
+        "vehicle": {"model": "os4", **(vehicle or {})},
+        "initial": {"position": list(position)},
+        "run": {"t_final": 140.0, "tube": 0.5, "dt": 0.05},
+    }
+
+
+def test_scenario_builds_os4_with_paper_defaults():
+    from glass_guidance.io.scenario import parse_scenario
+
+    scn = parse_scenario(_scenario({"mode": "paper"}))
+    _, veh = scn.build()
+    assert isinstance(veh, OS4)
+    assert veh.mode == "paper" and veh.resolved_rotor_limits == "ideal-commands"
+    assert (veh.mass, veh.arm, veh.omega_max, veh.target_altitude) == (0.24, 0.20, 600.0, 10.0)
+    pos, _ = scn.start()
+    assert pos.tolist() == [40.0, 0.0, 2.0]
+    # the resolved scenario round-trips
+    assert parse_scenario(scn.to_dict()).build()[1] == veh
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "position", "match"),
+    [
+        ({}, (40.0, 0.0), "initial.position"),
+        ({"mass": 0.0}, (40.0, 0.0, 2.0), "vehicle.mass"),
+        ({"ixx": -1.0}, (40.0, 0.0, 2.0), "vehicle.ixx"),
+        ({"arm": 0.0}, (40.0, 0.0, 2.0), "vehicle.arm"),
+        ({"omega_max": 400.0}, (40.0, 0.0, 2.0), "cannot lift"),
+        ({"target_altitude": math.nan}, (40.0, 0.0, 2.0), "vehicle.target_altitude"),
+        ({"target_altitude": math.inf}, (40.0, 0.0, 2.0), "vehicle.target_altitude"),
+        ({"rotor_limits": "off"}, (40.0, 0.0, 2.0), "vehicle.rotor_limits"),
+        ({"wings": 2}, (40.0, 0.0, 2.0), "vehicle.wings"),
+    ],
+)
+def test_scenario_rejects_bad_os4(vehicle, position, match):
+    from glass_guidance.io.scenario import ScenarioError, parse_scenario
+
+    with pytest.raises(ScenarioError, match=match) as info:
+        parse_scenario(_scenario(vehicle, position))
+    assert "\n" not in str(info.value)
+
+
+def test_os4_examples_load():
+    from pathlib import Path
+
+    from glass_guidance.io.scenario import load_scenario
+
+    files = sorted((Path(__file__).parents[1] / "examples").glob("os4_*.toml"))
+    assert len(files) >= 3
+    modes = {load_scenario(f).build()[1].mode for f in files}
+    assert modes == {"paper", "improved"}
+
+
+@pytest.mark.slow
+def test_run_scenario_summary_has_os4_metrics(tmp_path):
+    import json
+
+    from glass_guidance.io.scenario import parse_scenario
+    from glass_guidance.scenario_run import run_scenario, write_run
+
+    res = run_scenario(parse_scenario(_scenario({"mode": "paper"})))
+    write_run(res, tmp_path, figure=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("steady_state_error_m", "altitude_error_m", "peak_tilt_deg",
+                "rotor_speed_min_rad_s", "rotor_speed_max_rad_s", "rotor_saturated_fraction"):
+        assert isinstance(summary[key], float), key
+    assert summary["steady_state_error_m"] == pytest.approx(0.281, abs=0.02)
+    assert summary["rotor_speed_max_rad_s"] == pytest.approx(600.0)  # clipped during the climb
+    assert summary["rotor_command_speed_max_rad_s"] > 600.0  # the authors' commands exceed it
+    assert 0.0 < summary["rotor_saturated_fraction"] < 0.05
+    assert summary["altitude_error_m"] < 2e-3
+    assert 40.0 < summary["peak_tilt_deg"] < 41.0
+
+
+@pytest.mark.slow
+def test_reproduce_section(tmp_path):
+    from glass_guidance.reproduce.os4 import section
+
+    md = section(tmp_path, False)
+    assert md.count("**yes**") == 2 and "**NO**" not in md
+    for name in ("os4_fig7_trajectory_3d", "os4_fig8_paper", "os4_fig8_improved"):
+        assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 10_000
+    assert (tmp_path / "runs" / "os4_modes.csv").exists()
