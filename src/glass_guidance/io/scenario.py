@@ -413,3 +413,7 @@ def load_scenario(path: str | Path) -> Scenario:
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
     return parse_scenario(data, str(path))
+
+
+# the baseline laws (lyapunov, nelson, l1, npfg) register their [guidance] sections
+from glass_guidance.compare import scenario_laws as _baseline_laws  # noqa: E402,F401
