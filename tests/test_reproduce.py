@@ -154,6 +154,8 @@ def test_paper_sign_diverges(out):
     assert printed.tube_entry_s.isna().all()
     assert np.all(np.abs(fixed.final_error_m) < 0.05)
     assert np.all(np.abs(df.e_check_diff_m) < 1e-3)  # simulation follows the closed forms
+    inside = printed.loc["inside"]
+    assert abs(inside.centre_time_sim_s - inside.centre_time_closed_form_s) < 0.01
 
 
 @pytest.mark.slow

@@ -20,7 +20,14 @@ from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.glass import Glass
 from glass_guidance.plots import four_panel
 from glass_guidance.reproduce import references as ref
-from glass_guidance.reproduce._common import md_table, run_rows, save_figure, save_runs, save_table
+from glass_guidance.reproduce._common import (
+    fmt,
+    md_table,
+    run_rows,
+    save_figure,
+    save_runs,
+    save_table,
+)
 from glass_guidance.sim import simulate
 from glass_guidance.vehicles.planar import Kinematic
 
@@ -39,6 +46,15 @@ def centre_arrival_time(e0: float, k: float, speed: float, r_d: float, d_end: fl
     ``t = ln( sinh(k (r_d − d_end)) / sinh(k |e0|) ) / (k V)`` (circle, e0 < d_end − r_d < 0).
     """
     return math.log(math.sinh(k * (r_d - d_end)) / math.sinh(k * abs(e0))) / (k * speed)
+
+
+def _first_crossing(t: np.ndarray, d: np.ndarray, level: float) -> float:
+    """First time ``d`` falls below ``level``, interpolated between samples (NaN: never)."""
+    below = np.flatnonzero(d < level)
+    if below.size == 0 or below[0] == 0:
+        return math.nan if below.size == 0 else float(t[0])
+    j = int(below[0])
+    return float(np.interp(level, [d[j], d[j - 1]], [t[j], t[j - 1]]))
 
 
 def section(out_dir: Path, progress: bool = False) -> str:
@@ -64,10 +80,12 @@ def section(out_dir: Path, progress: bool = False) -> str:
                    "e_check_sim_m": float(np.interp(T_CHECK, ts.t, ts.e)),
                    "e_check_closed_form_m": float(error_trajectory(T_CHECK, e0, K_SIGN, speed)),
                    "final_error_m": float(ts.e.iloc[-1]),
+                   "status": r.metrics.status.iloc[i],
+                   "end_time_s": float(r.metrics.end_time_s.iloc[i]),
                    "min_range_m": float(r.metrics.min_range_m.iloc[i])}
             row["e_check_diff_m"] = row["e_check_sim_m"] - row["e_check_closed_form_m"]
-            near = ts.t[ts.d < CENTRE_RADIUS]
-            row["centre_time_sim_s"] = float(near.iloc[0]) if len(near) else math.nan
+            row["centre_time_sim_s"] = _first_crossing(ts.t.to_numpy(), ts.d.to_numpy(),
+                                                       CENTRE_RADIUS)
             row["centre_time_closed_form_s"] = (
                 centre_arrival_time(e0, K_SIGN, ref.SPEED, ref.R_D, CENTRE_RADIUS)
                 if label.startswith("paper") and name == "inside" else math.nan)
@@ -79,27 +97,34 @@ def section(out_dir: Path, progress: bool = False) -> str:
         f"e({T_CHECK:g} s) sim [m]": df.e_check_sim_m,
         f"e({T_CHECK:g} s) closed form [m]": df.e_check_closed_form_m,
         "sim − closed form [m]": [f"{v:+.1e}" for v in df.e_check_diff_m],
-        "e(40 s) [m]": df.final_error_m,
-        "tube entry [s]": df.tube_entry_s,
-        f"d < {CENTRE_RADIUS:g} m at, sim [s]": df.centre_time_sim_s,
-        "closed form [s]": df.centre_time_closed_form_s,
+        "e at end [m]": df.final_error_m,
+        "status (end [s])": [f"{a} ({b:g})" for a, b in zip(df.status, df.end_time_s,
+                                                             strict=True)],
+        "tube entry [s]": [fmt(v, ".3f", "never") for v in df.tube_entry_s],
+        f"d = {CENTRE_RADIUS:g} m at, sim [s]": [fmt(v) for v in df.centre_time_sim_s],
+        "closed form [s]": [fmt(v) for v in df.centre_time_closed_form_s],
     })
     fig = four_panel([res[lab].run(i) for lab in res for i in range(2)], curve,
                      [f"{lab}, {n}" for lab in res for n in names], tube=ref.TUBE,
                      title=f"Printed vs corrected GLASS sign, k_G = {K_SIGN:g}, ideal kinematics")
     paper = df[df.law.str.startswith("paper")]
+    printed = res["paper's printed sign"].metrics
+    inside_status = printed.status.iloc[1]
+    inside_end = float(printed.end_time_s.iloc[1])
+    inside_min = float(printed.min_range_m.iloc[1])
     grow = paper[paper.start == "outside"].final_error_m.iloc[0]
     return (
         "The paper prints the constraint as cos λ − a sin λ = −σ(e) with σ(e) = −tanh(k_G e). "
         "Simulated as printed (ideal kinematics, Table 2 starts), the error runs away: "
         f"outside it grows from {paper.e0_m.iloc[0]:.2f} m to {grow:.1f} m in "
         f"{T_FINAL:g} s, and the inside start is driven into the centre, where the "
-        "line-of-sight angle is undefined, and stays pinned there (minimum range "
-        f"{paper[paper.start == 'inside'].min_range_m.iloc[0]:.3f} m). The corrected law "
+        "line-of-sight angle is undefined: the run ends with status "
+        f"`{inside_status}` at t = {inside_end:.2f} s (minimum range {inside_min:.3f} m). "
+        "The corrected law "
         "(errata item 1, λ_d = −atan(a) + s·acos(σ/√(1+a²))) converges from the same starts. "
         "Closed forms: corrected e(t) from sinh(k e) = sinh(k e0)e^{−kVt}; printed sign "
         "e^{+kVt}.\n\n"
-        + md_table(show, formats={"tube entry [s]": ".3f"}, missing="never")
+        + md_table(show)
         + "\n" + save_figure(fig, out_dir, "paper_sign_divergence",
                              "The printed sign diverges; the corrected sign converges")
     )
