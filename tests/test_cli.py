@@ -1,9 +1,9 @@
 import json
-import tomllib
 from pathlib import Path
 
 import pandas as pd
 import pytest
+import tomllib
 from click.testing import CliRunner
 
 from glass_guidance.cli import main

@@ -82,7 +82,10 @@ def look_angle_slope_bound(k: float, a: ArrayLike = 0.0) -> NDArray[np.float64]:
 
 
 def arcsine_gain_bound(e_d0: float) -> float:
-    """Largest admissible |k_D| of the arcsine law for initial normalised error e_D(0): 1/|e_D(0)|."""
+    """Largest admissible |k_D| of the arcsine law for initial normalised error e_D(0).
+
+    The law needs |k_D e_D| < 1 at the start, so |k_D| < 1/|e_D(0)|.
+    """
     if e_d0 == 0.0:
         return math.inf
     return 1.0 / abs(e_d0)
