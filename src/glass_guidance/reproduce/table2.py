@@ -38,6 +38,7 @@ def section(out_dir: Path, progress: bool = False) -> str:
     for k in steps(ref.GAINS_TABLE2, progress, "Table 2 gains"):
         res = simulate(Glass(curve, k=k), vehicle, [starts[n] for n in names],
                        t_final=ref.T_FINAL_IDEAL, tube=ref.TUBE, record_dt=0.02)
+        dt = float(res.info["dt"])
         runs.append(run_rows(res, start=names, k_G=k, tube_m=ref.TUBE, vehicle="kinematic"))
         paper = dict(zip(names, ref.PAPER_TABLE2[k], strict=True))
         for i, name in enumerate(names):
@@ -88,7 +89,7 @@ def section(out_dir: Path, progress: bool = False) -> str:
     return (
         f"Ideal kinematics (χ = χ_d), V = {ref.SPEED:g} m/s, r_d = {ref.R_D:g} m, "
         f"ε = {ref.TUBE:g} m, CCW, each run starting on its commanded course; fixed-step RK4 "
-        "(dt = 0.01 s) with the tube crossing located inside the step.\n\n"
+        f"(dt = {dt:g} s) with the tube crossing located inside the step.\n\n"
         + table
         + f"\nLargest |simulated − paper| = {worst_paper:.1e} s ({verdict} the "
         f"{TOLERANCE_S:g} s tolerance); largest |simulated − closed form| = {worst_cf:.1e} s. "
