@@ -78,11 +78,15 @@ def _fmt(v: float | None) -> str:
 @click.option("--no-progress", is_flag=True, help="Hide the progress bar.")
 def reproduce_cmd(out: Path, no_progress: bool) -> None:
     """Regenerate the paper's tables and figures and a report comparing them with the paper."""
-    from glass_guidance.reproduce import reproduce
+    from glass_guidance.reproduce import ReproductionError, reproduce
 
     with user_errors():
         _check_out_dir(out)
-    report = reproduce(out, progress=not no_progress)
+    try:
+        report = reproduce(out, progress=not no_progress)
+    except ReproductionError as exc:  # a bug, not a user mistake: the report says which section
+        click.echo(f"glass: reproduction incomplete: {exc} (see {out / 'report.md'})", err=True)
+        sys.exit(1)
     click.echo(f"report: {report}")
 
 
