@@ -171,7 +171,8 @@ class CourseLoopSpec(VehicleSpec):
 class Os4Spec(VehicleSpec):
     """``[vehicle] model = "os4"``: the OS4 6-DOF quadrotor (defaults: the paper's values).
 
-    ``[initial] position = [x, y, z]`` (z up, m). Parameters: see :class:`~glass_guidance.OS4`.
+    ``[initial] position = [x, y, z]`` (z up, m). Parameters: see
+    :class:`~glass_guidance.vehicles.OS4`.
     """
 
     model: Literal["os4"]

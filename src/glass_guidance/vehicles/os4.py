@@ -233,8 +233,16 @@ class OS4(Vehicle):
         s[S_CHIF] = course_command
         return s
 
-    def default_dt(self) -> float:  # noqa: D102
-        return 0.02
+    def default_dt(self) -> float:
+        """RK4 step [s]: min(0.05, 0.5/ω_fast), ω_fast the fastest loop rate of the cascade.
+
+        0.05 s with the paper's gains (halving it changes the steady error by ~1e-10 m,
+        ``benchmarks/bench_os4.py``); smaller when the gains are raised.
+        """
+        kpp, kdp, kpt, kdt = self.attitude_gains()
+        fast = max(math.sqrt(max(kpp, kpt, self.kp_psi, self.k_z)), kdp, kdt, self.kd_psi,
+                   self.k_vz, self.k_v, self.k_chi, 1.0 / self.tau_filter)
+        return min(0.05, 0.5 / fast)
 
     def turn_rate_limit(self) -> float:  # noqa: D102
         return float(self.omega_course_max)
