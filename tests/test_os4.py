@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.glass import Glass
 from glass_guidance.vehicles import OS4
-from glass_guidance.vehicles.os4_control import AUX_NAMES, N_PARAMS, os4_rhs
+from glass_guidance.vehicles.os4_control import AUX_NAMES, C_ROTOR, N_PARAMS, os4_rhs
 from glass_guidance.vehicles.os4_model import (
     N_STATE,
     S_P,
@@ -185,7 +185,8 @@ def test_mode_defaults():
     assert OS4().resolved_rotor_limits == "saturated"
     assert OS4(mode="paper").resolved_rotor_limits == "ideal-commands"
     assert OS4(mode="paper").attitude_gains() == (12.0, 6.0, 12.0, 6.0)
-    assert OS4(mode="paper", rotor_limits="saturated").params()[N_PARAMS - 3] == 1.0
+    assert OS4(mode="paper", rotor_limits="saturated").params()[C_ROTOR] == 1.0
+    assert OS4(mode="paper").params()[C_ROTOR] == 0.0
     s0 = OS4().initial_state([40.0, 0.0, 2.0], 1.0, 1.2)
     assert s0[2] == 2.0 and s0[8] == 1.0 and s0[12] == 1.0 and s0[13] == 1.2
     assert OS4(initial_altitude=5.0).initial_state([1.0, 2.0], 0.0, 0.0)[2] == 5.0
