@@ -94,5 +94,11 @@ from glass_guidance.cli_sweep import sweep as _sweep  # noqa: E402
 
 main.add_command(_sweep)
 
+from glass_guidance.cli_compare import compare as _compare  # noqa: E402
+from glass_guidance.cli_compare import tune as _tune  # noqa: E402
+
+main.add_command(_tune)
+main.add_command(_compare)
+
 if __name__ == "__main__":  # pragma: no cover
     main()

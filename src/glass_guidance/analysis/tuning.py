@@ -76,7 +76,10 @@ class TuneResult:
     objective : str
         ``"max"`` or ``"mean"`` over starts.
     evaluations : pandas.DataFrame
-        Every gain tried: gain, objective, peak turn rate, feasible.
+        Every gain tried: gain, objective (inf unless every start entered the tube), peak turn
+        rate, number of starts that entered, objective over those, feasible. If no gain is
+        feasible the least-violating one is returned (``feasible=False``): within ω_max with the
+        most starts entering the tube (then fastest), else the smallest peak turn rate.
     per_start : pandas.DataFrame
         Metrics of each start at the selected gain.
     """
@@ -156,12 +159,15 @@ def _score(rows: pd.DataFrame, omega_max: float, objective: str) -> pd.DataFrame
             else np.full(len(grp), np.nan)
         peak = grp["peak_turn_rate_rad_s"].to_numpy(dtype=float) \
             if "peak_turn_rate_rad_s" in grp else np.full(len(grp), np.nan)
-        ok = bool(np.all(grp["status"] == "ok") and np.all(np.isfinite(entry)))
+        entered = (grp["status"] == "ok").to_numpy() & np.isfinite(entry)
+        ok = bool(np.all(entered))
         pk = float(np.nanmax(peak)) if np.any(np.isfinite(peak)) else math.inf
-        obj = (float(np.max(entry)) if objective == "max" else float(np.mean(entry))) \
-            if ok else math.inf
-        out.append({"gain": float(g), "objective_s": obj, "peak_turn_rate_rad_s": pk,
-                    "entered_all": ok,
+        sub = entry[entered]
+        partial = (float(np.max(sub)) if objective == "max" else float(np.mean(sub))) \
+            if sub.size else math.inf
+        out.append({"gain": float(g), "objective_s": partial if ok else math.inf,
+                    "peak_turn_rate_rad_s": pk, "entered": int(entered.sum()),
+                    "entered_all": ok, "objective_entered_s": partial,
                     "feasible": ok and pk <= omega_max * (1.0 + 1e-12)})
     return pd.DataFrame(out)
 
@@ -252,7 +258,15 @@ def tune_law(
     evals = evals.reindex(evals["gain"].abs().sort_values().index).reset_index(drop=True)
     feas = evals[evals["feasible"]]
     if feas.empty:
-        best = evals.loc[(evals["peak_turn_rate_rad_s"] - omega_max).abs().idxmin()]
+        # least violation: within the turn-rate limit if possible, then most starts entered,
+        # then the fastest of those; otherwise the smallest peak turn rate
+        within = evals[evals["peak_turn_rate_rad_s"] <= omega_max * (1.0 + 1e-12)]
+        if within.empty:
+            best = evals.loc[evals["peak_turn_rate_rad_s"].idxmin()]
+        else:
+            order = within.sort_values(["entered", "objective_entered_s"],
+                                       ascending=[False, True])
+            best = order.iloc[0]
     else:
         best = feas.loc[feas["objective_s"].idxmin()]
     g = float(best["gain"])

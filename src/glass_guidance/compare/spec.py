@@ -1,0 +1,234 @@
+"""The compare file (TOML): which laws, on which vehicle, curve and starts, with which gains.
+
+Shape (every section validated; unknown keys are errors; messages are one line naming the
+field)::
+
+    [curve]    as in scenario files (type = "circle", radius = 200, ...)
+    [vehicle]  as in scenario files (model = "kinematic" | "course-loop" | "os4", ...)
+    [laws]     names = ["glass", "arcsine", "lyapunov", "nelson", "l1", "npfg"]
+               direction = "ccw" | "cw"
+               [laws.params.<name>]  fixed parameters of a law (e.g. l1 damping); in "tuned"
+               and "matched" modes the primary gain is set by the mode
+    [gains]    mode = "matched" | "tuned"
+               matched: rate = ρ [1/s], or reference = "glass" with reference_gain = 0.02
+                        (ρ = the reference law's near-orbit rate at the vehicle speed)
+               tuned:   omega_max [rad/s] (default: the vehicle's turn-rate limit),
+                        objective = "max" | "mean", t_final, tube (default: [run])
+    [starts]   mode = "grid":   range_m = [...], bearing_deg = [...], heading_deg = [...]
+               mode = "random": range_m = [lo, hi], bearing_deg = [lo, hi],
+                                heading_deg = [lo, hi], n, seed
+               heading_deg is the initial look angle λ0 = χ0 − γ0 [deg] (0: flying straight
+               out, 180: straight at the centre); omit it to start every law on its own
+               commanded course. showcase = index of the start drawn in the trajectory figure.
+    [run]      t_final, tube, dt (optional), steady_window
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import Field, ValidationError, model_validator
+
+from glass_guidance.io.scenario import (
+    CURVE_SPECS,
+    VEHICLE_SPECS,
+    ScenarioError,
+    Spec,
+    _format_error,
+    _pick,
+)
+from glass_guidance.laws.registry import LAW_INFO
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["CompareSpec", "LawsSpec", "GainsSpec", "StartsSpec", "CompareRunSpec",
+           "load_compare", "parse_compare"]
+
+Pos = Annotated[float, Field(gt=0)]
+
+
+class LawsSpec(Spec):
+    names: Annotated[list[str], Field(min_length=1)] = list(LAW_INFO)
+    direction: Literal["ccw", "cw"] = "ccw"
+    params: dict[str, dict[str, float]] = {}
+
+    @model_validator(mode="after")
+    def _known(self) -> LawsSpec:
+        for n in list(self.names) + list(self.params):
+            if n not in LAW_INFO:
+                raise ValueError(f"unknown law {n!r} (expected one of {', '.join(LAW_INFO)})")
+        if len(set(self.names)) != len(self.names):
+            raise ValueError("law names must be unique")
+        return self
+
+    @property
+    def sign(self) -> int:
+        return 1 if self.direction == "ccw" else -1
+
+
+class GainsSpec(Spec):
+    mode: Literal["matched", "tuned"] = "matched"
+    rate: Pos | None = None
+    reference: str = "glass"
+    reference_gain: float | None = None
+    omega_max: Pos | None = None
+    objective: Literal["max", "mean"] = "max"
+    t_final: Pos | None = None
+    tube: Pos | None = None
+    dt: Pos = 0.01
+
+    @model_validator(mode="after")
+    def _check(self) -> GainsSpec:
+        if self.reference not in LAW_INFO:
+            raise ValueError(f"unknown reference law {self.reference!r}")
+        if self.mode == "matched" and self.rate is None and self.reference_gain is None:
+            raise ValueError("matched mode needs rate (1/s) or reference_gain")
+        return self
+
+
+class StartsSpec(Spec):
+    mode: Literal["grid", "random"] = "grid"
+    range_m: Annotated[list[Pos], Field(min_length=1)]
+    bearing_deg: Annotated[list[float], Field(min_length=1)] = [-29.0]
+    heading_deg: Annotated[list[float], Field(min_length=1)] | None = None
+    n: Annotated[int, Field(gt=0, le=100000)] | None = None
+    seed: int = 0
+    showcase: Annotated[int, Field(ge=0)] = 0
+
+    @model_validator(mode="after")
+    def _check(self) -> StartsSpec:
+        if self.mode == "random":
+            for name in ("range_m", "bearing_deg", "heading_deg"):
+                v = getattr(self, name)
+                if v is not None and (len(v) != 2 or v[0] > v[1]):
+                    raise ValueError(f"{name}: random mode takes [low, high]")
+            if self.n is None:
+                raise ValueError("n: random mode needs the number of starts")
+        elif self.n is not None:
+            raise ValueError("n: only used in random mode")
+        return self
+
+
+class CompareRunSpec(Spec):
+    t_final: Pos = 150.0
+    tube: Pos = 0.5
+    dt: Pos | None = None
+    steady_window: Pos = 20.0
+
+
+@dataclass(frozen=True)
+class CompareSpec:
+    """A validated compare file."""
+
+    curve: Spec
+    vehicle: Spec
+    laws: LawsSpec
+    gains: GainsSpec
+    starts: StartsSpec
+    run: CompareRunSpec
+    source: str = "<compare>"
+
+    def starts_table(self) -> dict[str, np.ndarray]:
+        """Start states: ``x, y`` [m], ``range_m``, ``bearing_deg``, ``heading_deg`` (look
+        angle; NaN = the law's commanded course), ``course`` [rad, NaN = commanded]."""
+        st = self.starts
+        curve = self.curve.build()  # type: ignore[attr-defined]
+        cx, cy = curve.center
+        if st.mode == "grid":
+            heads = [math.nan] if st.heading_deg is None else st.heading_deg
+            r, b, h = (a.ravel() for a in np.meshgrid(st.range_m, st.bearing_deg, heads,
+                                                      indexing="ij"))
+        else:
+            rng = np.random.default_rng(st.seed)
+            n = int(st.n)  # type: ignore[arg-type]
+            r = rng.uniform(st.range_m[0], st.range_m[1], n)
+            b = rng.uniform(st.bearing_deg[0], st.bearing_deg[1], n)
+            h = (np.full(n, math.nan) if st.heading_deg is None
+                 else rng.uniform(st.heading_deg[0], st.heading_deg[1], n))
+        gam = np.radians(b)
+        course = np.where(np.isnan(h), np.nan, gam + np.radians(h))
+        course = np.where(np.isnan(course), np.nan, (course + np.pi) % (2 * np.pi) - np.pi)
+        return {"x": cx + r * np.cos(gam), "y": cy + r * np.sin(gam), "range_m": r,
+                "bearing_deg": b, "heading_deg": h, "course": course}
+
+    def to_dict(self) -> dict[str, Any]:
+        """Resolved compare file (defaults filled in), TOML-ready."""
+        return {name: getattr(self, name).model_dump(exclude_none=True)
+                for name in ("curve", "vehicle", "laws", "gains", "starts", "run")}
+
+
+_SECTIONS = {"laws": LawsSpec, "gains": GainsSpec, "starts": StartsSpec, "run": CompareRunSpec}
+
+
+def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpec:
+    """Validate a compare file given as nested dicts.
+
+    Raises
+    ------
+    ScenarioError
+        (a ``ValueError``) with one line naming the offending field.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: must be a TOML table")
+    allowed = {"curve", "vehicle", *_SECTIONS}
+    for key in data:
+        if key not in allowed:
+            raise ScenarioError(f"{source}: [{key}]: unknown section")
+    for key in ("curve", "vehicle", "starts"):
+        if key not in data:
+            raise ScenarioError(f"{source}: [{key}]: missing section")
+    parts: dict[str, Spec] = {}
+    classes: dict[str, type[Spec]] = {
+        "curve": _pick(data["curve"], "type", CURVE_SPECS, "curve", source),
+        "vehicle": _pick(data["vehicle"], "model", VEHICLE_SPECS, "vehicle", source),
+        **_SECTIONS,
+    }
+    for name, cls in classes.items():
+        table = data.get(name, {})
+        if not isinstance(table, dict):
+            raise ScenarioError(f"{source}: [{name}] must be a table")
+        try:
+            parts[name] = cls.model_validate(table)
+        except ValidationError as exc:
+            raise ScenarioError(_format_error(exc, source, set()).replace(
+                f"{source}: ", f"{source}: {name}.", 1).replace("Value error, ", "")) from None
+    spec = CompareSpec(source=source, **parts)  # type: ignore[arg-type]
+    try:
+        curve = spec.curve.build()  # type: ignore[attr-defined]
+        spec.vehicle.build()  # type: ignore[attr-defined]
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    kind = type(curve).__name__.lower()
+    for n in spec.laws.names:
+        if kind not in LAW_INFO[n].curves:
+            raise ScenarioError(f"{source}: laws.names: {n!r} does not support curve.type = "
+                                f"{kind!r} (supported: {', '.join(LAW_INFO[n].curves)})")
+    n_starts = len(spec.starts_table()["x"])
+    if spec.starts.showcase >= n_starts:
+        raise ScenarioError(f"{source}: starts.showcase: index {spec.starts.showcase} out of "
+                            f"range (there are {n_starts} starts)")
+    return spec
+
+
+def load_compare(path: str | Path) -> CompareSpec:
+    """Read and validate a compare file (TOML); ``ScenarioError`` (ValueError) on bad input."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: file not found") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
+    return parse_compare(data, str(path))
