@@ -289,11 +289,15 @@ def _closed_form_peak(law, speed, pos, crs, tube, t_final, dt) -> float:
     """Peak |χ̇_d| via ``law.command(x, y).course_rate`` on recorded ideal trajectories."""
     if law.rate_native:
         return math.nan
-    res = simulate(law, Kinematic(speed=speed), pos, crs, t_final=t_final, tube=tube, dt=dt,
-                   record=True)
+    with np.errstate(invalid="ignore"):  # runs where the law is undefined hold NaN samples
+        res = simulate(law, Kinematic(speed=speed), pos, crs, t_final=t_final, tube=tube,
+                       dt=dt, record=True)
     peak = 0.0
     for i in range(len(res)):
-        run = res.run(i)
-        rate = law.command(run["x"], run["y"], None, speed).course_rate
-        peak = max(peak, float(np.nanmax(np.abs(rate))))
+        with np.errstate(invalid="ignore"):
+            run = res.run(i)
+        rate = np.abs(law.command(run["x"], run["y"], None, speed).course_rate)
+        rate = rate[np.isfinite(rate)]
+        if rate.size:
+            peak = max(peak, float(rate.max()))
     return peak

@@ -29,11 +29,14 @@ def trajectories_figure(result: Any) -> Figure:
             "omega_course_max"))
     i = result.info["showcase_start"]
     row = result.table[(result.table["start"] == i)].iloc[0]
+    head = row["heading0_deg"]
+    head = "commanded course" if not np.isfinite(head) else f"look angle {head:.0f}°"
     title = (f"All laws from start {i}: range {row['range0_m']:.0f} m, bearing "
-             f"{row['bearing0_deg']:.0f}°, gains {result.info['gain_mode']}")
-    return four_panel([result.showcase[n] for n in names], curve, names,
-                      tube=result.info["tube_m"],
-                      omega_max=None if wmax is None else float(wmax), title=title)
+             f"{row['bearing0_deg']:.0f}°, {head}; gains {result.info['gain_mode']}")
+    with np.errstate(invalid="ignore"):  # a law undefined at this start has NaN samples
+        return four_panel([result.showcase[n] for n in names], curve, names,
+                          tube=result.info["tube_m"],
+                          omega_max=None if wmax is None else float(wmax), title=title)
 
 
 def distribution_figure(result: Any) -> Figure:

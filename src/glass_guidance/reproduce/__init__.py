@@ -48,6 +48,7 @@ SECTIONS: list[tuple[str, SectionFn | str]] = [
     ("Ellipse and Lamé standoff curves", "curves"),
     ("The paper's printed sign diverges (errata item 1)", "paper_sign"),
     ("6-DOF OS4 quadrotor — paper cascade vs improved (Figs. 7–8)", "os4"),
+    ("Baseline laws — GLASS vs Frew, Nelson, ArduPilot L1, PX4 NPFG, arcsine", "comparison"),
 ]
 
 
