@@ -136,3 +136,16 @@ def test_ideal_rate_is_the_derivative_along_the_field():
         c2 = law.command(x2, y2, None, V)
         fd = float(np.angle(np.exp(1j * (c2.course - c.course)))) / h
         assert fd == pytest.approx(float(c.course_rate), rel=1e-4, abs=1e-9), name
+
+
+def test_checker_catches_a_diverging_law():
+    # the paper's printed sign (errata item 1) diverges: the checker must say so
+    from glass_guidance import Glass
+
+    rep = check_law(Glass(curve=Circle(radius=200.0), k=0.02, paper_sign=True), n_random=20,
+                    t_final=40.0)
+    assert not rep.ok
+    assert any("convergence" in f for f in rep.failures)
+    with pytest.raises(AssertionError, match="failed its checks"):
+        check_law(Glass(curve=Circle(radius=200.0), k=0.02, paper_sign=True), n_random=20,
+                  t_final=40.0, strict=True)

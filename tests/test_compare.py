@@ -43,6 +43,7 @@ def _with(**changes):
     ({"curve": {"type": "lame", "a": 300.0, "b": 200.0, "n": 4.0}}, "laws.names"),
     ({"vehicle": {"model": "jet"}}, "vehicle.model"),
     ({"run__tube": 0.0}, "run.tube"),
+    ({"gains__fixed": ["frew"]}, "gains"),
 ])
 def test_bad_compare_files_name_the_field(changes, field):
     data = _with(**changes)
@@ -114,6 +115,19 @@ def test_tuned_mode_respects_the_limit_and_names_the_mode(tmp_path):
     assert res.gains.set_index("law").loc["glass", "gain"] == pytest.approx(0.05644, rel=1e-3)
     write_compare(res, tmp_path, figures=False)
     assert "Gains: tuned" in (tmp_path / "summary.md").read_text()
+
+
+@pytest.mark.slow
+def test_fixed_gains_keep_the_published_values():
+    data = _with(laws__names=["glass", "lyapunov", "l1"],
+                 gains={"mode": "matched", "rate": 0.3, "fixed": ["lyapunov", "l1"]},
+                 starts={"range_m": [400.0], "bearing_deg": [10.0]})
+    res = run_compare(parse_compare(data))
+    g = res.gains.set_index("law")
+    assert g.loc["lyapunov", "gain"] == 2.0 and g.loc["l1", "gain"] == 17.0
+    assert list(g["gain_mode"]) == ["matched", "fixed", "fixed"]
+    assert g.loc["glass", "near_orbit_rate_1_s"] == pytest.approx(0.3)
+    assert set(res.table.loc[res.table["law"] == "l1", "gain_mode"]) == {"fixed"}
 
 
 def test_cli_compare_bad_file_exits_2(tmp_path):

@@ -91,3 +91,20 @@ def test_npfg_bearing_points_at_the_path_far_away():
     # 10 km north of the centre (NE frame), bearing is straight at the path (south)
     _, bn, be = npfg_loiter_ne(10.0, 0.7071, 1.0, 100.0, 1e4, 0.0, 20.0, 0.0, 0.0)
     assert (bn, be) == pytest.approx((-1.0, 0.0), abs=1e-12)
+
+
+@pytest.mark.parametrize("s", [1.0, -1.0])
+def test_autopilot_kernels_equal_their_ne_core_at_random_states(s):
+    # the library kernel must be exactly: swap to NE, dir = -s, core, omega = -a_right / V
+    cp = np.array([0.0, 12.0, -7.0, 0.0, 180.0, 180.0, 2.0])
+    for _ in range(200):
+        x, y = RNG.uniform(-600, 600, 2)
+        chi, v = RNG.uniform(-math.pi, math.pi), RNG.uniform(2.0, 30.0)
+        an, ae = y - cp[2], x - cp[1]
+        vn, ve = v * math.sin(chi), v * math.cos(chi)
+        lp = np.array([RNG.uniform(5.0, 30.0), RNG.uniform(0.5, 1.2), s])
+        a_l1, _ = l1_loiter_accel_ne(lp[0], lp[1], -s, cp[4], an, ae, vn, ve)
+        a_np, _, _ = npfg_loiter_ne(lp[0], lp[1], -s, cp[4], an, ae, v, vn, ve)
+        for kern, a in ((l1_loiter_kernel, a_l1), (npfg_kernel, a_np)):
+            c, w = kern(lp, cp, x, y, chi, v, False)
+            assert c == chi and w == pytest.approx(-a / v, rel=1e-12, abs=1e-15)

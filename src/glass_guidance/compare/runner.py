@@ -112,9 +112,15 @@ def select_gains(spec: CompareSpec, progress: Any = None) -> tuple[dict[str, Gui
         info["objective"] = g.objective
     for name in spec.laws.names:
         params = dict(spec.laws.params.get(name, {}))
-        params.pop(LAW_INFO[name].gain, None)
+        if name not in g.fixed:
+            params.pop(LAW_INFO[name].gain, None)
         try:
-            if g.mode == "matched":
+            if name in g.fixed:
+                law = make_law(name, curve, s, **params)
+                row = {"law": name, "gain_mode": "fixed", "feasible_under_limit": None,
+                       "tune_tube_time_s": math.nan, "tune_peak_turn_rate_rad_s": math.nan,
+                       "rate_method": ""}
+            elif g.mode == "matched":
                 law = matched_law(name, curve, s, rho, speed, **params)
                 row = {"law": name, "gain_mode": "matched", "feasible_under_limit": None,
                        "tune_tube_time_s": math.nan, "tune_peak_turn_rate_rad_s": math.nan,
@@ -149,8 +155,9 @@ def select_gains(spec: CompareSpec, progress: Any = None) -> tuple[dict[str, Gui
 
 def _rows_for(name, law, spec, vehicle, starts, res: SimResult | None, err: str | None):
     n = len(starts["x"])
+    mode = "fixed" if name in spec.gains.fixed else spec.gains.mode
     out = pd.DataFrame({
-        "law": name, "gain_mode": spec.gains.mode, "gain_name": LAW_INFO[name].gain,
+        "law": name, "gain_mode": mode, "gain_name": LAW_INFO[name].gain,
         "gain": law_gain(law), "near_orbit_rate_1_s": near_orbit_rate(law, vehicle.speed),
         "vehicle": vehicle.name, "start": np.arange(n), "x0_m": starts["x"],
         "y0_m": starts["y"], "range0_m": starts["range_m"], "bearing0_deg": starts["bearing_deg"],
@@ -206,7 +213,7 @@ def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
     if progress:
         from tqdm.auto import tqdm
 
-        n_work = len(spec.laws.names) * (2 if spec.gains.mode == "tuned" else 1)
+        n_work = 2 * len(spec.laws.names)  # gain selection + simulation per law
         bar = tqdm(total=n_work, desc="compare", unit="step")
     tick = (lambda label: (bar.set_postfix_str(label), bar.update(1))) if bar else None
     laws, gains, info = select_gains(spec, tick)

@@ -10,6 +10,8 @@ field)::
                [laws.params.<name>]  fixed parameters of a law (e.g. l1 damping); in "tuned"
                and "matched" modes the primary gain is set by the mode
     [gains]    mode = "matched" | "tuned"
+               fixed = ["lyapunov", ...]: laws that keep the gains of [laws.params] (or their
+                        published defaults, e.g. Frew's c = 2, ArduPilot's T = 17 s) in any mode
                matched: rate = ρ [1/s], or reference = "glass" with reference_gain = 0.02
                         (ρ = the reference law's near-orbit rate at the vehicle speed)
                tuned:   omega_max [rad/s] (default: the vehicle's turn-rate limit),
@@ -76,6 +78,7 @@ class LawsSpec(Spec):
 
 class GainsSpec(Spec):
     mode: Literal["matched", "tuned"] = "matched"
+    fixed: list[str] = []
     rate: Pos | None = None
     reference: str = "glass"
     reference_gain: float | None = None
@@ -89,6 +92,9 @@ class GainsSpec(Spec):
     def _check(self) -> GainsSpec:
         if self.reference not in LAW_INFO:
             raise ValueError(f"unknown reference law {self.reference!r}")
+        for n in self.fixed:
+            if n not in LAW_INFO:
+                raise ValueError(f"fixed: unknown law {n!r}")
         if self.mode == "matched" and self.rate is None and self.reference_gain is None:
             raise ValueError("matched mode needs rate (1/s) or reference_gain")
         return self

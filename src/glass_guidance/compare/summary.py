@@ -65,6 +65,10 @@ def summary_markdown(result: Any, figures: bool = True) -> str:
                      f"kinematic trajectories never exceeds ω_max = {info['omega_max_rad_s']:g} "
                      f"rad/s. Turn rate: course laws — closed-form χ̇_d along the ideal "
                      f"trajectory; rate-native laws — commanded ω = a_lat/V.")
+    fixed = [n for n, m in zip(result.gains["law"], result.gains["gain_mode"], strict=True)
+             if m == "fixed"]
+    if fixed:
+        lines.append(f"Fixed gains (as given, not {info['gain_mode']}): {', '.join(fixed)}.")
     vdesc = ", ".join(f"{k} = {v}" for k, v in veh.items())
     lines += ["", f"Vehicle: {vdesc}. Curve: {info['curve']}. Direction: {info['direction']}. "
               f"Tube ε = {info['tube_m']:g} m, horizon {info['t_final_s']:g} s.", ""]
