@@ -232,7 +232,8 @@ def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
             tick(f"simulate {name}")
     if bar is not None:
         bar.close()
-    info.update({"vehicle": vehicle.describe(), "tube_m": spec.run.tube,
+    info.update({"vehicle": vehicle.describe(), "ideal_course": bool(vehicle.ideal_course),
+                 "tube_m": spec.run.tube,
                  "t_final_s": spec.run.t_final, "n_starts": len(starts["x"]),
                  "direction": spec.laws.direction, "showcase_start": spec.starts.showcase,
                  "curve": spec.to_dict()["curve"]})

@@ -19,17 +19,20 @@ def _q(x: np.ndarray, q: float) -> float:
 def summary_table(table: pd.DataFrame) -> pd.DataFrame:
     """Per-law statistics of a compare table (one row per law, in table order).
 
-    Tube-entry statistics are over the runs that entered the tube; turn-rate statistics over
-    every run with a finite value.
+    Tube-entry statistics are over the runs that entered the tube; turn rate, saturation, effort
+    and steady error over the runs that ran to the end (status ``ok`` or ``no-tube-entry``;
+    runs stopped as ``infeasible``/``reached-centre``/``error`` are only counted).
     """
     rows = []
-    for name, grp in table.groupby("law", sort=False):
-        entry = grp["tube_entry_time_s"].to_numpy(float)
+    for name, grp_all in table.groupby("law", sort=False):
+        entry = grp_all["tube_entry_time_s"].to_numpy(float)
+        counts = grp_all["status"].value_counts()
+        grp = grp_all[grp_all["status"].isin(("ok", "no-tube-entry"))]  # ran to the end
         peak = grp["peak_turn_rate_rad_s"].to_numpy(float)
-        counts = grp["status"].value_counts()
         rows.append({
-            "law": name, "gain_name": grp["gain_name"].iloc[0], "gain": grp["gain"].iloc[0],
-            "near_orbit_rate_1_s": grp["near_orbit_rate_1_s"].iloc[0], "runs": len(grp),
+            "law": name, "gain_name": grp_all["gain_name"].iloc[0],
+            "gain": grp_all["gain"].iloc[0],
+            "near_orbit_rate_1_s": grp_all["near_orbit_rate_1_s"].iloc[0], "runs": len(grp_all),
             "entered": int(np.isfinite(entry).sum()),
             "entered_fraction": float(np.isfinite(entry).mean()),
             "tube_time_median_s": _q(entry, 0.5), "tube_time_p95_s": _q(entry, 0.95),
@@ -69,6 +72,11 @@ def summary_markdown(result: Any, figures: bool = True) -> str:
              if m == "fixed"]
     if fixed:
         lines.append(f"Fixed gains (as given, not {info['gain_mode']}): {', '.join(fixed)}.")
+    if info.get("ideal_course"):
+        lines.append("On this ideal-kinematics vehicle a course law follows χ_d instantly, so the "
+                     "initial heading does not matter for it; rate-native laws (l1, npfg) start "
+                     "from the given heading and turn at their (unbounded) ω_cmd. Use the "
+                     "course-loop vehicle for a like-for-like heading comparison.")
     vdesc = ", ".join(f"{k} = {v}" for k, v in veh.items())
     lines += ["", f"Vehicle: {vdesc}. Curve: {info['curve']}. Direction: {info['direction']}. "
               f"Tube ε = {info['tube_m']:g} m, horizon {info['t_final_s']:g} s.", ""]
@@ -95,10 +103,11 @@ def summary_markdown(result: Any, figures: bool = True) -> str:
                          f"{'yes' if r['feasible_under_limit'] else 'NO (least violation)'} | "
                          f"{_f(r['tune_tube_time_s'])} | "
                          f"{_f(r['tune_peak_turn_rate_rad_s'], '.4f')} |")
-    lines += ["", "Tube-time statistics are over the runs that entered the tube; a run that did "
-              "not is counted in *statuses* (`no-tube-entry`, `infeasible` = law undefined, e.g. "
-              "the arcsine law near the centre, `error`). Full table: `results.csv` / "
-              "`results.parquet`."]
+    lines += ["", "Tube-time statistics are over the runs that entered the tube; turn-rate, "
+              "saturation and effort statistics over the runs that ran to the end. A run that "
+              "did not enter is counted in *statuses* (`no-tube-entry`, `infeasible` = law "
+              "undefined, e.g. the arcsine law near the centre, `error`). Full table: "
+              "`results.csv` / `results.parquet`."]
     if figures:
         lines += ["", f"![trajectories from start {info['showcase_start']}](trajectories.png)",
                   "", "![tube time and peak turn rate per law](distributions.png)"]
