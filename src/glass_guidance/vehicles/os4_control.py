@@ -38,7 +38,7 @@ import math
 import numba as nb
 
 from glass_guidance.angles import saturate, wrap_angle
-from glass_guidance.vehicles.base import U_CHI_D, U_D, U_E, U_GAMMA, U_RATE
+from glass_guidance.vehicles.base import U_CHI_D, U_D, U_E, U_GAMMA, U_RATE, U_RATE_NATIVE
 from glass_guidance.vehicles.os4_model import (
     N_PLANT_PARAMS,
     P_B,
@@ -156,11 +156,17 @@ def os4_rhs(vp, t, s, u, sdot, aux):
     r = s[S_R]
 
     # --- course channel -------------------------------------------------------------------
-    fdot = wrap_angle(chi_d - chif) / vp[C_TAU]
-    raw = vp[C_KCHI] * wrap_angle(chif - chi)
-    if improved:
-        fdot += u[U_RATE]
-        raw += fdot
+    if u[U_RATE_NATIVE] > 0.5:
+        # rate-native law (autopilot loiter laws): its turn-rate command drives the virtual
+        # course directly, as in the planar course loop; the filter state follows χ
+        fdot = wrap_angle(chi - chif) / vp[C_TAU]
+        raw = u[U_RATE]
+    else:
+        fdot = wrap_angle(chi_d - chif) / vp[C_TAU]
+        raw = vp[C_KCHI] * wrap_angle(chif - chi)
+        if improved:
+            fdot += u[U_RATE]
+            raw += fdot
     omax = vp[C_OMAX]
     chi_dot = saturate(raw, omax)
     csat = 1.0 if abs(raw) >= omax else 0.0
