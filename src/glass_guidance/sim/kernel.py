@@ -42,6 +42,7 @@ def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux):
     u[3] = e
     u[4] = g
     u[5] = d
+    u[6] = r1
     w, sat = rhs(vp, t, s, u, sdot, aux)
     px = x - cp[1]
     py = y - cp[2]

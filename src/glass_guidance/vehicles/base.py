@@ -8,11 +8,12 @@ A vehicle owns two compiled kernels::
 ``vp`` are its packed parameters, ``s`` its state vector (the first two entries are always the
 planar position x, y [m]). ``u`` is the guidance input assembled by the simulator::
 
-    u = [chi_d, chi_d_rate, rate_native, e, gamma, d]
+    u = [chi_d, chi_d_rate, rate_native, e, gamma, d, r1]
 
 (course command [rad] and its rate [rad/s] — or, for rate-native laws, the current course and a
-turn-rate command —, then the standoff error [m], LOS angle [rad] and range [m] the autopilot may
-use). ``rhs`` writes the state derivative into ``sdot`` and ``n_aux`` vehicle-specific outputs
+turn-rate command —, then the standoff error [m], LOS angle [rad], range [m] and the curve's
+r'(γ) [m/rad] the autopilot may use, e.g. for ė = ḋ − r'(γ) γ̇). ``rhs`` writes the state
+derivative into ``sdot`` and ``n_aux`` vehicle-specific outputs
 into ``aux`` (e.g. tilt, rotor speeds), and returns the actual course rate χ̇ [rad/s] and a flag
 (1.0/0.0) telling whether a rate limit is active. Vehicles never import a law.
 """
@@ -25,10 +26,11 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Vehicle", "U_CHI_D", "U_RATE", "U_RATE_NATIVE", "U_E", "U_GAMMA", "U_D", "U_LEN"]
+__all__ = ["Vehicle", "U_CHI_D", "U_RATE", "U_RATE_NATIVE", "U_E", "U_GAMMA", "U_D", "U_R1",
+           "U_LEN"]
 
-U_CHI_D, U_RATE, U_RATE_NATIVE, U_E, U_GAMMA, U_D = range(6)
-U_LEN = 6
+U_CHI_D, U_RATE, U_RATE_NATIVE, U_E, U_GAMMA, U_D, U_R1 = range(7)
+U_LEN = 7
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,15 @@ import math
 import numba as nb
 
 from glass_guidance.angles import saturate, wrap_angle
-from glass_guidance.vehicles.base import U_CHI_D, U_D, U_E, U_GAMMA, U_RATE, U_RATE_NATIVE
+from glass_guidance.vehicles.base import (
+    U_CHI_D,
+    U_D,
+    U_E,
+    U_GAMMA,
+    U_R1,
+    U_RATE,
+    U_RATE_NATIVE,
+)
 from glass_guidance.vehicles.os4_model import (
     N_PLANT_PARAMS,
     P_B,
@@ -195,7 +203,7 @@ def os4_rhs(vp, t, s, u, sdot, aux):
     ax = kv * (vt * ct - krad * e * cg - vx)
     ay = kv * (vt * st - krad * e * sg - vy)
     if improved:
-        edot = cg * vx + sg * vy
+        edot = cg * vx + sg * vy - u[U_R1] * gdot  # ė = ḋ − r'(γ) γ̇
         ax += vtdot * ct - vt * chi_dot * st - krad * (edot * cg - e * gdot * sg)
         ay += vtdot * st + vt * chi_dot * ct - krad * (edot * sg + e * gdot * cg)
     an = math.hypot(ax, ay)
