@@ -17,3 +17,20 @@ def test_os4_improved_tracks_non_circular_curves(curve):
     m = res.metrics.iloc[0]
     assert m["status"] == "ok"
     assert m["steady_state_error_m"] < 0.02
+
+
+@pytest.mark.slow
+def test_turned_over_vehicle_is_not_ok():
+    """Paper cascade with real rotor limits on a heavier vehicle flips over: reported, not ok."""
+    from glass_guidance.geometry import Circle
+
+    veh = OS4(mode="paper", rotor_limits="saturated", mass=0.35)
+    res = simulate(Glass(curve=Circle(radius=20.0), k=0.08), veh, [40.0, 0.0], t_final=60.0,
+                   tube=0.5)
+    extra = veh.extra_summary(res, 0)
+    assert extra["peak_tilt_deg"] > 90.0
+    assert extra["status"] == "lost-control"
+    healthy = OS4()
+    res = simulate(Glass(curve=Circle(radius=20.0), k=0.08), healthy, [40.0, 0.0], t_final=20.0,
+                   tube=0.5)
+    assert "status" not in healthy.extra_summary(res, 0)
