@@ -2,16 +2,29 @@
 
 from glass_guidance.angles import saturate, wrap_angle
 from glass_guidance.geometry import Circle, Curve, Ellipse, Lame
-from glass_guidance.laws import Arcsine, Glass, GuidanceLaw, matched_arcsine_gain
+from glass_guidance.io.scenario import load_scenario
+from glass_guidance.laws import (
+    Arcsine,
+    Glass,
+    GuidanceLaw,
+    L1Loiter,
+    Lyapunov,
+    Nelson,
+    Npfg,
+    check_law,
+    matched_arcsine_gain,
+)
+from glass_guidance.scenario_run import run_scenario, write_run
 from glass_guidance.sim import SimResult, simulate
-from glass_guidance.vehicles import CourseLoop, Kinematic, Vehicle
+from glass_guidance.vehicles import OS4, CourseLoop, Kinematic, Vehicle
 
 __version__ = "0.1.0"
 
 __all__ = [
     "wrap_angle", "saturate",
     "Curve", "Circle", "Ellipse", "Lame",
-    "GuidanceLaw", "Glass", "Arcsine", "matched_arcsine_gain",
-    "Vehicle", "Kinematic", "CourseLoop",
-    "simulate", "SimResult",
+    "GuidanceLaw", "Glass", "Arcsine", "matched_arcsine_gain", "Lyapunov", "Nelson", "L1Loiter",
+    "Npfg", "check_law",
+    "Vehicle", "Kinematic", "CourseLoop", "OS4",
+    "simulate", "SimResult", "load_scenario", "run_scenario", "write_run",
 ]
