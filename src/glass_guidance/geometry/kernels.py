@@ -84,3 +84,10 @@ def polar_state(cp, x, y):
     g = math.atan2(py, px)
     r, r1, r2 = curve_polar(cp, g)
     return d, g, d - r, r, r1, r2
+
+
+@nb.njit(cache=True)
+def polar_rates(chi, gamma, d, speed):
+    """Polar kinematics ḋ = V cos λ [m/s], γ̇ = (V/d) sin λ [rad/s] with λ = χ − γ."""
+    lam = chi - gamma
+    return speed * math.cos(lam), speed * math.sin(lam) / d

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.angles import wrap_angle
 from glass_guidance.geometry.curves import Circle
+from glass_guidance.geometry.kernels import polar_rates
 from glass_guidance.laws.base import GuidanceLaw
 
 __all__ = ["Arcsine", "arcsine_kernel", "matched_arcsine_gain", "arcsine_feasible"]
@@ -42,9 +43,7 @@ def arcsine_kernel(lp, cp, x, y, chi, speed, ideal):
     chi_d = g + lam_d
     if ideal:
         chi = chi_d
-    lam = chi - g
-    ddot = speed * math.cos(lam)
-    gdot = speed * math.sin(lam) / d
+    ddot, gdot = polar_rates(chi, g, d, speed)
     udot = -kd * rd * ddot / (d * d)
     rate = gdot + s * udot / root
     return wrap_angle(chi_d), rate

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.angles import wrap_angle
-from glass_guidance.geometry.kernels import polar_state
+from glass_guidance.geometry.kernels import polar_rates, polar_state
 from glass_guidance.laws.base import GuidanceLaw
 
 __all__ = ["Glass", "glass_kernel"]
@@ -52,9 +52,7 @@ def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     chi_d = g + lam_d
     if ideal:
         chi = chi_d
-    lam = chi - g
-    ddot = speed * math.cos(lam)
-    gdot = speed * math.sin(lam) / d
+    ddot, gdot = polar_rates(chi, g, d, speed)
     edot = ddot - r1 * gdot
     adot = (r2 * gdot * d - r1 * ddot) / (d * d)
     sigdot = -k * sech2 * edot * sgn

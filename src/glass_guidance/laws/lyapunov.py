@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.angles import wrap_angle
 from glass_guidance.geometry.curves import Circle
+from glass_guidance.geometry.kernels import polar_rates
 from glass_guidance.laws.base import GuidanceLaw
 
 __all__ = ["Lyapunov", "lyapunov_kernel", "look_angle_command"]
@@ -51,9 +52,7 @@ def look_angle_command(s, lam, dlam, g, d, chi, speed, ideal):
     chi_d = g + s * lam
     if ideal:
         chi = chi_d
-    la = chi - g
-    ddot = speed * math.cos(la)
-    gdot = speed * math.sin(la) / d
+    ddot, gdot = polar_rates(chi, g, d, speed)
     return wrap_angle(chi_d), gdot + s * dlam * ddot
 
 
