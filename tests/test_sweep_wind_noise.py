@@ -68,3 +68,62 @@ def test_sweep_over_wind_field():
     # a steady wind makes the orbit error oscillate: the final error differs from calm
     assert abs(t["final_error_m"][1] - t["final_error_m"][0]) > 0.05
     assert abs(t["final_error_m"][2] - t["final_error_m"][1]) > 0.05
+
+
+# ----------------------------------------------------------------------------- position noise
+def _packed(veh, starts, **kw):
+    s0 = initial_states(LAW, veh, starts, None)
+    return simulate_packed(LAW.kernel, False, type(veh), LAW.params(), LAW.curve.params(),
+                           veh.params(), s0, 0.5, 20.0, 0.01, **kw)
+
+
+def test_noise_off_by_default_and_zero_std_changes_nothing():
+    veh = CourseLoop()
+    a = _packed(veh, STARTS).metrics
+    b = _packed(veh, STARTS, noise_std=np.zeros(3), noise_seed=np.arange(3, dtype=np.uint64))
+    pd.testing.assert_frame_equal(a, b.metrics)
+
+
+def test_noise_is_what_the_law_sees_and_depends_only_on_the_seed():
+    from glass_guidance.sim.noise import noise_samples
+
+    veh = CourseLoop()
+    seeds = np.array([11, 2**63 + 5, 7], dtype=np.uint64)
+    sig = np.array([2.0, 2.0, 0.5])
+    res = _packed(veh, STARTS, noise_std=sig, noise_seed=seeds, record=True)
+    for j in range(3):
+        r = res.run(j)
+        nz = noise_samples(seeds[j], len(r["t"]), sig[j])
+        cmd = LAW.command(r["x"] + nz[:, 0], r["y"] + nz[:, 1], r["state_chi"], 20.0).course
+        np.testing.assert_allclose(r["chi_d"], cmd, atol=1e-12)
+        clean = LAW.command(r["x"], r["y"], r["state_chi"], 20.0).course
+        assert np.max(np.abs(clean - cmd)) > 1e-4
+    # the same run in another batch, order and thread count gives the same numbers
+    again = _packed(veh, STARTS[[2, 0]], noise_std=sig[[2, 0]], noise_seed=seeds[[2, 0]],
+                    threads=1)
+    pd.testing.assert_frame_equal(again.metrics.iloc[[1, 0]].reset_index(drop=True),
+                                  res.metrics.iloc[[0, 2]].reset_index(drop=True))
+    other = _packed(veh, STARTS, noise_std=sig, noise_seed=seeds + np.uint64(1))
+    assert not np.allclose(other.metrics["final_error_m"], res.metrics["final_error_m"])
+
+
+def test_noise_rejects_bad_values():
+    with pytest.raises(ValueError, match="noise_std"):
+        _packed(CourseLoop(), STARTS, noise_std=np.array([1.0, -1.0, 0.0]),
+                noise_seed=np.zeros(3, dtype=np.uint64))
+
+
+def test_sweep_noise_field_spreads_the_error_and_is_chunking_independent():
+    spec = parse_sweep({
+        "curve": {"type": "circle", "radius": 200.0}, "guidance": {"law": "glass", "k": 0.02},
+        "vehicle": {"model": "course-loop", "feedforward": True},
+        "initial": {"position": [250.0, 0.0]}, "run": {"t_final": 20.0, "tube": 0.5,
+                                                       "dt": 0.02},
+        "grid": {"run.position_noise_std": [0.0, 5.0]}, "monte_carlo": {"n": 8, "seed": 3}})
+    t = compute_runs(spec, np.arange(16)).table
+    calm, noisy = t[t["run.position_noise_std"] == 0], t[t["run.position_noise_std"] == 5]
+    assert calm["final_error_m"].std() == 0.0
+    assert noisy["final_error_m"].std() > 0.05
+    parts = pd.concat([compute_runs(spec, np.arange(a, b)).table for a, b in
+                       ((0, 5), (5, 11), (11, 16))], ignore_index=True)
+    pd.testing.assert_frame_equal(parts, t)

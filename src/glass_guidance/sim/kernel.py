@@ -14,6 +14,7 @@ import numba as nb
 import numpy as np
 
 from glass_guidance.geometry.kernels import polar_state
+from glass_guidance.sim.noise import position_noise
 from glass_guidance.vehicles.base import U_LEN
 
 # metric columns (see glass_guidance.sim.result.METRIC_NAMES)
@@ -32,10 +33,11 @@ N_BASE_CHANNELS = 9
 
 
 @nb.njit(cache=False)
-def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux):
+def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
+    # (nx, ny): measurement noise on the position the law sees [m]; e, events use the truth
     x, y, chi, spd = pose(vp, s)
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
-    chi_d, rate = law(lp, cp, x, y, chi, spd, ideal)
+    chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
     u[0] = chi_d
     u[1] = rate
     u[2] = rate_native
@@ -95,8 +97,14 @@ def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
 
 @nb.njit(cache=False)
 def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
-            rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean):
-    """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``."""
+            rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, noise_std,
+            noise_seed):
+    """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
+
+    ``noise_std`` > 0 [m] adds white Gaussian noise to the position the law sees, drawn per
+    step from ``noise_seed`` (:func:`glass_guidance.sim.noise.position_noise`) and held over the
+    step's four stages; 0 turns it off.
+    """
     ns = s0.size
     s = s0.copy()
     tmp = np.empty(ns)
@@ -107,9 +115,14 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
     u = np.empty(U_LEN)
     aux = np.zeros(max(naux, 1))
     t_final = n_steps * dt
+    noisy = noise_std > 0.0
+    nx = 0.0
+    ny = 0.0
+    if noisy:
+        nx, ny = position_noise(noise_seed, 0, noise_std)
 
     e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                             0.0, s, u, k1, aux)
+                                             0.0, s, u, k1, aux, nx, ny)
     status = STATUS_OK
     if not math.isfinite(chi_d) or not math.isfinite(rate):
         status = STATUS_INFEASIBLE
@@ -144,17 +157,17 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
         for m in range(ns):
             tmp[m] = s[m] + 0.5 * dt * k1[m]
         _, _, _, _, w2, _, c2, r2_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + 0.5 * dt, tmp, u, k2, aux)
+                                            t + 0.5 * dt, tmp, u, k2, aux, nx, ny)
         sp2 = math.hypot(k2[0], k2[1])
         for m in range(ns):
             tmp[m] = s[m] + 0.5 * dt * k2[m]
         _, _, _, _, w3, _, c3, r3_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + 0.5 * dt, tmp, u, k3, aux)
+                                            t + 0.5 * dt, tmp, u, k3, aux, nx, ny)
         sp3 = math.hypot(k3[0], k3[1])
         for m in range(ns):
             tmp[m] = s[m] + dt * k3[m]
         _, _, _, _, w4, _, c4, r4_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + dt, tmp, u, k4, aux)
+                                            t + dt, tmp, u, k4, aux, nx, ny)
         sp4 = math.hypot(k4[0], k4[1])
         if not (math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
                 and math.isfinite(r2_) and math.isfinite(r3_) and math.isfinite(r4_)):
@@ -165,11 +178,13 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
         path += dt / 6.0 * (sp1 + 2.0 * sp2 + 2.0 * sp3 + sp4)
         effort += dt / 6.0 * (w1 * w1 + 2.0 * w2 * w2 + 2.0 * w3 * w3 + w4 * w4)
         i += 1
+        if noisy:
+            nx, ny = position_noise(noise_seed, i, noise_std)
         t_new = i * dt
         e_old = e
         ed_old = ed
         e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp,
-                                                 vp, t_new, s, u, k1, aux)
+                                                 vp, t_new, s, u, k1, aux, nx, ny)
         if not (math.isfinite(chi_d) and math.isfinite(rate)):
             status = STATUS_INFEASIBLE
             break
@@ -244,14 +259,18 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
 
 @nb.njit(cache=False, nogil=True)
 def run_batch(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
-              rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done):
-    """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL."""
+              rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done,
+              noise_std, noise_seed):
+    """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
+
+    ``noise_std`` [m] (float64) and ``noise_seed`` (uint64) are per-run arrays.
+    """
     n = s0.shape[0]
     for j in range(n):
         rj = rec[j] if do_rec else rec[0]
         n_done[j] = run_one(law, pose, rhs, ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
                             eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
-                            aux_max[j], aux_min[j], aux_mean[j])
+                            aux_max[j], aux_min[j], aux_mean[j], noise_std[j], noise_seed[j])
 
 
 def call_run_batch(*args, threads: int | None = None) -> None:
@@ -263,7 +282,7 @@ def call_run_batch(*args, threads: int | None = None) -> None:
     from concurrent.futures import ThreadPoolExecutor
 
     (law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec,
-     rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done) = args
+     rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done, noise_std, noise_seed) = args
     n = s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))
@@ -276,7 +295,8 @@ def call_run_batch(*args, threads: int | None = None) -> None:
         a, b = bounds[i], bounds[i + 1]
         run_batch(law, pose, rhs, ideal, rate_native, lp[a:b], cp[a:b], vp[a:b], s0[a:b],
                   eps[a:b], n_steps, dt, rec_every, do_rec, rec[a:b] if do_rec else rec,
-                  t_ss, naux, met[a:b], aux_max[a:b], aux_min[a:b], aux_mean[a:b], n_done[a:b])
+                  t_ss, naux, met[a:b], aux_max[a:b], aux_min[a:b], aux_mean[a:b], n_done[a:b],
+                  noise_std[a:b], noise_seed[a:b])
 
     with ThreadPoolExecutor(threads) as pool:
         list(pool.map(part, range(threads)))

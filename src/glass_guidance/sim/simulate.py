@@ -72,11 +72,19 @@ def simulate_packed(
     steady_window: float = 20.0,
     speed: float = math.nan,
     info: dict[str, Any] | None = None,
+    noise_std: ArrayLike | None = None,
+    noise_seed: ArrayLike | None = None,
+    threads: int | None = None,
 ) -> SimResult:
     """Low-level batch simulation on packed parameter rows (one row per run).
 
     All runs share one law kernel and one vehicle type but may differ in every parameter: this
     is what sweeps use. See :func:`simulate` for the meaning of the arguments.
+
+    ``noise_std`` [m] (scalar or per run, default 0 = off) adds white Gaussian noise to the
+    position the law sees (not to the error or the events), drawn per integration step from the
+    run's ``noise_seed`` (uint64) with a counter-based generator, so it depends on the seed only,
+    never on batching or ``threads`` (number of worker threads; default one per core).
     """
     s0 = np.atleast_2d(np.asarray(s0, dtype=float))
     n = s0.shape[0]
@@ -90,6 +98,12 @@ def simulate_packed(
         raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
     if np.any(~np.isfinite(eps)) or np.any(eps <= 0):
         raise ValueError("tube must be a finite number > 0")
+    nstd = np.ascontiguousarray(np.broadcast_to(
+        np.asarray(0.0 if noise_std is None else noise_std, dtype=float), (n,)))
+    if np.any(~np.isfinite(nstd)) or np.any(nstd < 0):
+        raise ValueError("noise_std must be finite numbers >= 0")
+    nseed = np.ascontiguousarray(np.broadcast_to(
+        np.asarray(0 if noise_seed is None else noise_seed, dtype=np.uint64), (n,)))
     n_steps = max(1, int(math.ceil(t_final / dt - 1e-9)))
     h = t_final / n_steps
     rec_every = 1 if record_dt is None else max(1, int(round(record_dt / h)))
@@ -106,7 +120,8 @@ def simulate_packed(
     ideal = bool(vehicle_type.ideal_course and not rate_native)
     _k.call_run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_type.rhs_kernel, ideal,
                  1.0 if rate_native else 0.0, lp, cp, vp, s0, eps, n_steps, h, rec_every,
-                 record, rec, float(steady_window), naux, met, amax, amin, amean, done)
+                 record, rec, float(steady_window), naux, met, amax, amin, amean, done,
+                 nstd, nseed, threads=threads)
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
     metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
     channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \

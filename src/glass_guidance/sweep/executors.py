@@ -13,8 +13,7 @@ chunks in flight.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,8 +29,19 @@ ChunkHook = Callable[[int, int], None]
 
 def compute_chunk(spec: SweepSpec, start: int, stop: int, keep_timeseries: bool = False
                   ) -> tuple[int, int, Any, Any]:
-    """Compute runs [start, stop): the Dask task (a plain, picklable function)."""
-    res = compute_runs(spec, np.arange(start, stop), keep_timeseries)
+    """Compute runs [start, stop): the Dask task (a plain, picklable function).
+
+    Uses as many kernel threads as the Dask worker has (so a cluster is not oversubscribed).
+    """
+    threads = None
+    try:
+        from distributed import get_worker
+
+        w = get_worker()
+        threads = int(getattr(w, "nthreads", None) or w.state.nthreads)
+    except (ImportError, ValueError, AttributeError):
+        pass
+    res = compute_runs(spec, np.arange(start, stop), keep_timeseries, threads=threads)
     return start, stop, res.table, res.timeseries
 
 
@@ -42,38 +52,22 @@ def _bar(spec: SweepSpec, store: SweepStore, progress: bool) -> Any:
                 desc=spec.name, dynamic_ncols=True, smoothing=0.05)
 
 
-@contextmanager
-def _threads(workers: int | None) -> Iterator[None]:
-    import numba
-
-    if workers is None:
-        yield
-        return
-    if workers < 1:
-        raise SweepError(f"--workers: must be >= 1 (got {workers})")
-    old = numba.get_num_threads()
-    numba.set_num_threads(min(int(workers), numba.config.NUMBA_NUM_THREADS))
-    try:
-        yield
-    finally:
-        numba.set_num_threads(old)
-
-
 def run_local(spec: SweepSpec, store: SweepStore, ranges: list[tuple[int, int]], *,
               workers: int | None = None, progress: bool = True,
               on_chunk: ChunkHook | None = None) -> int:
     """Compute ``ranges`` here; returns the number of runs computed."""
+    if workers is not None and workers < 1:
+        raise SweepError(f"--workers: must be >= 1 (got {workers})")
     done = 0
     bar = _bar(spec, store, progress)
     try:
-        with _threads(workers):
-            for a, b in ranges:
-                res = compute_runs(spec, np.arange(a, b), store.keep_timeseries)
-                store.write_chunk(a, b, res.table, res.timeseries)
-                done += b - a
-                bar.update(b - a)
-                if on_chunk is not None:
-                    on_chunk(a, b)
+        for a, b in ranges:
+            res = compute_runs(spec, np.arange(a, b), store.keep_timeseries, threads=workers)
+            store.write_chunk(a, b, res.table, res.timeseries)
+            done += b - a
+            bar.update(b - a)
+            if on_chunk is not None:
+                on_chunk(a, b)
     finally:
         bar.close()
     return done

@@ -81,7 +81,10 @@ def ecdf_figure(table: pd.DataFrame, title: str = "") -> Any:
     e = np.abs(table["final_error_m"].to_numpy(float))
     x, f = _ecdf(e)
     a2.step(np.maximum(x, 1e-12), f, where="post")
-    a2.set_xscale("log")
+    if x.size and x[0] > 0 and x[-1] / x[0] > 10.0:  # log axis only over a wide range
+        a2.set_xscale("log")
+    else:
+        a2.ticklabel_format(axis="x", style="sci", scilimits=(-3, 3), useOffset=False)
     a2.set_xlabel("|final error| [m]")
     a2.set_ylabel("fraction of runs")
     a2.grid(alpha=0.3, which="both")

@@ -111,8 +111,8 @@ class _Batch:
     speed: list[float]
 
 
-def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: bool = False
-                 ) -> ChunkResult:
+def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: bool = False,
+                 threads: int | None = None) -> ChunkResult:
     """Simulate runs ``index`` of ``spec`` and return their table rows (and series if asked).
 
     Parameters
@@ -123,6 +123,8 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
         Global run indices (any order, any subset).
     keep_timeseries : bool
         Also return every run's time series, sampled every ``run.record_dt`` seconds.
+    threads : int, optional
+        Kernel threads (default: the simulator's, one per core); never changes a result.
 
     Returns
     -------
@@ -202,10 +204,10 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
     series = []
     for b in batches.values():
         rows = np.asarray(b.rows)
-        kw: dict[str, Any] = {}
+        kw: dict[str, Any] = {} if threads is None else {"threads": int(threads)}
         noise = np.asarray(b.noise)
         if np.any(noise > 0):
-            kw = {"noise_std": noise, "noise_seed": np.asarray(b.seed, dtype=np.uint64)}
+            kw.update(noise_std=noise, noise_seed=np.asarray(b.seed, dtype=np.uint64))
         res = simulate_packed(b.law_kernel, b.rate_native, b.vehicle_type, np.vstack(b.lp),
                               np.vstack(b.cp), np.vstack(b.vp), np.vstack(b.s0),
                               np.asarray(b.tube), b.t_final, b.dt, record=keep_timeseries,
