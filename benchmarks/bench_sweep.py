@@ -148,10 +148,10 @@ def main() -> None:
     ap.add_argument("--memory-chunk", type=int, default=5000)
     ap.add_argument("--only-memory", action="store_true")
     a = ap.parse_args()
-    import numba
+    import os
 
-    print(f"threads: {numba.get_num_threads()} (numba), runs: {a.runs}, dt = {a.dt} s, "
-          f"t_final = {T_F} s")
+    print(f"cores: {os.cpu_count()} (kernel threads: one per core), runs: {a.runs}, "
+          f"dt = {a.dt} s, t_final = {T_F} s, load average {os.getloadavg()[0]:.2f}")
     spec = make_spec(a.runs, a.dt)
     t0 = time.perf_counter()
     compute_runs(make_spec(4, a.dt), np.arange(4))
@@ -204,6 +204,9 @@ def main() -> None:
     ierr, _ = entry_error(t_ivp, ref[:m]) if m <= nref else (np.array([np.nan]), 0)
     print(f"solve_ivp (RK45, rtol = atol = {a.ivp_rtol:g}, event |e| = eps, 60 s) over {m} "
           f"runs: {per_ivp * 1e3:.1f} ms/run (max |dT| vs reference {np.max(ierr):.1e} s)")
+    missed = int(np.sum(ierr > 1e-3))
+    print(f"  solve_ivp misses the 1 ms target on {missed} of {m} runs (grazing entries inside "
+          "a step are invisible to its sign-change event detection)")
     print(f"  ratio: {per_ivp / per_kernel:.0f}x (kernel, {per_kernel * 1e6:.0f} us/run), "
           f"{per_ivp / per_runner:.0f}x (sweep runner, {per_runner * 1e6:.0f} us/run); "
           f"target >= 300x")

@@ -72,7 +72,8 @@ def write_report(spec: SweepSpec, store: SweepStore, outcome: Any) -> tuple[Path
              f"- source: `{spec.source}`",
              f"- runs: {spec.n_runs}"
              + (f" = grid {' × '.join(map(str, spec.grid_shape))}" if spec.grid else "")
-             + (f" × {spec.mc_n} Monte Carlo draws" if spec.mc_n else ""),
+             + ((" ×" if spec.grid else " =") + f" {spec.mc_n} Monte Carlo draws"
+                if spec.mc_n else ""),
              f"- root seed: {spec.seed} (run i: `SeedSequence({spec.seed}).spawn(n)[i]`"
              + (", common random numbers across grid points" if spec.common_random_numbers
                 else "") + ")",

@@ -181,7 +181,7 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
         s0 = initial_states(law, vehicle, np.asarray(pos, float), np.asarray(crs, float))
         run = scn.run
         dt = float(vehicle.default_dt() if run.dt is None else run.dt)
-        bkey = (id(law.kernel), law.rate_native, type(vehicle), run.t_final, dt,
+        bkey = (type(law), law.rate_native, type(vehicle), run.t_final, dt,
                 run.steady_window, run.record_dt)
         b = batches.get(bkey)
         if b is None:
