@@ -103,3 +103,30 @@ def test_kill_9_keeps_finished_chunks_and_rerun_completes(tmp_path):
                     tmp_path / "ref", chunk_size=400, progress=False, report=False)
     assert ref.n_computed == 400
     pd.testing.assert_frame_equal(t, pd.read_parquet(tmp_path / "ref/runs.parquet"))
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_finished_chunks(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
+                 .resolve().read_text().replace("n = 2000", "n = 400"))
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "glass_guidance.cli_sweep", str(f), "--out", str(out),
+           "--chunk-size", "10", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    chunks = out / "chunks"
+    deadline = time.time() + 240
+    while time.time() < deadline and not (chunks.exists()
+                                          and len(list(chunks.glob("runs-*.parquet"))) >= 2):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "rerun to resume" in err
+    kept = sorted(chunks.glob("runs-*.parquet"))
+    assert 2 <= len(kept) < 40
+    assert not list(chunks.glob(".*.tmp"))
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stderr
+    t = pd.read_parquet(out / "runs.parquet")
+    assert t["run"].tolist() == list(range(400))

@@ -132,3 +132,28 @@ def test_invalid_draws_become_invalid_rows_not_crashes():
     assert t.loc[bad, "message"].str.contains("vehicle.speed").all()
     assert (t.loc[~bad, "status"] == "ok").all()
     assert t.loc[bad, "tube_entry_time_s"].isna().all()
+
+
+def test_glass_sweep_command_end_to_end(tmp_path):
+    from click.testing import CliRunner
+
+    from glass_guidance.cli import main
+
+    f = tmp_path / "s.toml"
+    f.write_text(
+        '[curve]\ntype = "circle"\nradius = 200.0\n[guidance]\nlaw = "glass"\n'
+        '[vehicle]\nmodel = "course-loop"\nfeedforward = true\n'
+        '[initial]\nposition = [450.0, -250.0]\n[run]\nt_final = 8.0\ntube = 0.5\ndt = 0.02\n'
+        '[grid]\n"guidance.k" = [0.02, 0.04]\n"vehicle.k_chi" = [20.0, 50.0]\n')
+    out = tmp_path / "o"
+    r = CliRunner().invoke(main, ["sweep", str(f), "--out", str(out), "--chunk-size", "3",
+                                  "--workers", "1", "--no-progress"])
+    assert r.exit_code == 0, r.output
+    assert "4 runs (4 computed now" in r.output
+    assert (out / "figures" / "heatmap_tube_time.png").exists()
+    assert len(list((out / "chunks").glob("runs-*.parquet"))) == 2
+    r = CliRunner().invoke(main, ["sweep", str(f), "--out", str(out), "--no-progress"])
+    assert r.exit_code == 0 and "(0 computed now" in r.output
+    r = CliRunner().invoke(main, ["sweep", str(f), "--out", str(tmp_path / "x"),
+                                  "--chunk-size", "0"])
+    assert r.exit_code == 2 and "--chunk-size" in r.output and not (tmp_path / "x").exists()
