@@ -157,11 +157,13 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
             message[rows] = str(exc).splitlines()[0]
             continue
         cx, cy = law.curve.center
+        # noise: a sweep extension, or the scenario's own field once the schema has one
+        base_noise = ext.position_noise_std or float(getattr(scn.run, "position_noise_std", 0.0))
         ok_rows, pos, crs, noise = [], [], [], []
         for j in rows:
             p = values[j].get("initial.position", scn.initial.position)
             c = values[j].get("initial.course_deg", scn.initial.course_deg)
-            s = values[j].get(NOISE_FIELD, ext.position_noise_std)
+            s = values[j].get(NOISE_FIELD, base_noise)
             if not (isinstance(p, list) and len(p) == 2 and all(math.isfinite(x) for x in p)):
                 message[j] = f"run {int(index[j])}: initial.position: need two finite numbers"
             elif p[0] == cx and p[1] == cy:
