@@ -190,3 +190,18 @@ def test_centre_trap_is_reported():
     ts = res.run(0)
     exact = error_trajectory(ts["t"], ts["e"][0], 0.04, 15.0)
     np.testing.assert_allclose(ts["e"][:-50], exact[:-50], atol=1e-3)
+
+
+def test_event_when_one_step_crosses_the_whole_tube():
+    """Heading straight at the centre from just outside: e jumps across ±ε within one step at
+    dt = 0.01 s; the entry (and the exit on the far side) are still located inside the step."""
+    law = Glass(curve=CIRCLE, k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    t = {}
+    for dt in (0.01, 0.0001):
+        m = simulate(law, veh, [203.1, 0.0], [math.pi], t_final=20.0, tube=0.05, dt=dt,
+                     record=False).metrics.iloc[0]
+        t[dt] = (m["tube_entry_time_s"], m["tube_last_exit_time_s"])
+    assert t[0.01][0] == pytest.approx(t[0.0001][0], abs=1e-6)
+    assert t[0.01][0] < 0.2
+    assert t[0.01][1] == pytest.approx(t[0.0001][1], abs=1e-4)

@@ -59,23 +59,46 @@ def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, n
 
 
 @nb.njit(cache=True)
-def _hermite_root(e0, de0, e1, de1, h, target):
-    """τ ∈ [0, 1] where the cubic Hermite interpolant of e crosses ``target`` (bisection)."""
-    lo = 0.0
-    hi = 1.0
-    f_lo = e0 - target
+def _hermite(e0, de0, e1, de1, h, tau):
+    """Cubic Hermite interpolant of e on a step of length ``h`` at τ ∈ [0, 1]."""
+    t2 = tau * tau
+    t3 = t2 * tau
+    return ((2 * t3 - 3 * t2 + 1) * e0 + (t3 - 2 * t2 + tau) * h * de0
+            + (-2 * t3 + 3 * t2) * e1 + (t3 - t2) * h * de1)
+
+
+@nb.njit(cache=True)
+def _hermite_root(e0, de0, e1, de1, h, target, lo, hi):
+    """τ ∈ [lo, hi] where the Hermite interpolant crosses ``target`` (bisection; the two ends
+    must lie on opposite sides of it)."""
+    f_lo = _hermite(e0, de0, e1, de1, h, lo) - target
     for _ in range(60):
         tau = 0.5 * (lo + hi)
-        t2 = tau * tau
-        t3 = t2 * tau
-        p = ((2 * t3 - 3 * t2 + 1) * e0 + (t3 - 2 * t2 + tau) * h * de0
-             + (-2 * t3 + 3 * t2) * e1 + (t3 - t2) * h * de1) - target
+        p = _hermite(e0, de0, e1, de1, h, tau) - target
         if (p > 0.0) == (f_lo > 0.0):
             lo = tau
             f_lo = p
         else:
             hi = tau
     return 0.5 * (lo + hi)
+
+
+@nb.njit(cache=True)
+def _dip_into_tube(e0, de0, e1, de1, h, eps):
+    """A τ inside the step where |e| <= ε although both ends are outside, or −1.
+
+    A sign change of e means the whole tube was crossed within the step; otherwise the
+    interpolant is sampled for a graze (only when an end is close enough to dip in).
+    """
+    if e0 * e1 < 0.0:
+        return _hermite_root(e0, de0, e1, de1, h, 0.0, 0.0, 1.0)
+    if min(abs(e0), abs(e1)) > eps + 0.5 * h * (abs(de0) + abs(de1)):
+        return -1.0
+    for q in range(1, 32):
+        tau = q / 32.0
+        if abs(_hermite(e0, de0, e1, de1, h, tau)) <= eps:
+            return tau
+    return -1.0
 
 
 @nb.njit(cache=True)
@@ -206,8 +229,7 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
                 target = eps if e_old > 0.0 else -eps
             else:
                 target = eps if e > 0.0 else -eps
-            tau = _hermite_root(e_old, ed_old, e, ed, dt, target)
-            tc = t + tau * dt
+            tc = t + dt * _hermite_root(e_old, ed_old, e, ed, dt, target, 0.0, 1.0)
             if now_inside:
                 if math.isnan(first):
                     first = tc
@@ -216,6 +238,18 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
                 last_exit = tc
                 settle = math.nan
             inside = now_inside
+        elif not inside:
+            # both ends outside: the step may still have crossed the tube or grazed it
+            mid = _dip_into_tube(e_old, ed_old, e, ed, dt, eps)
+            if mid >= 0.0:
+                t_in = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
+                                              eps if e_old > 0.0 else -eps, 0.0, mid)
+                t_out = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
+                                               eps if e > 0.0 else -eps, mid, 1.0)
+                if math.isnan(first):
+                    first = t_in
+                last_exit = t_out
+                settle = math.nan
         t = t_new
         aw = abs(w)
         if aw > peak:
