@@ -26,6 +26,7 @@ STATUS_OK = 0
 STATUS_INFEASIBLE = 1
 STATUS_CENTRE = 2
 STATUS_NONFINITE = 3
+STATUS_LOST = 4
 
 # recorded channels before the state and aux blocks
 R_X, R_Y, R_CHI, R_CHI_D, R_RATE, R_OMEGA, R_E, R_D, R_GAMMA = range(9)
@@ -210,6 +211,9 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
                                                  vp, t_new, s, u, k1, aux, nx, ny)
         if not (math.isfinite(chi_d) and math.isfinite(rate)):
             status = STATUS_INFEASIBLE
+            break
+        if sat < 0.0:
+            status = STATUS_LOST
             break
         finite = True
         for m in range(ns):

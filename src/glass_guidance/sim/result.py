@@ -38,6 +38,7 @@ STATUS_NAMES = {
     _k.STATUS_INFEASIBLE: "infeasible",
     _k.STATUS_CENTRE: "reached-centre",
     _k.STATUS_NONFINITE: "non-finite",
+    _k.STATUS_LOST: "lost-control",
 }
 
 BASE_CHANNELS = ("x", "y", "chi", "chi_d", "chi_d_rate", "turn_rate", "e", "d", "gamma")

@@ -15,7 +15,9 @@ turn-rate command —, then the standoff error [m], LOS angle [rad], range [m] a
 r'(γ) [m/rad] the autopilot may use, e.g. for ė = ḋ − r'(γ) γ̇). ``rhs`` writes the state
 derivative into ``sdot`` and ``n_aux`` vehicle-specific outputs
 into ``aux`` (e.g. tilt, rotor speeds), and returns the actual course rate χ̇ [rad/s] and a flag
-(1.0/0.0) telling whether a rate limit is active. Vehicles never import a law.
+(1.0/0.0) telling whether a rate limit is active, or −1.0 when the vehicle is lost (e.g. a
+quadrotor turned over): the simulator then stops the run with status ``lost-control``.
+Vehicles never import a law.
 """
 
 from __future__ import annotations

@@ -281,12 +281,7 @@ def os4_summary(result: Any, i: int, vehicle: OS4) -> dict[str, Any]:
         window = float(result.info.get("steady_window", 20.0))
         last = ts[ts["t"] >= ts["t"].iloc[-1] - window - 1e-9]
         alt = float(np.mean(np.abs(last["altitude_error"])))
-    out: dict[str, Any] = {}
-    peak_tilt = float(st["tilt"][0][i])
-    if not math.isfinite(peak_tilt) or peak_tilt >= 0.5 * math.pi:
-        # the vehicle turned over: the Euler-angle model (and the flight) is no longer valid
-        out["status"] = "lost-control"
-    return out | {
+    return {
         "steady_state_error_m": float(result.metrics["steady_state_error_m"].iloc[i]),
         "altitude_error_m": alt,
         "peak_tilt_deg": math.degrees(float(st["tilt"][0][i])),

@@ -289,4 +289,6 @@ def os4_rhs(vp, t, s, u, sdot, aux):
     aux[A_U2] = u2
     aux[A_U3] = u3
     aux[A_U4] = u4
+    if abs(phi) >= 0.5 * math.pi or abs(th) >= 0.5 * math.pi:
+        return chi_dot, -1.0  # turned over: tell the simulator the flight is lost
     return chi_dot, csat
