@@ -65,3 +65,8 @@ def test_arcsine_bound_and_time():
     assert arcsine_tube_time(650, 200, -1.43915, 20, 0.5) == pytest.approx(62.884, abs=1e-3)
     with pytest.raises(ValueError):
         arcsine_tube_time(150, 200, -1.0, 20, 0.05)
+
+
+def test_arcsine_time_rejects_diverging_gain():
+    with pytest.raises(ValueError, match="k_D < 0"):
+        arcsine_tube_time(650, 200, 1.0, 20, 0.05)

@@ -42,11 +42,11 @@ def analytic_tube_entry_time(law: GuidanceLaw, speed: float, e0: float, d0: floa
     """Closed-form tube-entry time for the law, where one exists (else ``None``).
 
     GLASS (corrected sign): Theorem 3, any curve. Arcsine: the errata's closed form from an
-    outside start.
+    outside start with a converging gain (k_D < 0). Both assume ideal kinematics.
     """
     if isinstance(law, Glass) and not law.paper_sign:
         return float(tube_entry_time(e0, law.k, speed, tube))
-    if isinstance(law, Arcsine) and d0 - law.curve.radius > tube:
+    if isinstance(law, Arcsine) and d0 - law.curve.radius > tube and law.k < 0:
         return arcsine_tube_time(d0, law.curve.radius, law.k, speed, tube)
     return None
 

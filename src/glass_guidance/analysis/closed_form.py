@@ -94,10 +94,13 @@ def arcsine_gain_bound(e_d0: float) -> float:
 def arcsine_tube_time(d0: float, r_d: float, k_d: float, speed: float, tube: float) -> float:
     """Arcsine tube-entry time from outside with e_D = r_d/d − 1 (errata's closed form).
 
-    ``T = [(d0 − r_d − ε) + r_d ln((d0 − r_d)/ε)] / (V |k_D|)`` for d0 − r_d > ε.
+    ``T = [(d0 − r_d − ε) + r_d ln((d0 − r_d)/ε)] / (V |k_D|)`` for d0 − r_d > ε and k_D < 0.
     """
     if not d0 - r_d > tube:
         raise ValueError("arcsine_tube_time needs an outside start with d0 - r_d > tube")
+    if not k_d < 0.0:
+        raise ValueError("arcsine_tube_time needs k_D < 0 (with e_D = r_d/d − 1 the law diverges "
+                         "for k_D > 0)")
     return ((d0 - r_d - tube) + r_d * math.log((d0 - r_d) / tube)) / (speed * abs(k_d))
 
 

@@ -104,11 +104,13 @@ class Arcsine(GuidanceLaw):
         return np.array([float(self.k), float(self.direction)])
 
     def check_feasible(self, x: float, y: float) -> None:
-        """Raise ``ValueError`` if |k_D e_D| >= 1 at the start (x, y)."""
+        """Raise ``ValueError`` if the law is undefined at the start (x, y): |k_D e_D| >= 1."""
         cx, cy = self.curve.center
         d0 = math.hypot(x - cx, y - cy)
-        if d0 == 0.0 or not arcsine_feasible(self.k, d0, self.curve.radius):
-            bound = math.inf if d0 == self.curve.radius else 1.0 / abs(self.curve.radius / d0 - 1)
+        if d0 == 0.0:
+            raise ValueError("initial.position: the arcsine law is undefined at the centre")
+        if not arcsine_feasible(self.k, d0, self.curve.radius):
+            bound = 1.0 / abs(self.curve.radius / d0 - 1.0)
             raise ValueError(
                 f"guidance.k: arcsine law infeasible at the start: |k_D e_D(0)| must be < 1, "
                 f"i.e. |k| < {bound:.6g} for d0 = {d0:.6g} m"

@@ -45,8 +45,28 @@ def _positive(name: str, value: float, allow_inf: bool = False) -> float:
 
 
 @nb.njit(cache=True)
-def planar_pose(vp, s):
-    """Position, course and speed of a planar vehicle state ``[x, y, chi, ...]``."""
+def _ground_pose(s, v, wx, wy):
+    # the law sees the ground course and ground speed (heading + wind triangle)
+    if wx == 0.0 and wy == 0.0:
+        return s[0], s[1], s[2], v
+    gx = v * math.cos(s[2]) + wx
+    gy = v * math.sin(s[2]) + wy
+    return s[0], s[1], math.atan2(gy, gx), math.hypot(gx, gy)
+
+
+@nb.njit(cache=True)
+def kinematic_pose(vp, s):
+    """Position, ground course and ground speed of a kinematic state ``[x, y, chi]``."""
+    if vp.size > 2:
+        return _ground_pose(s, vp[0], vp[1], vp[2])
+    return s[0], s[1], s[2], vp[0]
+
+
+@nb.njit(cache=True)
+def course_loop_pose(vp, s):
+    """Position, ground course and ground speed of a course-loop state ``[x, y, chi, chi_f]``."""
+    if vp.size > 6:
+        return _ground_pose(s, vp[0], vp[5], vp[6])
     return s[0], s[1], s[2], vp[0]
 
 
@@ -111,7 +131,7 @@ class Kinematic(Vehicle):
     wind: tuple[float, float] = (0.0, 0.0)
 
     name: ClassVar[str] = "kinematic"
-    pose_kernel: ClassVar[Any] = planar_pose
+    pose_kernel: ClassVar[Any] = kinematic_pose
     rhs_kernel: ClassVar[Any] = kinematic_rhs
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi")
     ideal_course: ClassVar[bool] = True
@@ -160,7 +180,7 @@ class CourseLoop(Vehicle):
     wind: tuple[float, float] = (0.0, 0.0)
 
     name: ClassVar[str] = "course-loop"
-    pose_kernel: ClassVar[Any] = planar_pose
+    pose_kernel: ClassVar[Any] = course_loop_pose
     rhs_kernel: ClassVar[Any] = course_loop_rhs
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi", "chi_f")
 
