@@ -43,8 +43,11 @@ SOURCES = {
 
 def comparison_spec(mode: str) -> dict:
     """The compare file of this section (same as ``examples/compare.toml``) in ``mode``."""
+    # RK4 at dt = 0.02 s: k_χ dt = 1 for the course loop; tube-entry times move by < 2e-4 s
+    # against dt = 0.01 s (tests/test_sim.py::test_event_located_inside_step and the sweep
+    # benchmark's accuracy figures), at half the cost
     gains = ({"mode": "matched", "reference": "glass", "reference_gain": 0.02}
-             if mode == "matched" else {"mode": "tuned", "objective": "max"})
+             if mode == "matched" else {"mode": "tuned", "objective": "max", "dt": 0.02})
     return {
         "curve": {"type": "circle", "radius": 200.0},
         "vehicle": {"model": "course-loop", "speed": 20.0, "k_chi": 50.0, "omega_max": 0.5,
@@ -54,7 +57,7 @@ def comparison_spec(mode: str) -> dict:
         "starts": {"mode": "grid", "range_m": [60.0, 514.78, 650.0],
                    "bearing_deg": [-29.05, 60.0], "heading_deg": [180.0, 90.0, -90.0],
                    "showcase": 6},
-        "run": {"t_final": 150.0, "tube": 0.5, "steady_window": 20.0},
+        "run": {"t_final": 150.0, "tube": 0.5, "dt": 0.02, "steady_window": 20.0},
     }
 
 
