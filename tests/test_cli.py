@@ -91,6 +91,8 @@ BAD = [
     ("course-loop key on kinematic", GOOD.replace('speed = 20.0', 'speed = 20.0\nk_chi = 5.0'),
      "vehicle.k_chi"),
     ("malformed toml", GOOD.replace('[run]', '[run'), "not valid TOML"),
+    ("huge t_final", GOOD.replace('t_final = 40.0', 't_final = 1e12'), "run.t_final"),
+    ("dt > t_final", GOOD.replace('tube = 0.05', 'tube = 0.05\ndt = 100.0'), "run.dt"),
     ("arcsine infeasible", GOOD.replace('law = "glass"\nk = 0.02', 'law = "arcsine"\nk = -9.0'),
      "guidance.k"),
 ]
@@ -124,3 +126,10 @@ def test_every_example_runs(tmp_path, path):
     assert res.exit_code == 0, res.output
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["status"] == "ok"
+
+
+def test_usage_errors_are_one_line(tmp_path):
+    res = CliRunner().invoke(main, ["run", "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    lines = [ln for ln in res.output.strip().splitlines() if ln]
+    assert len(lines) == 1 and "Missing argument" in lines[0]

@@ -32,7 +32,29 @@ class user_errors:  # noqa: N801 - used as a context manager
         return False
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Glass(click.Group):
+    """Click group whose usage errors are one line (``glass: error: ...``), exit status 2."""
+
+    def main(self, *args, **kwargs):  # noqa: D102
+        standalone = kwargs.pop("standalone_mode", True)
+        if not standalone:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            rv = super().main(*args, standalone_mode=False, **kwargs)
+        except click.UsageError as exc:
+            cmd = exc.ctx.command_path if exc.ctx is not None else "glass"
+            click.echo(f"glass: error: {exc.format_message()} (see '{cmd} --help')", err=True)
+            sys.exit(2)
+        except click.Abort:
+            click.echo("glass: interrupted", err=True)
+            sys.exit(130)
+        except click.ClickException as exc:
+            click.echo(f"glass: error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
+@click.group(cls=_Glass, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="glass")
 def main() -> None:
     """GLASS standoff-inspection guidance: run scenarios, reproduce the paper, compare, sweep."""

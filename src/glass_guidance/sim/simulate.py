@@ -14,7 +14,12 @@ from glass_guidance.sim import kernel as _k
 from glass_guidance.sim.result import BASE_CHANNELS, METRIC_NAMES, STATUS_NAMES, SimResult
 from glass_guidance.vehicles.base import Vehicle
 
-__all__ = ["simulate", "simulate_packed", "initial_states"]
+__all__ = ["simulate", "simulate_packed", "initial_states", "MAX_STEPS", "MAX_RECORD_BYTES"]
+
+#: Largest number of RK4 steps per run accepted (a guard against mistyped t_final or dt).
+MAX_STEPS = 1e9
+#: Largest memory for recorded time series [bytes].
+MAX_RECORD_BYTES = 4e9
 
 
 def _as_rows(a: ArrayLike, n: int, name: str) -> NDArray[np.float64]:
@@ -104,6 +109,11 @@ def simulate_packed(
         raise ValueError("noise_std must be finite numbers >= 0")
     nseed = np.ascontiguousarray(np.broadcast_to(
         np.asarray(0 if noise_seed is None else noise_seed, dtype=np.uint64), (n,)))
+    if dt > t_final:
+        raise ValueError(f"run.dt: step {dt!r} s is longer than run.t_final {t_final!r} s")
+    if t_final / dt > MAX_STEPS:
+        raise ValueError(f"run.t_final: {t_final!r} s at dt = {dt!r} s needs more than "
+                         f"{MAX_STEPS:.0e} steps")
     n_steps = max(1, int(math.ceil(t_final / dt - 1e-9)))
     h = t_final / n_steps
     rec_every = 1 if record_dt is None else max(1, int(round(record_dt / h)))
@@ -111,6 +121,11 @@ def simulate_packed(
     ns = s0.shape[1]
     nch = _k.N_BASE_CHANNELS + ns + naux
     n_rec = n_steps // rec_every + 1
+    if record and n * n_rec * nch * 8 > MAX_RECORD_BYTES:
+        raise ValueError(
+            f"run.record_dt: recording {n} run(s) x {n_rec} samples x {nch} channels needs "
+            f"{n * n_rec * nch * 8 / 1e9:.1f} GB (limit {MAX_RECORD_BYTES / 1e9:.0f} GB); "
+            "record less often or do not record")
     rec = np.full((n, n_rec, nch) if record else (1, 1, nch), np.nan)
     met = np.empty((n, _k.N_METRICS))
     amax = np.zeros((n, max(naux, 1)))
