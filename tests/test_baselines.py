@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from glass_guidance import Circle, Ellipse, Kinematic, Lame, simulate
-from glass_guidance.laws.check import check_law
+from glass_guidance.analysis.law_check import check_law
 from glass_guidance.laws.registry import (
     LAW_INFO,
     LAWS,

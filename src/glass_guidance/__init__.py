@@ -1,5 +1,6 @@
 """glass-guidance: GLASS standoff-inspection guidance (library, simulators, reproduction)."""
 
+from glass_guidance.analysis.law_check import check_law
 from glass_guidance.angles import saturate, wrap_angle
 from glass_guidance.geometry import Circle, Curve, Ellipse, Lame
 from glass_guidance.io.scenario import load_scenario
@@ -11,7 +12,6 @@ from glass_guidance.laws import (
     Lyapunov,
     Nelson,
     Npfg,
-    check_law,
     matched_arcsine_gain,
 )
 from glass_guidance.scenario_run import run_scenario, write_run

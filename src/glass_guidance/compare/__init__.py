@@ -1,8 +1,8 @@
 """``glass compare``: every selected law on the same vehicle, curve and starts.
 
 Modules: :mod:`.spec` (the validated compare file), :mod:`.runner` (gains, simulation, tidy
-table), :mod:`.summary` (Markdown), :mod:`.scenario_laws` (scenario-file sections of the
-baseline laws). Figures live in :mod:`glass_guidance.plots.compare`.
+table), :mod:`.summary` (Markdown). The baseline laws' scenario-file sections are in
+:mod:`glass_guidance.io.law_specs`; figures live in :mod:`glass_guidance.plots.compare`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ __all__ = ["CompareSpec", "load_compare", "parse_compare", "run_compare", "Compa
            "write_compare", "summary_markdown"]
 
 
-def __getattr__(name: str) -> Any:  # lazy: io.scenario imports .scenario_laws at its end
+def __getattr__(name: str) -> Any:  # lazy: keep `import glass_guidance.compare` light
     if name in ("CompareSpec", "load_compare", "parse_compare"):
         from glass_guidance.compare import spec
 

@@ -417,4 +417,4 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 # the baseline laws (lyapunov, nelson, l1, npfg) register their [guidance] sections
-from glass_guidance.compare import scenario_laws as _baseline_laws  # noqa: E402,F401
+from glass_guidance.io import law_specs as _baseline_laws  # noqa: E402,F401

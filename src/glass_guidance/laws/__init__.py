@@ -5,7 +5,6 @@ GLASS supports circles, ellipses and Lamé curves; the baselines are defined on 
 
 from glass_guidance.laws.arcsine import Arcsine, matched_arcsine_gain
 from glass_guidance.laws.base import GuidanceLaw, LawCommand
-from glass_guidance.laws.check import check_law
 from glass_guidance.laws.glass import Glass
 from glass_guidance.laws.l1_loiter import L1Loiter
 from glass_guidance.laws.lyapunov import Lyapunov
@@ -13,4 +12,4 @@ from glass_guidance.laws.nelson import Nelson
 from glass_guidance.laws.npfg import Npfg
 
 __all__ = ["GuidanceLaw", "LawCommand", "Glass", "Arcsine", "matched_arcsine_gain", "Lyapunov",
-           "Nelson", "L1Loiter", "Npfg", "check_law"]
+           "Nelson", "L1Loiter", "Npfg"]

@@ -34,26 +34,10 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.angles import wrap_angle
 from glass_guidance.geometry.curves import Circle
-from glass_guidance.geometry.kernels import polar_rates
-from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.laws.base import GuidanceLaw, look_angle_command
 
-__all__ = ["Lyapunov", "lyapunov_kernel", "look_angle_command"]
-
-
-@nb.njit(cache=True)
-def look_angle_command(s, lam, dlam, g, d, chi, speed, ideal):
-    """Course command ``χ_d = γ + s λ`` and its rate for a radial look-angle law λ(d).
-
-    ``dlam`` is dλ/dd [rad/m]; the rate ``γ̇ + s λ'(d) ḋ`` is evaluated along the actual course
-    ``chi`` (or along χ_d itself when ``ideal``).
-    """
-    chi_d = g + s * lam
-    if ideal:
-        chi = chi_d
-    ddot, gdot = polar_rates(chi, g, d, speed)
-    return wrap_angle(chi_d), gdot + s * dlam * ddot
+__all__ = ["Lyapunov", "lyapunov_kernel"]
 
 
 @nb.njit(cache=True)

@@ -22,8 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.geometry.curves import Circle
-from glass_guidance.laws.base import GuidanceLaw
-from glass_guidance.laws.lyapunov import look_angle_command
+from glass_guidance.laws.base import GuidanceLaw, look_angle_command
 
 __all__ = ["Nelson", "nelson_kernel"]
 
