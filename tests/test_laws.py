@@ -41,8 +41,12 @@ def test_glass_constraint_residual(name, d, bearing, k, s):
     e = dd - float(r)
     lam = chi_d - g
     residual = math.cos(lam) - a * math.sin(lam) - (-math.tanh(k * e))
-    # floating point: the left side is a sum of terms of size up to |a|
+    # floating point: the left side is a sum of terms of size up to |a| (near the centre of an
+    # ellipse |a| ~ 1e5), so the raw residual is bounded relative to 1 + |a| ...
     assert abs(residual) <= 1e-12 * (1.0 + abs(a))
+    # ... and the same constraint divided by √(1+a²), cos(λ + atan a) = σ/√(1+a²), holds to 1e-12
+    sq = math.sqrt(1.0 + a * a)
+    assert abs(math.cos(lam + math.atan(a)) - (-math.tanh(k * e)) / sq) <= 1e-12
     # orbit direction: the vehicle progresses in the sense s (γ̇ has the sign of s); sin λ
     # reaches 0 only where tanh(k e) rounds to ±1
     assert s * math.sin(lam) > -1e-9
