@@ -130,6 +130,40 @@ def test_fixed_gains_keep_the_published_values():
     assert set(res.table.loc[res.table["law"] == "l1", "gain_mode"]) == {"fixed"}
 
 
+@pytest.mark.parametrize("changes, want", [
+    ({"laws__names": ["glass", "pid"]}, "c.toml: laws.names: unknown law 'pid' (expected one "
+                                        "of glass, arcsine, lyapunov, nelson, l1, npfg)"),
+    ({"laws__names": ["glass", "glass"]}, "c.toml: laws.names: law 'glass' listed twice"),
+    ({"laws__params": {"pid": {"k": 1.0}}}, "c.toml: laws.params: unknown law 'pid'"),
+    ({"gains__fixed": ["pid"]}, "c.toml: gains.fixed: unknown law 'pid'"),
+    ({"gains__reference": "pid"}, "c.toml: gains.reference: unknown reference law 'pid'"),
+])
+def test_unknown_law_names_the_field_and_only_the_bad_value(changes, want):
+    with pytest.raises(ValueError) as exc:
+        parse_compare(_with(**changes), "c.toml")
+    msg = str(exc.value)
+    assert msg.startswith(want), msg
+    assert "(file)" not in msg and "{" not in msg and "got" not in msg
+
+
+def test_start_courses_are_wrapped_like_the_rest_of_the_package():
+    from glass_guidance.angles import wrap_angle
+
+    spec = parse_compare(_with(starts={"mode": "grid", "range_m": [300.0],
+                                       "bearing_deg": [-170.0, 0.0, 170.0],
+                                       "heading_deg": [10.0, 180.0, -180.0]}))
+    st = spec.starts_table()
+    c = st["course"]
+    assert np.all((c >= -math.pi) & (c < math.pi))
+    raw = np.radians(st["bearing_deg"]) + np.radians(st["heading_deg"])
+    np.testing.assert_array_equal(c, wrap_angle(raw))
+    # -170 + (-180) = -350 deg -> +10 deg; 0 + 180 -> -180 (the half-open interval)
+    assert math.degrees(c[2]) == pytest.approx(10.0)
+    assert math.degrees(c[4]) == pytest.approx(-180.0)
+    nan = parse_compare(_with()).starts_table()["course"]
+    assert np.isnan(nan).all()
+
+
 def test_cli_compare_bad_file_exits_2(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text('[curve]\ntype = "circle"\nradius = 200.0\n[vehicle]\nmodel = "kinematic"\n'

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -122,9 +123,21 @@ def test_grid_heatmap_and_timeseries(tmp_path):
     assert np.allclose(last, 12.0)
 
 
-def test_invalid_draws_become_invalid_rows_not_crashes():
-    spec = parse_sweep({"base": BASE, "monte_carlo": {
-        "n": 40, "seed": 1, "vehicle.speed": {"dist": "normal", "mean": 2.0, "std": 3.0}}})
+def test_unbounded_draws_on_a_bounded_field_are_rejected_before_running():
+    with pytest.raises(SweepError) as exc:
+        parse_sweep({"base": BASE, "monte_carlo": {
+            "n": 40, "seed": 1, "vehicle.speed": {"dist": "normal", "mean": 2.0, "std": 3.0}}})
+    msg = str(exc.value)
+    assert "monte_carlo.vehicle.speed" in msg and "unbounded" in msg
+    assert "greater than 0" in msg and "\n" not in msg
+
+
+def test_invalid_inputs_that_slip_through_become_invalid_rows_not_crashes():
+    # the runner stays robust for specs built without validation (e.g. by hand)
+    from glass_guidance.sweep.spec import Distribution, SweepSpec
+
+    dist = Distribution.parse("vehicle.speed", {"dist": "normal", "mean": 2.0, "std": 3.0})
+    spec = SweepSpec(base=BASE, mc_n=40, mc_fields={"vehicle.speed": dist}, seed=1)
     t = compute_runs(spec, np.arange(40)).table
     bad = t["vehicle.speed"] <= 0
     assert bad.any() and (~bad).any()
@@ -132,6 +145,119 @@ def test_invalid_draws_become_invalid_rows_not_crashes():
     assert t.loc[bad, "message"].str.contains("vehicle.speed").all()
     assert (t.loc[~bad, "status"] == "ok").all()
     assert t.loc[bad, "tube_entry_time_s"].isna().all()
+
+
+OS4 = {"base": str(Path(__file__).parent.parent / "examples" / "os4_paper.toml")}
+
+
+def test_os4_grid_sweep_runs_and_matches_glass_run():
+    from glass_guidance.io.scenario import parse_scenario
+    from glass_guidance.scenario_run import run_scenario
+
+    spec = parse_sweep({**OS4, "run": {"t_final": 3.0}, "grid": {"guidance.k": [0.04, 0.08],
+                                               "initial.position": [[40.0, 0.0, 2.0],
+                                                                    [40.0, 0.0, 30.0]]}})
+    base = spec.base
+    assert base["vehicle"]["model"] == "os4"
+    t = compute_runs(spec, np.arange(spec.n_runs)).table
+    assert (t["status"] == "ok").all(), t["message"].tolist()
+    assert t["initial.position[2]"].tolist() == [2.0, 30.0] * 2
+    for _, row in t.iterrows():
+        scn = parse_scenario({**base, "guidance": {**base["guidance"], "k": row["guidance.k"]},
+                              "initial": {"position": [40.0, 0.0, row["initial.position[2]"]]}},
+                             "os4")
+        want = run_scenario(scn).summary
+        # z reaches the vehicle's initial state: the starts at 2 m and 30 m differ, and each
+        # row is the single-scenario run
+        for name in ("final_error_m", "path_length_m", "steady_state_error_m"):
+            assert row[name] == pytest.approx(want[name], rel=1e-9, abs=1e-12)
+    assert t["path_length_m"][0] != t["path_length_m"][1]
+
+
+def test_os4_annulus_draws_keep_the_base_altitude():
+    spec = parse_sweep({**OS4, "run": {"t_final": 2.0}, "monte_carlo": {
+        "n": 4, "seed": 3, "initial.position": {"dist": "annulus", "r_min": 30.0,
+                                                "r_max": 50.0}}})
+    t = compute_runs(spec, np.arange(4)).table
+    assert (t["status"] == "ok").all(), t["message"].tolist()
+    assert (t["initial.position[2]"] == 2.0).all()
+    r = np.hypot(t["initial.position[0]"], t["initial.position[1]"])
+    assert ((r >= 30.0) & (r <= 50.0)).all()
+
+
+def test_resume_drops_series_files_of_unfinished_chunks(tmp_path):
+    spec = parse_sweep({"base": BASE, "grid": {"guidance.k": [0.02, 0.04, 0.06, 0.08]}})
+    out = tmp_path / "o"
+    run_sweep(spec, out, keep_timeseries=True, chunk_size=4, progress=False, report=False)
+    ts_dir, chunk = out / "timeseries", out / "chunks" / "runs-0000000000-0000000004.parquet"
+    # simulate a kill between the series file and the chunk file of chunk [0, 4) ...
+    chunk.unlink()
+    (out / "runs.parquet").unlink()
+    # ... and of a chunk [2, 3) that an earlier, smaller chunk size left behind
+    ts = pd.read_parquet(ts_dir / "ts-0000000000-0000000004.parquet")
+    ts[ts["run"] == 2].to_parquet(ts_dir / "ts-0000000002-0000000003.parquet", index=False)
+    res = run_sweep(spec, out, keep_timeseries=True, chunk_size=3, progress=False,
+                    report=False)
+    assert res.n_computed == 4
+    names = sorted(p.name for p in ts_dir.iterdir())
+    chunks = sorted(p.name for p in (out / "chunks").iterdir())
+    assert [n.replace("ts-", "runs-") for n in names] == chunks
+    both = pd.concat(pd.read_parquet(p) for p in sorted(ts_dir.iterdir()))
+    assert both.groupby("run")["t"].apply(lambda t: t.is_unique).all()
+    pd.testing.assert_frame_equal(both.reset_index(drop=True), ts)
+
+
+def test_cli_rejects_draws_outside_a_fields_range_and_writes_nothing(tmp_path):
+    from click.testing import CliRunner
+
+    from glass_guidance.cli import main
+
+    f = tmp_path / "s.toml"
+    scenario = ('[curve]\ntype = "circle"\nradius = 200.0\n[guidance]\nlaw = "glass"\n'
+                '[vehicle]\nmodel = "course-loop"\n[initial]\nposition = [450.0, -250.0]\n'
+                '[run]\nt_final = 4.0\n')
+    for mc, field in [('"run.position_noise_std" = { dist = "uniform", low = -0.01, '
+                       'high = 0.3 }', "run.position_noise_std"),
+                      ('"vehicle.k_chi" = { dist = "choice", values = [20.0, -1.0] }',
+                       "vehicle.k_chi"),
+                      ('"vehicle.speed" = { dist = "normal", mean = 20.0, std = 1.0 }',
+                       "unbounded")]:
+        f.write_text(scenario + f"[monte_carlo]\nn = 5\n{mc}\n")
+        out = tmp_path / "o"
+        r = CliRunner().invoke(main, ["sweep", str(f), "--out", str(out), "--no-progress"])
+        assert r.exit_code == 2, r.output
+        assert field in r.output and len(r.output.strip().splitlines()) == 1
+        assert not out.exists()
+
+
+@pytest.mark.parametrize("scheduler, needle", [
+    ("foo", "expected tcp://HOST:PORT"),
+    ("http://127.0.0.1:1", "unknown protocol 'http'"),
+    ("tcp://127.0.0.1:notaport", "expected tcp://HOST:PORT"),
+    (None, "cannot connect"),
+])
+def test_cli_bad_scheduler_exits_2_and_writes_nothing(tmp_path, scheduler, needle):
+    import socket
+
+    from click.testing import CliRunner
+
+    from glass_guidance.cli import main
+
+    if scheduler is None:  # a free port: nothing listens there
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            scheduler = f"tcp://127.0.0.1:{s.getsockname()[1]}"
+    out = tmp_path / "o"
+    r = CliRunner().invoke(main, ["sweep", "examples/sweep_grid.toml", "--out", str(out),
+                                  "--scheduler", scheduler, "--no-progress"])
+    assert r.exit_code == 2, r.output
+    assert "--scheduler" in r.output and needle in r.output
+    assert not out.exists()
+    # the API refuses it too, before the directory is made
+    with pytest.raises(SweepError, match="--scheduler"):
+        run_sweep(parse_sweep({"base": BASE, "grid": {"guidance.k": [0.02]}}), out,
+                  scheduler=scheduler, progress=False)
+    assert not out.exists()
 
 
 def test_glass_sweep_command_end_to_end(tmp_path):

@@ -47,6 +47,34 @@ def sweep(**extra):
         (sweep(monte_carlo={"n": 2, "initial.position": {"dist": "gauss"}}),
          "monte_carlo.initial.position.dist: unknown distribution"),
         (sweep(grid={"vehicle.wind": [[1.0]]}), "vehicle.wind"),
+        # every distribution's support must lie in the field's valid range (not just draw 0)
+        (sweep(monte_carlo={"n": 2, "run.position_noise_std": {
+            "dist": "uniform", "low": -0.01, "high": 0.3}}),
+         "monte_carlo.run.position_noise_std (uniform low = -0.01): run.position_noise_std"),
+        (sweep(monte_carlo={"n": 2, "vehicle.k_chi": {"dist": "uniform", "low": 0.0,
+                                                       "high": 5.0}}),
+         "monte_carlo.vehicle.k_chi (uniform low = 0.0): vehicle.k_chi"),
+        (sweep(monte_carlo={"n": 2, "initial.position": {
+            "dist": "uniform", "low": [300.0, -1e400], "high": [400.0, 0.0]}}),
+         "monte_carlo.initial.position.low"),
+        (sweep(monte_carlo={"n": 2, "vehicle.k_chi": {"dist": "choice",
+                                                       "values": [20.0, 50.0, -1.0]}}),
+         "monte_carlo.vehicle.k_chi (choice value -1.0): vehicle.k_chi"),
+        (sweep(monte_carlo={"n": 2, "vehicle.wind": {"dist": "annulus", "r_min": 0.0,
+                                                      "r_max": 1e400}}),
+         "monte_carlo.vehicle.wind: empty range"),
+        (sweep(monte_carlo={"n": 2, "initial.position": {"dist": "choice",
+                                                          "values": [[300.0, 0.0], [1.0]]}}),
+         "monte_carlo.initial.position (choice value [1.0])"),
+        (sweep(monte_carlo={"n": 2, "vehicle.speed": {"dist": "normal", "mean": 20.0,
+                                                       "std": 0.5}}),
+         "monte_carlo.vehicle.speed: a normal distribution is unbounded"),
+        (sweep(monte_carlo={"n": 2, "run.position_noise_std": {"dist": "normal", "mean": 0.1,
+                                                                "std": 0.01}}),
+         "monte_carlo.run.position_noise_std: a normal distribution is unbounded"),
+        (sweep(monte_carlo={"n": 2, "vehicle.speed": {"dist": "normal", "mean": -1.0,
+                                                       "std": 0.0}}),
+         "monte_carlo.vehicle.speed (normal mean = -1.0)"),
     ],
 )
 def test_bad_sweep_files_are_rejected_with_one_line(data, needle):
@@ -71,6 +99,18 @@ def test_cli_rejects_bad_file_with_status_2_before_running(tmp_path):
     bad.write_text('[monte_carlo]\nn = -1\n')
     res = CliRunner().invoke(cmd, [str(bad), "--out", str(out)])
     assert res.exit_code == 2 and "monte_carlo.n" in res.output and not out.exists()
+
+
+def test_supports_inside_the_valid_range_are_accepted():
+    spec = parse_sweep(sweep(monte_carlo={
+        "n": 3,
+        "initial.position": {"dist": "normal", "mean": [450.0, -250.0], "std": [10.0, 5.0]},
+        "initial.course_deg": {"dist": "normal", "mean": 0.0, "std": 90.0},
+        "vehicle.wind": {"dist": "annulus", "r_min": 0.0, "r_max": 3.0},
+        "vehicle.speed": {"dist": "normal", "mean": 20.0, "std": 0.0},
+        "vehicle.k_chi": {"dist": "loguniform", "low": 10.0, "high": 90.0},
+        "run.position_noise_std": {"dist": "uniform", "low": 0.0, "high": 0.3}}))
+    assert spec.n_runs == 3
 
 
 def test_base_file_relative_to_sweep_and_inline_override(tmp_path):

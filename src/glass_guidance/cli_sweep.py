@@ -37,8 +37,10 @@ def sweep(sweep_file: Path, out: Path, scheduler: str | None, chunk_size: int | 
             raise ValueError(f"--chunk-size: must be a positive integer (got {chunk_size})")
         if workers is not None and workers < 1:
             raise ValueError(f"--workers: must be a positive integer (got {workers})")
+        from glass_guidance.sweep.executors import check_scheduler
         from glass_guidance.sweep.store import SweepStore
 
+        check_scheduler(scheduler)  # before the store writes anything into DIR
         SweepStore(out, spec, keep_timeseries).open()  # reject a foreign --out before running
     try:
         with user_errors():

@@ -34,8 +34,9 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
+from glass_guidance.angles import wrap_angle
 from glass_guidance.io.scenario import (
     CURVE_SPECS,
     VEHICLE_SPECS,
@@ -57,19 +58,32 @@ __all__ = ["CompareSpec", "LawsSpec", "GainsSpec", "StartsSpec", "CompareRunSpec
 Pos = Annotated[float, Field(gt=0)]
 
 
+def _known_law(n: str, what: str = "law") -> None:
+    if n not in LAW_INFO:
+        raise ValueError(f"unknown {what} {n!r} (expected one of {', '.join(LAW_INFO)})")
+
+
 class LawsSpec(Spec):
     names: Annotated[list[str], Field(min_length=1)] = list(LAW_INFO)
     direction: Literal["ccw", "cw"] = "ccw"
     params: dict[str, dict[str, float]] = {}
 
-    @model_validator(mode="after")
-    def _known(self) -> LawsSpec:
-        for n in list(self.names) + list(self.params):
-            if n not in LAW_INFO:
-                raise ValueError(f"unknown law {n!r} (expected one of {', '.join(LAW_INFO)})")
-        if len(set(self.names)) != len(self.names):
-            raise ValueError("law names must be unique")
-        return self
+    @field_validator("names")
+    @classmethod
+    def _names(cls, names: list[str]) -> list[str]:
+        for n in names:
+            _known_law(n)
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"law {dup[0]!r} listed twice (names must be unique)")
+        return names
+
+    @field_validator("params")
+    @classmethod
+    def _params(cls, params: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+        for n in params:
+            _known_law(n)
+        return params
 
     @property
     def sign(self) -> int:
@@ -88,15 +102,23 @@ class GainsSpec(Spec):
     tube: Pos | None = None
     dt: Pos = 0.01
 
+    @field_validator("reference")
+    @classmethod
+    def _reference(cls, name: str) -> str:
+        _known_law(name, "reference law")
+        return name
+
+    @field_validator("fixed")
+    @classmethod
+    def _fixed(cls, names: list[str]) -> list[str]:
+        for n in names:
+            _known_law(n)
+        return names
+
     @model_validator(mode="after")
     def _check(self) -> GainsSpec:
-        if self.reference not in LAW_INFO:
-            raise ValueError(f"unknown reference law {self.reference!r}")
-        for n in self.fixed:
-            if n not in LAW_INFO:
-                raise ValueError(f"fixed: unknown law {n!r}")
         if self.mode == "matched" and self.rate is None and self.reference_gain is None:
-            raise ValueError("matched mode needs rate (1/s) or reference_gain")
+            raise ValueError("rate: matched mode needs rate (1/s) or reference_gain")
         return self
 
 
@@ -161,7 +183,8 @@ class CompareSpec:
                  else rng.uniform(st.heading_deg[0], st.heading_deg[1], n))
         gam = np.radians(b)
         course = np.where(np.isnan(h), np.nan, gam + np.radians(h))
-        course = np.where(np.isnan(course), np.nan, (course + np.pi) % (2 * np.pi) - np.pi)
+        with np.errstate(invalid="ignore"):  # NaN (the commanded course) stays NaN
+            course = wrap_angle(course)
         return {"x": cx + r * np.cos(gam), "y": cy + r * np.sin(gam), "range_m": r,
                 "bearing_deg": b, "heading_deg": h, "course": course}
 
@@ -169,6 +192,20 @@ class CompareSpec:
         """Resolved compare file (defaults filled in), TOML-ready."""
         return {name: getattr(self, name).model_dump(exclude_none=True)
                 for name in ("curve", "vehicle", "laws", "gains", "starts", "run")}
+
+
+def _section_error(exc: ValidationError, source: str, section: str) -> str:
+    """One line naming ``section.field``; our own checks name the bad value themselves, so
+    the input (possibly the whole table) is not echoed for them."""
+    err = exc.errors()[0]
+    if err["type"] != "value_error":
+        return _format_error(exc, source, set()).replace(f"{source}: ", f"{source}: {section}.",
+                                                         1)
+    msg = err["msg"].removeprefix("Value error, ")
+    loc = ".".join(str(p) for p in err["loc"] if not isinstance(p, int))
+    if not loc:  # a cross-field check: its message starts with "field: "
+        return f"{source}: {section}.{msg}"
+    return f"{source}: {section}.{loc}: {msg}"
 
 
 _SECTIONS = {"laws": LawsSpec, "gains": GainsSpec, "starts": StartsSpec, "run": CompareRunSpec}
@@ -204,8 +241,7 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
         try:
             parts[name] = cls.model_validate(table)
         except ValidationError as exc:
-            raise ScenarioError(_format_error(exc, source, set()).replace(
-                f"{source}: ", f"{source}: {name}.", 1).replace("Value error, ", "")) from None
+            raise ScenarioError(_section_error(exc, source, name)) from None
     spec = CompareSpec(source=source, **parts)  # type: ignore[arg-type]
     try:
         curve = spec.curve.build()  # type: ignore[attr-defined]

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from glass_guidance.sweep.executors import ChunkHook, run_dask, run_local
+from glass_guidance.sweep.executors import ChunkHook, check_scheduler, run_dask, run_local
 from glass_guidance.sweep.spec import SweepError, SweepSpec
 from glass_guidance.sweep.store import SweepStore
 
@@ -76,7 +76,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: Any = None,
     Raises
     ------
     SweepError
-        Bad ``chunk_size``/``workers``/``out`` (before any run starts).
+        Bad ``chunk_size``/``workers``/``scheduler``/``out`` (before anything is written).
     """
     if chunk_size is None:
         chunk_size = DEFAULT_CHUNK_SIZE
@@ -85,6 +85,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: Any = None,
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise SweepError(f"--workers: must be a positive integer (got {workers!r})")
+    check_scheduler(scheduler)
     store = SweepStore(out, spec, keep_timeseries)
     store.open()
     ranges = store.missing(chunk_size)

@@ -13,6 +13,7 @@ chunks in flight.
 from __future__ import annotations
 
 import os
+import socket
 from collections.abc import Callable
 from typing import Any
 
@@ -22,9 +23,56 @@ from glass_guidance.sweep.runner import compute_runs
 from glass_guidance.sweep.spec import SweepError, SweepSpec
 from glass_guidance.sweep.store import SweepStore
 
-__all__ = ["run_local", "run_dask", "compute_chunk"]
+__all__ = ["run_local", "run_dask", "compute_chunk", "check_scheduler"]
 
 ChunkHook = Callable[[int, int], None]
+
+
+_SCHEMES = ("tcp", "tls", "ucx", "inproc", "ws", "wss")
+
+
+def check_scheduler(scheduler: Any, timeout: float = 5.0) -> None:
+    """Reject a bad ``--scheduler`` before anything is written.
+
+    ``None`` and a ``distributed.Client`` pass; ``"local"`` needs ``distributed``;
+    ``SCHEME://HOST:PORT`` needs a known scheme, and for ``tcp://`` a scheduler that accepts a
+    connection within ``timeout`` seconds.
+
+    Raises
+    ------
+    SweepError
+        One line naming ``--scheduler``.
+    """
+    if scheduler is None:
+        return
+    try:
+        import distributed
+    except ImportError:  # pragma: no cover
+        raise SweepError("--scheduler: needs dask[distributed] (pip install "
+                         "'glass-guidance[dask]')") from None
+    if isinstance(scheduler, distributed.Client) or scheduler == "local":
+        return
+    want = "expected tcp://HOST:PORT or 'local'"
+    if not isinstance(scheduler, str) or "://" not in scheduler:
+        raise SweepError(f"--scheduler: {want}, got {scheduler!r}")
+    scheme, _, rest = scheduler.partition("://")
+    if scheme not in _SCHEMES:
+        raise SweepError(f"--scheduler: unknown protocol {scheme!r} in {scheduler!r} ({want})")
+    if scheme != "tcp":
+        return
+    rest = rest.rstrip("/")
+    host, sep, port = rest.rpartition(":")
+    if not sep or "]" in port:  # no port: Dask's default scheduler port
+        host, port = rest, "8786"
+    host = host.strip("[]")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SweepError(f"--scheduler: {want}, got {scheduler!r}")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise SweepError(f"--scheduler: cannot connect to {scheduler} "
+                         f"({exc.strerror or exc})") from None
 
 
 def compute_chunk(spec: SweepSpec, start: int, stop: int, keep_timeseries: bool = False

@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -23,7 +24,7 @@ from glass_guidance.io.scenario import (
     ScenarioError,
     parse_scenario,
 )
-from glass_guidance.sweep.spec import EXTENSION_FIELDS, SweepError, SweepSpec
+from glass_guidance.sweep.spec import EXTENSION_FIELDS, Distribution, SweepError, SweepSpec
 from glass_guidance.vehicles.base import Vehicle
 
 __all__ = ["run_seeds", "run_inputs", "apply_overrides", "build_scenario", "apply_extensions",
@@ -62,7 +63,7 @@ def run_inputs(spec: SweepSpec, index: NDArray[np.int64]
     seeds = run_seeds(spec.seed, m if spec.common_random_numbers else index)
     names = list(spec.grid)
     gidx = np.unravel_index(g, spec.grid_shape) if names else ()
-    centre = tuple(spec.base.get("curve", {}).get("center", (0.0, 0.0)))
+    centre = _centre(spec)
     values: list[dict[str, Any]] = []
     for j in range(index.size):
         row = {name: copy.deepcopy(spec.grid[name][int(gidx[k][j])])
@@ -70,9 +71,22 @@ def run_inputs(spec: SweepSpec, index: NDArray[np.int64]
         if spec.mc_fields:
             rng = np.random.default_rng(int(seeds[j]))
             for name, dist in spec.mc_fields.items():
-                row[name] = dist.draw(rng, centre)
+                row[name] = _fit(spec, name, dist, dist.draw(rng, centre))
         values.append(row)
     return values, seeds
+
+
+def _centre(spec: SweepSpec) -> tuple[float, float]:
+    return tuple(spec.base.get("curve", {}).get("center", (0.0, 0.0)))  # type: ignore[return-value]
+
+
+def _fit(spec: SweepSpec, name: str, dist: Distribution, value: Any) -> Any:
+    """An annulus draw of a 3-D start ([x, y, z] vehicles) keeps the base's altitude z."""
+    if dist.kind == "annulus" and name == "initial.position":
+        pos = spec.base.get("initial", {}).get("position")
+        if isinstance(pos, list) and len(pos) == 3:
+            return [*value, pos[2]]
+    return value
 
 
 def apply_overrides(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
@@ -157,8 +171,71 @@ def _check(data: dict[str, Any], source: str) -> None:
     apply_extensions(vehicle, ext)
 
 
+_FAR = 1e12  # a normal's tails reach any finite bound: probe this far out
+
+
+def _support_probes(spec: SweepSpec, name: str, dist: Distribution
+                    ) -> list[tuple[str, Any, bool]]:
+    """Values at the edges of ``dist``'s support: ``(label, value, is_unbounded_tail)``."""
+    p = dist.params
+
+    def fit(v: Any) -> Any:
+        return _fit(spec, name, dist, v)
+
+    if dist.kind in ("uniform", "loguniform"):
+        return [(f"low = {p['low']!r}", fit(copy.deepcopy(p["low"])), False),
+                (f"high = {p['high']!r}", fit(copy.deepcopy(p["high"])), False)]
+    if dist.kind == "choice":
+        return [(f"value {v!r}", fit(copy.deepcopy(v)), False) for v in p["values"]]
+    if dist.kind == "annulus":
+        cx, cy = (float(c) for c in p.get("center", _centre(spec)))
+        radii = [float(r) for r in (p["r_min"], p["r_max"]) if float(r) > 0]
+        out = []
+        for r in radii:
+            for ux, uy in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+                out.append((f"point at radius {r:g}", fit([cx + r * ux, cy + r * uy]), False))
+        return out
+    # normal: the mean, then each component far out in both tails (where std > 0)
+    mu, sd = np.asarray(p["mean"], float), np.asarray(p["std"], float)
+    shape = np.broadcast_shapes(mu.shape, sd.shape)
+    mu, sd = np.broadcast_to(mu, shape), np.broadcast_to(sd, shape)
+    out = [(f"mean = {p['mean']!r}", fit(_plain(mu)), False)]
+    for k in np.ndindex(shape):
+        if sd[k] > 0:
+            for sign in (-1.0, 1.0):
+                v = mu.copy()
+                v[k] = mu[k] + sign * _FAR
+                out.append(("tail", fit(_plain(v)), True))
+    return out
+
+
+def _plain(a: NDArray) -> Any:
+    return float(a) if np.ndim(a) == 0 else [float(x) for x in np.ravel(a)]
+
+
+def _check_support(spec: SweepSpec, name: str, dist: Distribution) -> None:
+    where = f"monte_carlo.{name}"
+    for label, value, tail in _support_probes(spec, name, dist):
+        src = f"{where} ({dist.kind} {label})"
+        try:
+            _check(apply_overrides(spec.base, {name: value}), src)
+        except ScenarioError as exc:
+            msg = str(exc).splitlines()[0]
+            if tail:
+                why = re.sub(r" \(got .*\)$", "", msg.removeprefix(f"{src}: "))
+                raise SweepError(f"{where}: a normal distribution is unbounded, but this field "
+                                 f"has a bounded valid range ({why}); use uniform, loguniform "
+                                 "or choice with bounds inside it") from None
+            raise SweepError(msg if msg.startswith(src) else f"{src}: {msg}") from None
+
+
 def validate_spec(spec: SweepSpec) -> None:
-    """Check the base, every grid value and the first Monte Carlo draw before anything runs.
+    """Check the base, every grid value, every distribution's support and the first Monte
+    Carlo draw before anything runs.
+
+    A support is checked at its edges, one field at a time on the base: uniform/loguniform
+    ``low`` and ``high``, every ``choice`` value, annulus points at ``r_min`` and ``r_max``,
+    and a normal's mean and far tails (a normal on a field with a bound is rejected).
 
     Raises
     ------
@@ -175,6 +252,8 @@ def validate_spec(spec: SweepSpec) -> None:
                 _check(apply_overrides(spec.base, {name: v}), f"grid.{name} = {v!r}")
             except ScenarioError as exc:
                 raise SweepError(str(exc)) from None
+    for name, dist in spec.mc_fields.items():
+        _check_support(spec, name, dist)
     if spec.mc_fields:
         vals, _ = run_inputs(spec, np.array([0]))
         try:

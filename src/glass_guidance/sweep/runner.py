@@ -159,13 +159,18 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
         cx, cy = law.curve.center
         # noise: a sweep extension, or the scenario's own field once the schema has one
         base_noise = ext.position_noise_std or float(getattr(scn.run, "position_noise_std", 0.0))
+        dim = scn.vehicle.position_dim  # what the vehicle takes: [x, y] or [x, y, z]
         ok_rows, pos, crs, noise = [], [], [], []
         for j in rows:
             p = values[j].get("initial.position", scn.initial.position)
             c = values[j].get("initial.course_deg", scn.initial.course_deg)
             s = values[j].get(NOISE_FIELD, base_noise)
-            if not (isinstance(p, list) and len(p) == 2 and all(math.isfinite(x) for x in p)):
-                message[j] = f"run {int(index[j])}: initial.position: need two finite numbers"
+            if not (isinstance(p, list) and len(p) == dim
+                    and all(isinstance(x, int | float) and not isinstance(x, bool)
+                            and math.isfinite(x) for x in p)):
+                message[j] = (f"run {int(index[j])}: initial.position: vehicle model "
+                              f"{scn.vehicle.model!r} takes {dim} finite coordinates "
+                              f"(got {p!r})")
             elif p[0] == cx and p[1] == cy:
                 message[j] = (f"run {int(index[j])}: initial.position: start is exactly at the "
                               "curve centre, where the line-of-sight angle is undefined")

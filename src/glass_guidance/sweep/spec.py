@@ -26,7 +26,10 @@ sees (held over each integration step, drawn from the run's seed).
 
 Distributions: ``uniform`` (low, high), ``loguniform`` (low > 0, high), ``normal`` (mean, std),
 ``choice`` (values), ``annulus`` (r_min, r_max, optional center; uniform in area; 2-D points).
-``low``/``high``/``mean``/``std`` may be lists for vector fields (component-wise draws).
+``low``/``high``/``mean``/``std`` may be lists for vector fields (component-wise draws). An
+annulus on ``initial.position`` of a 3-D vehicle (``os4``) keeps the base start's altitude z.
+Each distribution's support is checked against the field's valid range before anything runs
+(its endpoints, every choice value; a normal, being unbounded, only on unbounded fields).
 
 Run ``i`` (0-based; grid point ``i // n_mc``, draw ``i % n_mc``) draws from
 ``SeedSequence(seed).spawn(n_runs)[i]`` (with ``common_random_numbers = true``, from child

@@ -9,7 +9,9 @@ Layout of ``OUT``::
     runs.parquet                        every run exactly once, sorted by run index
 
 A chunk file exists only once complete, so after Ctrl-C or ``kill -9`` the finished chunks are
-exactly the files present; a rerun computes the complement (whatever the chunk size).
+exactly the files present; a rerun computes the complement (whatever the chunk size). A series
+file without its chunk file (killed between the two writes) is deleted when the store is opened
+again, so the series of a resumed sweep never hold a run twice.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from glass_guidance.sweep.spec import SweepError, SweepSpec
 __all__ = ["SweepStore", "missing_ranges"]
 
 _CHUNK_RE = re.compile(r"^runs-(\d{10})-(\d{10})\.parquet$")
+_TS_RE = re.compile(r"^ts-(\d{10})-(\d{10})\.parquet$")
 MANIFEST_VERSION = 1
 
 
@@ -58,7 +61,8 @@ class SweepStore:
 
     # ------------------------------------------------------------------ manifest
     def open(self) -> None:
-        """Create the directory or check that it holds this very sweep; drop stale temp files.
+        """Create the directory or check that it holds this very sweep; drop stale temp files
+        and series files whose chunk never finished.
 
         Raises
         ------
@@ -89,6 +93,12 @@ class SweepStore:
             if d.is_dir():
                 for f in d.glob(".*.tmp"):
                     f.unlink(missing_ok=True)
+        if self.ts_dir.is_dir():
+            done = set(self.done_ranges())
+            for f in self.ts_dir.iterdir():
+                m = _TS_RE.match(f.name)
+                if m and (int(m.group(1)), int(m.group(2))) not in done:
+                    f.unlink(missing_ok=True)  # orphan: its runs will be computed again
 
     # ------------------------------------------------------------------ chunks
     def chunk_path(self, start: int, stop: int) -> Path:
