@@ -44,13 +44,14 @@ from glass_guidance.io.scenario import (
     Spec,
     _format_error,
     _pick,
+    read_toml,
 )
 from glass_guidance.laws.registry import LAW_INFO
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    pass
 else:  # pragma: no cover
-    import tomli as tomllib
+    pass
 
 __all__ = ["CompareSpec", "LawsSpec", "GainsSpec", "StartsSpec", "CompareRunSpec",
            "load_compare", "parse_compare"]
@@ -263,14 +264,4 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
 def load_compare(path: str | Path) -> CompareSpec:
     """Read and validate a compare file (TOML); ``ScenarioError`` (ValueError) on bad input."""
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: file not found") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read file ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
-    return parse_compare(data, str(path))
+    return parse_compare(read_toml(path), str(path))

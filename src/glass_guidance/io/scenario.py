@@ -38,7 +38,7 @@ else:  # pragma: no cover
 
 __all__ = [
     "ScenarioError", "Scenario", "load_scenario", "parse_scenario", "register_law",
-    "register_vehicle", "LAW_SPECS", "VEHICLE_SPECS", "Spec",
+    "register_vehicle", "LAW_SPECS", "VEHICLE_SPECS", "Spec", "read_toml",
 ]
 
 
@@ -403,17 +403,22 @@ def load_scenario(path: str | Path) -> Scenario:
         If the file is missing, not valid TOML, or fails validation (one-line message).
     """
     path = Path(path)
+    return parse_scenario(read_toml(path), str(path))
+
+
+def read_toml(path: str | Path, error: type[ValueError] = ScenarioError) -> dict[str, Any]:
+    """Parse a TOML file; a missing, unreadable or malformed file raises ``error`` (one line)."""
+    path = Path(path)
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
-        raise ScenarioError(f"{path}: file not found") from None
+        raise error(f"{path}: file not found") from None
     except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read file ({exc.strerror})") from None
+        raise error(f"{path}: cannot read file ({exc.strerror})") from None
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        return tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
-    return parse_scenario(data, str(path))
+        raise error(f"{path}: not valid TOML ({exc})") from None
 
 
 # the baseline laws (lyapunov, nelson, l1, npfg) register their [guidance] sections

@@ -56,6 +56,7 @@ from glass_guidance.io.scenario import (
     InitialSpec,
     RunSpec,
     ScenarioError,
+    read_toml,
 )
 
 if sys.version_info >= (3, 11):
@@ -444,14 +445,4 @@ def load_sweep(path: str | Path) -> SweepSpec:
         Missing/invalid file or any invalid field (one-line message).
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise SweepError(f"{path}: file not found") from None
-    except OSError as exc:
-        raise SweepError(f"{path}: cannot read file ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise SweepError(f"{path}: not valid TOML ({exc})") from None
-    return parse_sweep(data, str(path), base_dir=path.parent)
+    return parse_sweep(read_toml(path, SweepError), str(path), base_dir=path.parent)
