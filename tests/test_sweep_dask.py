@@ -72,8 +72,9 @@ def test_cli_scheduler_flag(tmp_path, cluster):
 @pytest.mark.slow
 def test_kill_9_keeps_finished_chunks_and_rerun_completes(tmp_path):
     f = tmp_path / "s.toml"
+    # 2000 runs in chunks of 10: long enough that the interrupt lands mid-sweep on a fast machine
     f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
-                 .resolve().read_text().replace("n = 2000", "n = 400"))
+                 .resolve().read_text())
     out = tmp_path / "o"
     cmd = [sys.executable, "-m", "glass_guidance.cli_sweep", str(f), "--out", str(out),
            "--chunk-size", "10", "--no-progress"]
@@ -90,26 +91,27 @@ def test_kill_9_keeps_finished_chunks_and_rerun_completes(tmp_path):
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
     kept = sorted(chunks.glob("runs-*.parquet"))
-    assert 3 <= len(kept) < 40, "the sweep finished before it could be killed"
+    assert 3 <= len(kept) < 200, "the sweep finished before it could be killed"
     assert not (out / "runs.parquet").exists()
     for p in kept:  # every kept chunk is complete and readable
         assert len(pd.read_parquet(p)) == 10
     rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
-    assert f"({400 - 10 * len(kept)} computed now" in rerun.stdout
+    assert f"({2000 - 10 * len(kept)} computed now" in rerun.stdout
     t = pd.read_parquet(out / "runs.parquet")
-    assert t["run"].tolist() == list(range(400))
+    assert t["run"].tolist() == list(range(2000))
     ref = run_sweep(parse_sweep(__import__("tomllib").loads(f.read_text()), str(f)),
-                    tmp_path / "ref", chunk_size=400, progress=False, report=False)
-    assert ref.n_computed == 400
+                    tmp_path / "ref", chunk_size=500, progress=False, report=False)
+    assert ref.n_computed == 2000
     pd.testing.assert_frame_equal(t, pd.read_parquet(tmp_path / "ref/runs.parquet"))
 
 
 @pytest.mark.slow
 def test_ctrl_c_keeps_finished_chunks(tmp_path):
     f = tmp_path / "s.toml"
+    # 2000 runs in chunks of 10: long enough that the interrupt lands mid-sweep on a fast machine
     f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
-                 .resolve().read_text().replace("n = 2000", "n = 400"))
+                 .resolve().read_text())
     out = tmp_path / "o"
     cmd = [sys.executable, "-m", "glass_guidance.cli_sweep", str(f), "--out", str(out),
            "--chunk-size", "10", "--no-progress"]
@@ -124,9 +126,9 @@ def test_ctrl_c_keeps_finished_chunks(tmp_path):
     assert proc.returncode == 130, err
     assert "rerun to resume" in err
     kept = sorted(chunks.glob("runs-*.parquet"))
-    assert 2 <= len(kept) < 40
+    assert 2 <= len(kept) < 200
     assert not list(chunks.glob(".*.tmp"))
     rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     t = pd.read_parquet(out / "runs.parquet")
-    assert t["run"].tolist() == list(range(400))
+    assert t["run"].tolist() == list(range(2000))
