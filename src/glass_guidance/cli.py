@@ -87,7 +87,8 @@ def run_cmd(scenario: Path, out: Path, no_figure: bool) -> None:
     s = result.summary
     click.echo(f"{scn.source}: status {s['status']}, tube entry "
                f"{_fmt(s['tube_entry_time_s'])} s (ideal-kinematics closed form "
-               f"{_fmt(s['analytic_tube_entry_time_s'])} s), final error {_fmt(s['final_error_m'])} m -> {out}")
+               f"{_fmt(s['analytic_tube_entry_time_s'])} s), final error "
+               f"{_fmt(s['final_error_m'])} m -> {out}")
 
 
 def _fmt(v: float | None) -> str:
