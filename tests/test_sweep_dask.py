@@ -115,7 +115,10 @@ def test_ctrl_c_keeps_finished_chunks(tmp_path):
     out = tmp_path / "o"
     cmd = [sys.executable, "-m", "glass_guidance.cli_sweep", str(f), "--out", str(out),
            "--chunk-size", "10", "--no-progress"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a shell that starts the test run in the background hands SIGINT down as ignored; give the
+    # child the default disposition so Python turns the signal into KeyboardInterrupt
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     chunks = out / "chunks"
     deadline = time.time() + 240
     while time.time() < deadline and not (chunks.exists()
