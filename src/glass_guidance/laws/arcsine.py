@@ -18,7 +18,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.angles import wrap_angle
-from glass_guidance.geometry.curves import Circle
 from glass_guidance.geometry.kernels import polar_rates
 from glass_guidance.laws.base import GuidanceLaw
 
@@ -92,11 +91,10 @@ class Arcsine(GuidanceLaw):
     name: ClassVar[str] = "arcsine"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = arcsine_kernel
+    circle_only: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not isinstance(self.curve, Circle):
-            raise ValueError("the arcsine law is defined for circles only (curve.type = 'circle')")
         if not math.isfinite(float(self.k)) or float(self.k) == 0.0:
             raise ValueError(f"k must be a finite non-zero number, got {self.k!r}")
 

@@ -22,6 +22,7 @@ that into a run status, never a NaN that travels.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -30,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.angles import wrap_angle
-from glass_guidance.geometry.curves import Curve
+from glass_guidance.geometry.curves import Circle, Curve
 from glass_guidance.geometry.kernels import polar_rates
 
 __all__ = ["GuidanceLaw", "LawCommand", "evaluate_kernel", "look_angle_command"]
@@ -99,10 +100,21 @@ class GuidanceLaw:
     name: ClassVar[str] = "law"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = None
+    #: the law is defined on circles only
+    circle_only: ClassVar[bool] = False
+    #: parameters that must be finite and > 0
+    positive_fields: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         if self.direction not in (1, -1):
             raise ValueError(f"direction must be +1 (ccw) or -1 (cw), got {self.direction!r}")
+        if self.circle_only and not isinstance(self.curve, Circle):
+            raise ValueError(f"the {self.name} law is defined for circles only "
+                             "(curve.type = 'circle')")
+        for field in self.positive_fields:
+            raw = getattr(self, field)
+            if not math.isfinite(float(raw)) or float(raw) <= 0.0:
+                raise ValueError(f"{field} must be a finite number > 0, got {raw!r}")
 
     def params(self) -> NDArray[np.float64]:
         """Packed law parameters passed to the compiled kernel."""

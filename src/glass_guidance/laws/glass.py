@@ -86,11 +86,7 @@ class Glass(GuidanceLaw):
     name: ClassVar[str] = "glass"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = glass_kernel
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not math.isfinite(float(self.k)) or float(self.k) <= 0.0:
-            raise ValueError(f"k must be a finite number > 0, got {self.k!r}")
+    positive_fields: ClassVar[tuple[str, ...]] = ("k",)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.k), float(self.direction), -1.0 if self.paper_sign else 1.0])

@@ -34,7 +34,6 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.base import GuidanceLaw, look_angle_command
 
 __all__ = ["Lyapunov", "lyapunov_kernel"]
@@ -78,13 +77,8 @@ class Lyapunov(GuidanceLaw):
     name: ClassVar[str] = "lyapunov"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = lyapunov_kernel
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not isinstance(self.curve, Circle):
-            raise ValueError("the lyapunov law is defined for circles only (curve.type = 'circle')")
-        if not math.isfinite(float(self.c)) or float(self.c) <= 0.0:
-            raise ValueError(f"c must be a finite number > 0, got {self.c!r}")
+    circle_only: ClassVar[bool] = True
+    positive_fields: ClassVar[tuple[str, ...]] = ("c",)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.c), float(self.direction)])

@@ -21,7 +21,6 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.base import GuidanceLaw, look_angle_command
 
 __all__ = ["Nelson", "nelson_kernel"]
@@ -63,13 +62,8 @@ class Nelson(GuidanceLaw):
     name: ClassVar[str] = "nelson"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = nelson_kernel
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not isinstance(self.curve, Circle):
-            raise ValueError("the nelson law is defined for circles only (curve.type = 'circle')")
-        if not math.isfinite(float(self.k)) or float(self.k) <= 0.0:
-            raise ValueError(f"k must be a finite number > 0, got {self.k!r}")
+    circle_only: ClassVar[bool] = True
+    positive_fields: ClassVar[tuple[str, ...]] = ("k",)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.k), float(self.direction)])

@@ -39,7 +39,6 @@ from glass_guidance.frames import (
     loiter_direction_ne_from_s,
     ne_from_enu,
 )
-from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.base import GuidanceLaw
 
 __all__ = ["Npfg", "npfg_kernel", "npfg_loiter_ne"]
@@ -131,15 +130,8 @@ class Npfg(GuidanceLaw):
     name: ClassVar[str] = "npfg"
     rate_native: ClassVar[bool] = True
     kernel: ClassVar[Any] = npfg_kernel
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not isinstance(self.curve, Circle):
-            raise ValueError("the npfg law is defined for circles only (curve.type = 'circle')")
-        for field in ("period", "damping"):
-            v = float(getattr(self, field))
-            if not math.isfinite(v) or v <= 0.0:
-                raise ValueError(f"{field} must be a finite number > 0, got {v!r}")
+    circle_only: ClassVar[bool] = True
+    positive_fields: ClassVar[tuple[str, ...]] = ("period", "damping")
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.period), float(self.damping), float(self.direction)])
