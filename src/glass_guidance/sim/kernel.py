@@ -34,14 +34,19 @@ N_BASE_CHANNELS = 9
 
 
 @nb.njit(cache=False)
-def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
-    # (nx, ny): measurement noise on the position the law sees [m]; e, events use the truth
+def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, full):
+    # (nx, ny): measurement noise on the position the law sees [m]; e, events use the truth.
+    # full=False (inner RK stages of vehicles that do not read the geometry in u) skips the
+    # standoff geometry and ė, which only the step ends need.
     x, y, chi, spd = pose(vp, s)
-    d, g, e, r, r1, r2 = polar_state(cp, x, y)
     chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
     u[0] = chi_d
     u[1] = rate
     u[2] = rate_native
+    if not full:
+        w, sat = rhs(vp, t, s, u, sdot, aux)
+        return 0.0, 0.0, 0.0, 0.0, w, sat, chi_d, rate
+    d, g, e, r, r1, r2 = polar_state(cp, x, y)
     u[3] = e
     u[4] = g
     u[5] = d
@@ -120,7 +125,7 @@ def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
 
 
 @nb.njit(cache=False)
-def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
+def run_one(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt,
             rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, noise_std,
             noise_seed):
     """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
@@ -146,7 +151,7 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
         nx, ny = position_noise(noise_seed, 0, noise_std)
 
     e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                             0.0, s, u, k1, aux, nx, ny)
+                                             0.0, s, u, k1, aux, nx, ny, True)
     status = STATUS_OK
     if not math.isfinite(chi_d) or not math.isfinite(rate):
         status = STATUS_INFEASIBLE
@@ -181,17 +186,17 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
         for m in range(ns):
             tmp[m] = s[m] + 0.5 * dt * k1[m]
         _, _, _, _, w2, _, c2, r2_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + 0.5 * dt, tmp, u, k2, aux, nx, ny)
+                                            t + 0.5 * dt, tmp, u, k2, aux, nx, ny, geo)
         sp2 = math.hypot(k2[0], k2[1])
         for m in range(ns):
             tmp[m] = s[m] + 0.5 * dt * k2[m]
         _, _, _, _, w3, _, c3, r3_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + 0.5 * dt, tmp, u, k3, aux, nx, ny)
+                                            t + 0.5 * dt, tmp, u, k3, aux, nx, ny, geo)
         sp3 = math.hypot(k3[0], k3[1])
         for m in range(ns):
             tmp[m] = s[m] + dt * k3[m]
         _, _, _, _, w4, _, c4, r4_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + dt, tmp, u, k4, aux, nx, ny)
+                                            t + dt, tmp, u, k4, aux, nx, ny, geo)
         sp4 = math.hypot(k4[0], k4[1])
         if not (math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
                 and math.isfinite(r2_) and math.isfinite(r3_) and math.isfinite(r4_)):
@@ -208,7 +213,7 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
         e_old = e
         ed_old = ed
         e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp,
-                                                 vp, t_new, s, u, k1, aux, nx, ny)
+                                                 vp, t_new, s, u, k1, aux, nx, ny, True)
         if not (math.isfinite(chi_d) and math.isfinite(rate)):
             status = STATUS_INFEASIBLE
             break
@@ -296,7 +301,7 @@ def run_one(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt
 
 
 @nb.njit(cache=False, nogil=True)
-def run_batch(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
+def run_batch(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt,
               rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done,
               noise_std, noise_seed):
     """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
@@ -306,7 +311,7 @@ def run_batch(law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, 
     n = s0.shape[0]
     for j in range(n):
         rj = rec[j] if do_rec else rec[0]
-        n_done[j] = run_one(law, pose, rhs, ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
+        n_done[j] = run_one(law, pose, rhs, ideal, rate_native, geo, lp[j], cp[j], vp[j], s0[j],
                             eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
                             aux_max[j], aux_min[j], aux_mean[j], noise_std[j], noise_seed[j])
 
@@ -319,7 +324,7 @@ def call_run_batch(*args, threads: int | None = None) -> None:
     import os
     from concurrent.futures import ThreadPoolExecutor
 
-    (law, pose, rhs, ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec,
+    (law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec,
      rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done, noise_std, noise_seed) = args
     n = s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
@@ -331,7 +336,7 @@ def call_run_batch(*args, threads: int | None = None) -> None:
 
     def part(i: int) -> None:
         a, b = bounds[i], bounds[i + 1]
-        run_batch(law, pose, rhs, ideal, rate_native, lp[a:b], cp[a:b], vp[a:b], s0[a:b],
+        run_batch(law, pose, rhs, ideal, rate_native, geo, lp[a:b], cp[a:b], vp[a:b], s0[a:b],
                   eps[a:b], n_steps, dt, rec_every, do_rec, rec[a:b] if do_rec else rec,
                   t_ss, naux, met[a:b], aux_max[a:b], aux_min[a:b], aux_mean[a:b], n_done[a:b],
                   noise_std[a:b], noise_seed[a:b])

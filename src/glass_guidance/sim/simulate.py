@@ -134,7 +134,8 @@ def simulate_packed(
     done = np.zeros(n, dtype=np.int64)
     ideal = bool(vehicle_type.ideal_course and not rate_native)
     _k.call_run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_type.rhs_kernel, ideal,
-                 1.0 if rate_native else 0.0, lp, cp, vp, s0, eps, n_steps, h, rec_every,
+                 1.0 if rate_native else 0.0, bool(vehicle_type.uses_geometry), lp, cp, vp,
+                 s0, eps, n_steps, h, rec_every,
                  record, rec, float(steady_window), naux, met, amax, amin, amean, done,
                  nstd, nseed, threads=threads)
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))

@@ -54,6 +54,9 @@ class Vehicle:
     aux_names: ClassVar[tuple[str, ...]] = ()
     #: True when the vehicle follows a course command exactly (χ = χ_d, no course state).
     ideal_course: ClassVar[bool] = False
+    #: True when ``rhs`` reads the geometry entries of ``u`` (e, γ, d, r'); the simulator then
+    #: fills them at every Runge–Kutta stage, otherwise only at step ends
+    uses_geometry: ClassVar[bool] = True
 
     def params(self) -> NDArray[np.float64]:
         """Packed parameters for the compiled kernels."""

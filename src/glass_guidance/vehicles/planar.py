@@ -134,6 +134,7 @@ class Kinematic(Vehicle):
     pose_kernel: ClassVar[Any] = kinematic_pose
     rhs_kernel: ClassVar[Any] = kinematic_rhs
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi")
+    uses_geometry: ClassVar[bool] = False
     ideal_course: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
@@ -183,6 +184,7 @@ class CourseLoop(Vehicle):
     pose_kernel: ClassVar[Any] = course_loop_pose
     rhs_kernel: ClassVar[Any] = course_loop_rhs
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi", "chi_f")
+    uses_geometry: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         _positive("speed", self.speed)
