@@ -114,5 +114,3 @@ class Arcsine(GuidanceLaw):
                 f"i.e. |k| < {bound:.6g} for d0 = {d0:.6g} m"
             )
 
-    def describe(self) -> dict[str, Any]:  # noqa: D102
-        return {**super().describe(), "k": float(self.k)}

@@ -22,6 +22,7 @@ that into a run status, never a NaN that travels.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -153,5 +154,15 @@ class GuidanceLaw:
         return float(self.command(x, y, None, speed).course)
 
     def describe(self) -> dict[str, Any]:
-        """Parameters of the law as a plain dict (for summaries and reports)."""
-        return {"law": self.name, "direction": "ccw" if self.direction == 1 else "cw"}
+        """Parameters of the law as a plain dict (for summaries and reports).
+
+        Name, direction and every scalar dataclass field of the law (its gains and flags).
+        """
+        out: dict[str, Any] = {"law": self.name,
+                               "direction": "ccw" if self.direction == 1 else "cw"}
+        for f in dataclasses.fields(self):
+            if f.name in ("curve", "direction"):
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = v if isinstance(v, bool) else float(v)
+        return out

@@ -91,5 +91,3 @@ class Glass(GuidanceLaw):
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.k), float(self.direction), -1.0 if self.paper_sign else 1.0])
 
-    def describe(self) -> dict[str, Any]:  # noqa: D102
-        return {**super().describe(), "k": float(self.k), "paper_sign": self.paper_sign}

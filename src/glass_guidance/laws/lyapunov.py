@@ -83,5 +83,3 @@ class Lyapunov(GuidanceLaw):
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.c), float(self.direction)])
 
-    def describe(self) -> dict[str, Any]:  # noqa: D102
-        return {**super().describe(), "c": float(self.c)}

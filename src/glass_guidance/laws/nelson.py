@@ -68,5 +68,3 @@ class Nelson(GuidanceLaw):
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.k), float(self.direction)])
 
-    def describe(self) -> dict[str, Any]:  # noqa: D102
-        return {**super().describe(), "k": float(self.k)}

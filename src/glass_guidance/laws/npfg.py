@@ -136,6 +136,3 @@ class Npfg(GuidanceLaw):
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.period), float(self.damping), float(self.direction)])
 
-    def describe(self) -> dict[str, Any]:  # noqa: D102
-        return {**super().describe(), "period": float(self.period),
-                "damping": float(self.damping)}
