@@ -29,10 +29,13 @@ def wrap_angle(angle):  # pragma: no cover - compiled
     float or ndarray
         Equivalent angle in [-pi, pi), radians. +pi maps to -pi.
     """
-    w = (angle + math.pi) % (2.0 * math.pi)
-    if w >= 2.0 * math.pi:  # rounding of tiny negative inputs
-        w -= 2.0 * math.pi
-    return w - math.pi
+    # floor, not the float modulo (a libm fmod call, several times slower in the kernels)
+    w = angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
+    if w >= math.pi:  # rounding at the ends of the interval
+        w -= TWO_PI
+    elif w < -math.pi:
+        w += TWO_PI
+    return w
 
 
 @nb.vectorize(["float64(float64, float64)"], cache=True)

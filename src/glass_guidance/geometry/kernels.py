@@ -80,7 +80,7 @@ def polar_state(cp, x, y):
     """
     px = x - cp[1]
     py = y - cp[2]
-    d = math.hypot(px, py)
+    d = math.sqrt(px * px + py * py)  # not hypot: ~4x faster, and |p| < 1e150 m here
     g = math.atan2(py, px)
     r, r1, r2 = curve_polar(cp, g)
     return d, g, d - r, r, r1, r2

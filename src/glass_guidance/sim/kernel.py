@@ -14,6 +14,7 @@ import numba as nb
 import numpy as np
 
 from glass_guidance.geometry.kernels import polar_state
+from glass_guidance.sim.borrow import borrowed
 from glass_guidance.sim.noise import position_noise
 from glass_guidance.vehicles.base import U_LEN
 
@@ -127,22 +128,36 @@ def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
 @nb.njit(cache=False)
 def run_one(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt,
             rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, noise_std,
-            noise_seed):
+            noise_seed, work, u, aux):
     """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
 
     ``noise_std`` > 0 [m] adds white Gaussian noise to the position the law sees, drawn per
     step from ``noise_seed`` (:func:`glass_guidance.sim.noise.position_noise`) and held over the
-    step's four stages; 0 turns it off.
+    step's four stages; 0 turns it off. ``work`` (6 × state size), ``u`` (:data:`U_LEN`) and
+    ``aux`` are scratch arrays owned by the caller; every array is used through a borrowed
+    (not reference-counted) view, see :mod:`glass_guidance.sim.borrow`.
     """
     ns = s0.size
-    s = s0.copy()
-    tmp = np.empty(ns)
-    k1 = np.empty(ns)
-    k2 = np.empty(ns)
-    k3 = np.empty(ns)
-    k4 = np.empty(ns)
-    u = np.empty(U_LEN)
-    aux = np.zeros(max(naux, 1))
+    lp = borrowed(lp)
+    cp = borrowed(cp)
+    vp = borrowed(vp)
+    rec = borrowed(rec)
+    met = borrowed(met)
+    aux_max = borrowed(aux_max)
+    aux_min = borrowed(aux_min)
+    aux_mean = borrowed(aux_mean)
+    u = borrowed(u)
+    aux = borrowed(aux)
+    w6 = borrowed(work)
+    s = w6[0]
+    tmp = w6[1]
+    k1 = w6[2]
+    k2 = w6[3]
+    k3 = w6[4]
+    k4 = w6[5]
+    for m in range(ns):
+        s[m] = s0[m]
+    aux[:] = 0.0
     t_final = n_steps * dt
     noisy = noise_std > 0.0
     nx = 0.0
@@ -309,11 +324,15 @@ def run_batch(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_st
     ``noise_std`` [m] (float64) and ``noise_seed`` (uint64) are per-run arrays.
     """
     n = s0.shape[0]
+    work = np.empty((6, s0.shape[1]))
+    u = np.empty(U_LEN)
+    aux = np.zeros(max(naux, 1))
     for j in range(n):
         rj = rec[j] if do_rec else rec[0]
         n_done[j] = run_one(law, pose, rhs, ideal, rate_native, geo, lp[j], cp[j], vp[j], s0[j],
                             eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
-                            aux_max[j], aux_min[j], aux_mean[j], noise_std[j], noise_seed[j])
+                            aux_max[j], aux_min[j], aux_mean[j], noise_std[j], noise_seed[j],
+                            work, u, aux)
 
 
 def call_run_batch(*args, threads: int | None = None) -> None:
