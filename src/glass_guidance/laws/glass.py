@@ -41,8 +41,11 @@ def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
     a = r1 / d
     th = math.tanh(k * e)
-    ch = math.cosh(k * e)  # sech² from cosh: (1 − th²) loses all precision in the far field
-    sech2 = 1.0 / (ch * ch) if ch < 1e150 else 0.0
+    if abs(th) < 0.5:  # near the curve 1 − th² is exact to a few ulp (and saves a cosh)
+        sech2 = 1.0 - th * th
+    else:  # sech² from cosh: (1 − th²) loses all precision in the far field
+        ch = math.cosh(k * e)
+        sech2 = 1.0 / (ch * ch) if ch < 1e150 else 0.0
     sig = -th * sgn
     onea = 1.0 + a * a
     # acos(σ/√(1+a²)) = atan2(√(1+a²−σ²), σ) and 1 − σ² = sech², so the sine side

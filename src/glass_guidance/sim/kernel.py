@@ -35,23 +35,55 @@ N_BASE_CHANNELS = 9
 
 
 @nb.njit(cache=False)
-def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, full):
-    # (nx, ny): measurement noise on the position the law sees [m]; e, events use the truth.
-    # full=False (inner RK stages of vehicles that do not read the geometry in u) skips the
-    # standoff geometry and ė, which only the step ends need.
+def _command(law, pose, ideal, rate_native, lp, cp, vp, s, u, nx, ny):
+    # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
+    # law sees [m] (e and the events use the truth)
     x, y, chi, spd = pose(vp, s)
     chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
     u[0] = chi_d
     u[1] = rate
     u[2] = rate_native
-    if not full:
-        w, sat = rhs(vp, t, s, u, sdot, aux)
-        return 0.0, 0.0, 0.0, 0.0, w, sat, chi_d, rate
+    return x, y, chi_d, rate
+
+
+@nb.njit(cache=False)
+def _geometry(cp, x, y, u):
+    # the standoff geometry of (x, y) into u[3:7]
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
     u[3] = e
     u[4] = g
     u[5] = d
     u[6] = r1
+    return d, g, e, r1
+
+
+@nb.njit(cache=False)
+def _no_geometry(cp, x, y, u):
+    # inner stages of vehicles that do not read the geometry in u
+    return 0.0, 0.0, 0.0, 0.0
+
+
+@nb.njit(cache=False)
+def _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, t, s, u, sdot, aux, nx,
+                 ny):
+    # an inner Runge–Kutta stage: the derivative only; ``geo`` is :func:`_geometry` for vehicles
+    # that read the geometry in u, else :func:`_no_geometry` (a compile-time choice: a runtime
+    # branch around the geometry costs ~6 % per stage); returns (turn rate, command, its rate)
+    x, y, chi, spd = pose(vp, s)
+    chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
+    u[0] = chi_d
+    u[1] = rate
+    u[2] = rate_native
+    geo(cp, x, y, u)
+    w, sat = rhs(vp, t, s, u, sdot, aux)
+    return w, chi_d, rate
+
+
+@nb.njit(cache=False)
+def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
+    # a step end: the derivative, the geometry and ė (for the events and metrics)
+    x, y, chi_d, rate = _command(law, pose, ideal, rate_native, lp, cp, vp, s, u, nx, ny)
+    d, g, e, r1 = _geometry(cp, x, y, u)
     w, sat = rhs(vp, t, s, u, sdot, aux)
     px = x - cp[1]
     py = y - cp[2]
@@ -166,7 +198,7 @@ def run_one(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_step
         nx, ny = position_noise(noise_seed, 0, noise_std)
 
     e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                             0.0, s, u, k1, aux, nx, ny, True)
+                                             0.0, s, u, k1, aux, nx, ny)
     status = STATUS_OK
     if not math.isfinite(chi_d) or not math.isfinite(rate):
         status = STATUS_INFEASIBLE
@@ -197,22 +229,22 @@ def run_one(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_step
     i = 0
     while i < n_steps and status == STATUS_OK:
         w1 = w
-        sp1 = math.hypot(k1[0], k1[1])
+        sp1 = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
         for m in range(ns):
             tmp[m] = s[m] + 0.5 * dt * k1[m]
-        _, _, _, _, w2, _, c2, r2_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + 0.5 * dt, tmp, u, k2, aux, nx, ny, geo)
-        sp2 = math.hypot(k2[0], k2[1])
+        w2, c2, r2_ = _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp,
+                                      t + 0.5 * dt, tmp, u, k2, aux, nx, ny)
+        sp2 = math.sqrt(k2[0] * k2[0] + k2[1] * k2[1])
         for m in range(ns):
             tmp[m] = s[m] + 0.5 * dt * k2[m]
-        _, _, _, _, w3, _, c3, r3_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + 0.5 * dt, tmp, u, k3, aux, nx, ny, geo)
-        sp3 = math.hypot(k3[0], k3[1])
+        w3, c3, r3_ = _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp,
+                                      t + 0.5 * dt, tmp, u, k3, aux, nx, ny)
+        sp3 = math.sqrt(k3[0] * k3[0] + k3[1] * k3[1])
         for m in range(ns):
             tmp[m] = s[m] + dt * k3[m]
-        _, _, _, _, w4, _, c4, r4_ = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                            t + dt, tmp, u, k4, aux, nx, ny, geo)
-        sp4 = math.hypot(k4[0], k4[1])
+        w4, c4, r4_ = _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp,
+                                      t + dt, tmp, u, k4, aux, nx, ny)
+        sp4 = math.sqrt(k4[0] * k4[0] + k4[1] * k4[1])
         if not (math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
                 and math.isfinite(r2_) and math.isfinite(r3_) and math.isfinite(r4_)):
             status = STATUS_INFEASIBLE
@@ -228,7 +260,7 @@ def run_one(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_step
         e_old = e
         ed_old = ed
         e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp,
-                                                 vp, t_new, s, u, k1, aux, nx, ny, True)
+                                                 vp, t_new, s, u, k1, aux, nx, ny)
         if not (math.isfinite(chi_d) and math.isfinite(rate)):
             status = STATUS_INFEASIBLE
             break
@@ -244,7 +276,7 @@ def run_one(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_step
             break
         # the LOS angle is undefined at the centre and γ̇ = V sin λ / d is unresolvable once the
         # vehicle is within two steps of it: stop the run with an explicit status
-        if d < 2.0 * dt * math.hypot(k1[0], k1[1]) or d < 1e-9:
+        if d < 2.0 * dt * math.sqrt(k1[0] * k1[0] + k1[1] * k1[1]) or d < 1e-9:
             status = STATUS_CENTRE
             break
         now_inside = abs(e) <= eps
@@ -345,6 +377,8 @@ def call_run_batch(*args, threads: int | None = None) -> None:
 
     (law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec,
      rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done, noise_std, noise_seed) = args
+    geo = _geometry if geo else _no_geometry
+    args = (law, pose, rhs, ideal, rate_native, geo) + args[6:]
     n = s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))
