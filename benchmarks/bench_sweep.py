@@ -11,13 +11,15 @@ headings uniform, tube 0.5 m), seeded through the sweep engine:
    ``--ref-runs`` of the same runs (percentiles of |ΔT|, fraction within 1 ms), with a check
    that the reference itself has converged (dt/f vs dt/2f);
 4. the ratio against a plain ``scipy.integrate.solve_ivp`` loop (RK45, pure-Python right-hand
-   side, tube event, same 60 s horizon) over ``--ivp-runs`` of the same runs, measured here;
+   side, tube event, same 60 s horizon) over ``--ivp-runs`` of the same runs, measured here, at
+   each tolerance of ``--ivp-rtol`` (default 1e-5 ... 1e-8) with that loop's own accuracy
+   against the same reference, so the ratio can be read at matched accuracy;
 5. optionally (``--memory N``), a streamed N-run sweep through ``run_sweep`` into a temporary
    directory with its peak resident memory (run it alone: ``--memory 1000000 --only-memory``).
 
 Usage::
 
-    python benchmarks/bench_sweep.py [--dt 0.04] [--ref-runs 10000] [--ivp-runs 40]
+    python benchmarks/bench_sweep.py [--dt 0.05] [--ref-runs 10000] [--ivp-runs 40]
     python benchmarks/bench_sweep.py --only-memory --memory 1000000 --memory-t-final 2
 """
 
@@ -137,11 +139,13 @@ def memory_run(n: int, dt: float, t_final: float, chunk: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=10_000)
-    ap.add_argument("--dt", type=float, default=0.04, help="RK4 step [s]")
+    ap.add_argument("--dt", type=float, default=0.05,
+                    help="RK4 step [s] (k_chi dt = 2.5, inside RK4's real stability bound 2.79)")
     ap.add_argument("--ref-factor", type=int, default=8, help="reference step = dt / factor")
     ap.add_argument("--ref-runs", type=int, default=10_000)
     ap.add_argument("--ivp-runs", type=int, default=40)
-    ap.add_argument("--ivp-rtol", type=float, default=1e-8)
+    ap.add_argument("--ivp-rtol", type=float, nargs="+", default=[1e-5, 1e-6, 1e-7, 1e-8],
+                    help="solve_ivp tolerances (rtol = atol), one timed loop each")
     ap.add_argument("--repeat", type=int, default=3, help="timed repetitions (best reported)")
     ap.add_argument("--memory", type=int, default=0, help="also stream an N-run sweep")
     ap.add_argument("--memory-t-final", type=float, default=2.0)
@@ -194,22 +198,34 @@ def main() -> None:
     print(f"  reference convergence (dt/{a.ref_factor} vs dt/{2 * a.ref_factor}, {nconv} runs):"
           f" max {np.max(cerr):.1e} s")
 
-    m = min(a.ivp_runs, a.runs)
-    t0 = time.perf_counter()
-    t_ivp = ivp_loop(pos[:m], crs[:m], a.ivp_rtol, a.ivp_rtol)
-    tivp = time.perf_counter() - t0
-    per_ivp = tivp / m
+    m = min(a.ivp_runs, a.runs, nref)
     per_kernel = k_best / a.runs
     per_runner = r_best / a.runs
-    ierr, _ = entry_error(t_ivp, ref[:m]) if m <= nref else (np.array([np.nan]), 0)
-    print(f"solve_ivp (RK45, rtol = atol = {a.ivp_rtol:g}, event |e| = eps, 60 s) over {m} "
-          f"runs: {per_ivp * 1e3:.1f} ms/run (max |dT| vs reference {np.max(ierr):.1e} s)")
-    missed = int(np.sum(ierr > 1e-3))
-    print(f"  solve_ivp misses the 1 ms target on {missed} of {m} runs (grazing entries inside "
-          "a step are invisible to its sign-change event detection)")
-    print(f"  ratio: {per_ivp / per_kernel:.0f}x (kernel, {per_kernel * 1e6:.0f} us/run), "
-          f"{per_ivp / per_runner:.0f}x (sweep runner, {per_runner * 1e6:.0f} us/run); "
-          f"target >= 300x")
+    within = 100.0 * np.mean(err <= 1e-3)
+    print(f"solve_ivp (RK45, pure-Python RHS, event |e| = eps, 60 s) over the first {m} runs, "
+          f"against the same reference (kernel: p90 {np.percentile(err, 90):.1e} s):")
+    best_ratio = {}
+    for rtol in a.ivp_rtol:
+        t0 = time.perf_counter()
+        t_ivp = ivp_loop(pos[:m], crs[:m], rtol, rtol)
+        per_ivp = (time.perf_counter() - t0) / m
+        ierr, _ = entry_error(t_ivp, ref[:m])
+        fin = ierr[np.isfinite(ierr)]
+        missed = int(np.sum(ierr > 1e-3))
+        best_ratio[rtol] = per_ivp / per_runner
+        print(f"  rtol = atol = {rtol:g}: {per_ivp * 1e3:.1f} ms/run; |dT| p50 "
+              f"{np.median(fin):.1e} s, p90 {np.percentile(fin, 90):.1e} s; misses 1 ms on "
+              f"{missed} of {m}; ratio {per_ivp / per_kernel:.0f}x kernel, "
+              f"{per_ivp / per_runner:.0f}x sweep runner")
+    print("  (solve_ivp's misses are grazing entries inside one of its steps: its sign-change "
+          "event detection cannot see them)")
+    tight = min(a.ivp_rtol)
+    print(f"summary: sweep runner {r_best:.2f} s for {a.runs} runs (target <= 5 s: "
+          f"{'met' if r_best <= 5.0 else 'NOT met'}); {within:.2f} % within 1 ms (target 99 %: "
+          f"{'met' if within >= 99.0 else 'NOT met'}); ratio {best_ratio[tight]:.0f}x against "
+          f"rtol {tight:g} (target >= 300x: {'met' if best_ratio[tight] >= 300 else 'NOT met'})"
+          + "".join(f", {best_ratio[r]:.0f}x against rtol {r:g}"
+                    for r in a.ivp_rtol if r != tight))
     if a.memory:
         memory_run(a.memory, a.dt, a.memory_t_final, a.memory_chunk)
 

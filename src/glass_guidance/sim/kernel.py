@@ -1,9 +1,11 @@
 """Compiled batch integrator joining a law and a vehicle (the only place they meet).
 
-Fixed-step classical Runge–Kutta (RK4). Each run is integrated independently (runs are spread
-over threads with ``prange``), so a result never depends on how runs are batched. Tube events
-(|e| = ε) are located inside the step on the cubic Hermite interpolant of e(t) built from e and
-ė at both ends of the step (ė from the exact state derivative), to ~1e-10 of the step.
+Fixed-step classical Runge–Kutta (RK4). Each run is integrated independently (slices of runs
+go to a pool of threads, :func:`call_run_batch`), so a result never depends on how runs are
+batched. Tube events (|e| = ε) are located inside the step on the cubic Hermite interpolant of
+e(t) built from e and ė at both ends of the step (ė from the exact state derivative), to ~1e-10
+of the step. The hot loop passes borrowed (not reference-counted) array views, see
+:mod:`glass_guidance.sim.borrow`.
 """
 
 from __future__ import annotations
