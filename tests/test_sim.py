@@ -205,3 +205,23 @@ def test_event_when_one_step_crosses_the_whole_tube():
     assert t[0.01][0] == pytest.approx(t[0.0001][0], abs=1e-6)
     assert t[0.01][0] < 0.2
     assert t[0.01][1] == pytest.approx(t[0.0001][1], abs=1e-4)
+
+
+def test_borrowed_view_shares_data_shape_and_strides():
+    import numba as nb
+
+    from glass_guidance.sim.borrow import borrowed
+
+    @nb.njit
+    def fill(a):
+        b = borrowed(a)
+        row = b[1]
+        for i in range(row.size):
+            row[i] = 10.0 * i
+        return b.shape[0], b.strides[0], row.sum()
+
+    a = np.zeros((3, 4))
+    n, stride, total = fill(a)
+    assert (n, stride, total) == (3, 32, 60.0)
+    np.testing.assert_array_equal(a[1], [0.0, 10.0, 20.0, 30.0])
+    assert not a[0].any() and not a[2].any()
