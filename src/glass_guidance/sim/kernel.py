@@ -69,13 +69,9 @@ def _no_geometry(cp, x, y, u):
 def _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, t, s, u, sdot, aux, nx,
                  ny):
     # an inner Runge–Kutta stage: the derivative only; ``geo`` is :func:`_geometry` for vehicles
-    # that read the geometry in u, else :func:`_no_geometry` (a compile-time choice: a runtime
-    # branch around the geometry costs ~6 % per stage); returns (turn rate, command, its rate)
-    x, y, chi, spd = pose(vp, s)
-    chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
-    u[0] = chi_d
-    u[1] = rate
-    u[2] = rate_native
+    # that read the geometry in u, else :func:`_no_geometry` (a compile-time choice; a runtime
+    # branch around the geometry measured slower); returns (turn rate, command, its rate)
+    x, y, chi_d, rate = _command(law, pose, ideal, rate_native, lp, cp, vp, s, u, nx, ny)
     geo(cp, x, y, u)
     w, sat = rhs(vp, t, s, u, sdot, aux)
     return w, chi_d, rate
