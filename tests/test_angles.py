@@ -25,6 +25,18 @@ def test_wrap_range_and_equivalence(a):
     assert math.sin(w) == pytest.approx(math.sin(a), abs=1e-9)
 
 
+@given(st.floats(-1e18, 1e18))
+def test_wrap_range_for_huge_angles(a):
+    assert -math.pi <= wrap_angle(a) < math.pi
+
+
+def test_wrap_propagates_nan_and_inf():
+    assert math.isnan(wrap_angle(math.nan))
+    with np.errstate(invalid="ignore"):  # inf has no direction: NaN, as with the modulo
+        assert math.isnan(wrap_angle(math.inf))
+        assert math.isnan(wrap_angle(-math.inf))
+
+
 def test_wrap_vectorized_and_saturate():
     a = np.array([3 * math.pi, -3.5 * math.pi, 0.1])
     np.testing.assert_allclose(wrap_angle(a), [-math.pi, 0.5 * math.pi, 0.1], atol=1e-12)

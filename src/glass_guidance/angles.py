@@ -29,8 +29,10 @@ def wrap_angle(angle):  # pragma: no cover - compiled
     float or ndarray
         Equivalent angle in [-pi, pi), radians. +pi maps to -pi.
     """
-    # floor, not the float modulo (a libm fmod call, several times slower in the kernels)
-    w = angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
+    if not abs(angle) <= 1e6:  # huge (or NaN): the exact float remainder
+        w = (angle + math.pi) % TWO_PI - math.pi
+    else:  # floor, not the float modulo (an fmod call, several times slower in the kernels)
+        w = angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
     if w >= math.pi:  # rounding at the ends of the interval
         w -= TWO_PI
     elif w < -math.pi:
