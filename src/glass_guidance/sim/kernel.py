@@ -351,7 +351,10 @@ def run_batch(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_st
               noise_std, noise_seed):
     """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
 
-    ``noise_std`` [m] (float64) and ``noise_seed`` (uint64) are per-run arrays.
+    ``geo`` is :func:`_geometry` or :func:`_no_geometry` (:func:`call_run_batch` maps the
+    vehicle's ``uses_geometry`` flag to it). ``noise_std`` [m] (float64) and ``noise_seed``
+    (uint64) are per-run arrays. The scratch arrays live here for the whole batch, which keeps
+    the borrowed views inside :func:`run_one` valid.
     """
     n = s0.shape[0]
     work = np.empty((6, s0.shape[1]))
