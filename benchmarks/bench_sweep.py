@@ -204,7 +204,7 @@ def main() -> None:
     within = 100.0 * np.mean(err <= 1e-3)
     print(f"solve_ivp (RK45, pure-Python RHS, event |e| = eps, 60 s) over the first {m} runs, "
           f"against the same reference (kernel: p90 {np.percentile(err, 90):.1e} s):")
-    best_ratio = {}
+    runner_ratio = {}
     for rtol in a.ivp_rtol:
         t0 = time.perf_counter()
         t_ivp = ivp_loop(pos[:m], crs[:m], rtol, rtol)
@@ -212,7 +212,7 @@ def main() -> None:
         ierr, _ = entry_error(t_ivp, ref[:m])
         fin = ierr[np.isfinite(ierr)]
         missed = int(np.sum(ierr > 1e-3))
-        best_ratio[rtol] = per_ivp / per_runner
+        runner_ratio[rtol] = per_ivp / per_runner
         print(f"  rtol = atol = {rtol:g}: {per_ivp * 1e3:.1f} ms/run; |dT| p50 "
               f"{np.median(fin):.1e} s, p90 {np.percentile(fin, 90):.1e} s; misses 1 ms on "
               f"{missed} of {m}; ratio {per_ivp / per_kernel:.0f}x kernel, "
@@ -222,9 +222,9 @@ def main() -> None:
     tight = min(a.ivp_rtol)
     print(f"summary: sweep runner {r_best:.2f} s for {a.runs} runs (target <= 5 s: "
           f"{'met' if r_best <= 5.0 else 'NOT met'}); {within:.2f} % within 1 ms (target 99 %: "
-          f"{'met' if within >= 99.0 else 'NOT met'}); ratio {best_ratio[tight]:.0f}x against "
-          f"rtol {tight:g} (target >= 300x: {'met' if best_ratio[tight] >= 300 else 'NOT met'})"
-          + "".join(f", {best_ratio[r]:.0f}x against rtol {r:g}"
+          f"{'met' if within >= 99.0 else 'NOT met'}); ratio {runner_ratio[tight]:.0f}x against "
+          f"rtol {tight:g} (target >= 300x: {'met' if runner_ratio[tight] >= 300 else 'NOT met'})"
+          + "".join(f", {runner_ratio[r]:.0f}x against rtol {r:g}"
                     for r in a.ivp_rtol if r != tight))
     if a.memory:
         memory_run(a.memory, a.dt, a.memory_t_final, a.memory_chunk)
