@@ -220,10 +220,16 @@ def main() -> None:
     print("  (solve_ivp's misses are grazing entries inside one of its steps: its sign-change "
           "event detection cannot see them)")
     tight = min(a.ivp_rtol)
+    # the targets are for its 10,000 runs; other --runs print the figures only
+    full = a.runs == 10_000 and nref == a.runs
+
+    def verdict(ok: bool) -> str:
+        return ("met" if ok else "NOT met") if full else "n/a, not the 10,000-run benchmark"
+
     print(f"summary: sweep runner {r_best:.2f} s for {a.runs} runs (target <= 5 s: "
-          f"{'met' if r_best <= 5.0 else 'NOT met'}); {within:.2f} % within 1 ms (target 99 %: "
-          f"{'met' if within >= 99.0 else 'NOT met'}); ratio {runner_ratio[tight]:.0f}x against "
-          f"rtol {tight:g} (target >= 300x: {'met' if runner_ratio[tight] >= 300 else 'NOT met'})"
+          f"{verdict(r_best <= 5.0)}); {within:.2f} % within 1 ms (target 99 %: "
+          f"{verdict(within >= 99.0)}); ratio {runner_ratio[tight]:.0f}x against rtol {tight:g} "
+          f"(target >= 300x: {verdict(runner_ratio[tight] >= 300)})"
           + "".join(f", {runner_ratio[r]:.0f}x against rtol {r:g}"
                     for r in a.ivp_rtol if r != tight))
     if a.memory:
