@@ -29,7 +29,7 @@ def no_side_effects(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Figure, "savefig", forbidden)
     monkeypatch.setattr(sim_kernel, "call_run_batch", forbidden)
-    monkeypatch.setattr(sim_kernel, "run_batch", forbidden)
+    monkeypatch.setattr(sim_kernel, "batch_kernel", forbidden)
     yield tmp_path
     assert list(tmp_path.iterdir()) == []
 

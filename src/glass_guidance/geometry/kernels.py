@@ -72,7 +72,7 @@ def curve_polar(cp, gamma):
     return r, r1, r2
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def polar_state(cp, x, y):
     """Range, LOS angle and standoff error of the point (x, y) [m] w.r.t. the packed curve.
 

@@ -24,7 +24,7 @@ from glass_guidance.laws.base import GuidanceLaw
 __all__ = ["Arcsine", "arcsine_kernel", "matched_arcsine_gain", "arcsine_feasible"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into each integrator stage
 def arcsine_kernel(lp, cp, x, y, chi, speed, ideal):
     """Compiled arcsine course command; ``lp = [k_D, s]``; NaN where |k_D e_D| >= 1."""
     kd = lp[0]

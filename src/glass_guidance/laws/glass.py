@@ -29,7 +29,7 @@ from glass_guidance.laws.base import GuidanceLaw
 __all__ = ["Glass", "glass_kernel"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into each integrator stage
 def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     """Compiled GLASS course command and its analytic rate (see module docstring).
 

@@ -91,7 +91,7 @@ def l1_loiter_accel_ne(period, damping, direction, radius, an, ae, vn, ve):
     return a_circ, 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into each integrator stage
 def l1_loiter_kernel(lp, cp, x, y, chi, speed, ideal):
     """Compiled L1 loiter law; ``lp = [period, damping, s]``. Returns (χ, ω_cmd)."""
     s = lp[2]

@@ -39,7 +39,7 @@ from glass_guidance.laws.base import GuidanceLaw, look_angle_command
 __all__ = ["Lyapunov", "lyapunov_kernel"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into each integrator stage
 def lyapunov_kernel(lp, cp, x, y, chi, speed, ideal):
     """Compiled LGVF course command; ``lp = [c, s]`` (c: circulation gain, 2 = Frew)."""
     c = lp[0]

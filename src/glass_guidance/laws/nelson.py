@@ -26,7 +26,7 @@ from glass_guidance.laws.base import GuidanceLaw, look_angle_command
 __all__ = ["Nelson", "nelson_kernel"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into each integrator stage
 def nelson_kernel(lp, cp, x, y, chi, speed, ideal):
     """Compiled Nelson orbit field; ``lp = [k, s]``, k in 1/m."""
     k = lp[0]

@@ -94,7 +94,7 @@ def npfg_loiter_ne(period, damping, direction, radius, an, ae, speed, vn, ve):
     return a_fb + prox * a_ff, bn, be
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into each integrator stage
 def npfg_kernel(lp, cp, x, y, chi, speed, ideal):
     """Compiled NPFG loiter law; ``lp = [period, damping, s]``. Returns (χ, ω_cmd)."""
     s = lp[2]

@@ -10,7 +10,9 @@ of the step. The hot loop passes borrowed (not reference-counted) array views, s
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -36,19 +38,7 @@ R_X, R_Y, R_CHI, R_CHI_D, R_RATE, R_OMEGA, R_E, R_D, R_GAMMA = range(9)
 N_BASE_CHANNELS = 9
 
 
-@nb.njit(cache=False)
-def _command(law, pose, ideal, rate_native, lp, cp, vp, s, u, nx, ny):
-    # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
-    # law sees [m] (e and the events use the truth)
-    x, y, chi, spd = pose(vp, s)
-    chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
-    u[0] = chi_d
-    u[1] = rate
-    u[2] = rate_native
-    return x, y, chi_d, rate
-
-
-@nb.njit(cache=False)
+@nb.njit(inline="always")
 def _geometry(cp, x, y, u):
     # the standoff geometry of (x, y) into u[3:7]
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
@@ -59,40 +49,10 @@ def _geometry(cp, x, y, u):
     return d, g, e, r1
 
 
-@nb.njit(cache=False)
+@nb.njit(inline="always")
 def _no_geometry(cp, x, y, u):
     # inner stages of vehicles that do not read the geometry in u
     return 0.0, 0.0, 0.0, 0.0
-
-
-@nb.njit(cache=False)
-def _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, t, s, u, sdot, aux, nx,
-                 ny):
-    # an inner Runge–Kutta stage: the derivative only; ``geo`` is :func:`_geometry` for vehicles
-    # that read the geometry in u, else :func:`_no_geometry` (a compile-time choice; a runtime
-    # branch around the geometry measured slower); returns (turn rate, command, its rate)
-    x, y, chi_d, rate = _command(law, pose, ideal, rate_native, lp, cp, vp, s, u, nx, ny)
-    geo(cp, x, y, u)
-    w, sat = rhs(vp, t, s, u, sdot, aux)
-    return w, chi_d, rate
-
-
-@nb.njit(cache=False)
-def _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
-    # a step end: the derivative, the geometry and ė (for the events and metrics)
-    x, y, chi_d, rate = _command(law, pose, ideal, rate_native, lp, cp, vp, s, u, nx, ny)
-    d, g, e, r1 = _geometry(cp, x, y, u)
-    w, sat = rhs(vp, t, s, u, sdot, aux)
-    px = x - cp[1]
-    py = y - cp[2]
-    if d > 0.0:
-        ddot = (px * sdot[0] + py * sdot[1]) / d
-        gdot = (px * sdot[1] - py * sdot[0]) / (d * d)
-    else:
-        ddot = math.nan
-        gdot = math.nan
-    edot = ddot - r1 * gdot
-    return e, edot, d, g, w, sat, chi_d, rate
 
 
 @nb.njit(cache=True)
@@ -155,245 +115,305 @@ def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
         rec[j, N_BASE_CHANNELS + ns + m] = aux[m]
 
 
-@nb.njit(cache=False)
-def run_one(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt,
-            rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, noise_std,
-            noise_seed, work, u, aux):
-    """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
+@functools.cache
+def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool) -> Any:
+    """The compiled batch integrator ``run_batch`` for one law kernel and one vehicle.
 
-    ``noise_std`` > 0 [m] adds white Gaussian noise to the position the law sees, drawn per
-    step from ``noise_seed`` (:func:`glass_guidance.sim.noise.position_noise`) and held over the
-    step's four stages; 0 turns it off. ``work`` (6 × state size), ``u`` (:data:`U_LEN`) and
-    ``aux`` are scratch arrays owned by the caller; every array is used through a borrowed
-    (not reference-counted) view, see :mod:`glass_guidance.sim.borrow`.
+    ``law``, ``pose`` and ``rhs`` are the law's and the vehicle's compiled kernels; with
+    ``uses_geometry`` the inner stages also write the standoff geometry into ``u`` (vehicles
+    that read it), otherwise they skip it. The kernels enter the integrator's closures as
+    compile-time constants, so Numba inlines the whole law → geometry → vehicle chain into each
+    Runge–Kutta stage (``inline="always"``): as arguments (first-class functions) they stayed
+    calls, each passing a dozen arrays, which measured 2x slower per stage. Built once per
+    combination and process (``functools.cache``); Numba compiles it on first use.
     """
-    ns = s0.size
-    lp = borrowed(lp)
-    cp = borrowed(cp)
-    vp = borrowed(vp)
-    rec = borrowed(rec)
-    met = borrowed(met)
-    aux_max = borrowed(aux_max)
-    aux_min = borrowed(aux_min)
-    aux_mean = borrowed(aux_mean)
-    u = borrowed(u)
-    aux = borrowed(aux)
-    w6 = borrowed(work)
-    s = w6[0]
-    tmp = w6[1]
-    k1 = w6[2]
-    k2 = w6[3]
-    k3 = w6[4]
-    k4 = w6[5]
-    for m in range(ns):
-        s[m] = s0[m]
-    aux[:] = 0.0
-    t_final = n_steps * dt
-    noisy = noise_std > 0.0
-    nx = 0.0
-    ny = 0.0
-    if noisy:
-        nx, ny = position_noise(noise_seed, 0, noise_std)
+    geo = _geometry if uses_geometry else _no_geometry
 
-    e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp, vp,
-                                             0.0, s, u, k1, aux, nx, ny)
-    status = STATUS_OK
-    if not math.isfinite(chi_d) or not math.isfinite(rate):
-        status = STATUS_INFEASIBLE
-    inside = abs(e) <= eps
-    first = 0.0 if inside else math.nan
-    last_exit = math.nan
-    settle = 0.0 if inside else math.nan
-    peak = abs(w)
-    nsat = sat
-    nsamp = 1.0
-    path = 0.0
-    effort = 0.0
-    ss_sum = 0.0
-    ss_n = 0.0
-    if t_final - t_ss <= 0.0:
-        ss_sum = abs(e)
-        ss_n = 1.0
-    minr = d
-    maxr = d
-    e0 = e
-    for m in range(naux):
-        aux_max[m] = aux[m]
-        aux_min[m] = aux[m]
-        aux_mean[m] = aux[m]
-    if do_rec:
-        _record(rec, 0, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
-    t = 0.0
-    i = 0
-    while i < n_steps and status == STATUS_OK:
-        w1 = w
-        sp1 = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
+    @nb.njit(inline="always")
+    def _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny):
+        # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
+        # law sees [m] (e and the events use the truth)
+        x, y, chi, spd = pose(vp, s)
+        chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
+        u[0] = chi_d
+        u[1] = rate
+        u[2] = rate_native
+        return x, y, chi_d, rate
+
+
+    @nb.njit(inline="always")
+    def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx,
+                     ny):
+        # an inner Runge–Kutta stage: the derivative only (the geometry only for vehicles that
+        # read it in u); returns (turn rate, command, its rate)
+        x, y, chi_d, rate = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny)
+        geo(cp, x, y, u)
+        w, sat = rhs(vp, t, s, u, sdot, aux)
+        return w, chi_d, rate
+
+
+    @nb.njit(inline="always")
+    def _stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
+        # a step end: the derivative, the geometry and ė (for the events and metrics)
+        x, y, chi_d, rate = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny)
+        d, g, e, r1 = _geometry(cp, x, y, u)
+        w, sat = rhs(vp, t, s, u, sdot, aux)
+        px = x - cp[1]
+        py = y - cp[2]
+        if d > 0.0:
+            ddot = (px * sdot[0] + py * sdot[1]) / d
+            gdot = (px * sdot[1] - py * sdot[0]) / (d * d)
+        else:
+            ddot = math.nan
+            gdot = math.nan
+        edot = ddot - r1 * gdot
+        return e, edot, d, g, w, sat, chi_d, rate
+
+
+    @nb.njit
+    def run_one(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
+                rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, noise_std,
+                noise_seed, work, u, aux):
+        """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
+
+        ``noise_std`` > 0 [m] adds white Gaussian noise to the position the law sees, drawn per
+        step from ``noise_seed`` (:func:`glass_guidance.sim.noise.position_noise`) and held over the
+        step's four stages; 0 turns it off. ``work`` (6 × state size), ``u`` (:data:`U_LEN`) and
+        ``aux`` are scratch arrays owned by the caller; every array is used through a borrowed
+        (not reference-counted) view, see :mod:`glass_guidance.sim.borrow`.
+        """
+        ns = s0.size
+        lp = borrowed(lp)
+        cp = borrowed(cp)
+        vp = borrowed(vp)
+        rec = borrowed(rec)
+        met = borrowed(met)
+        aux_max = borrowed(aux_max)
+        aux_min = borrowed(aux_min)
+        aux_mean = borrowed(aux_mean)
+        u = borrowed(u)
+        aux = borrowed(aux)
+        w6 = borrowed(work)
+        s = w6[0]
+        tmp = w6[1]
+        k1 = w6[2]
+        k2 = w6[3]
+        k3 = w6[4]
+        k4 = w6[5]
         for m in range(ns):
-            tmp[m] = s[m] + 0.5 * dt * k1[m]
-        w2, c2, r2_ = _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp,
-                                      t + 0.5 * dt, tmp, u, k2, aux, nx, ny)
-        sp2 = math.sqrt(k2[0] * k2[0] + k2[1] * k2[1])
-        for m in range(ns):
-            tmp[m] = s[m] + 0.5 * dt * k2[m]
-        w3, c3, r3_ = _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp,
-                                      t + 0.5 * dt, tmp, u, k3, aux, nx, ny)
-        sp3 = math.sqrt(k3[0] * k3[0] + k3[1] * k3[1])
-        for m in range(ns):
-            tmp[m] = s[m] + dt * k3[m]
-        w4, c4, r4_ = _inner_stage(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp,
-                                      t + dt, tmp, u, k4, aux, nx, ny)
-        sp4 = math.sqrt(k4[0] * k4[0] + k4[1] * k4[1])
-        if not (math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
-                and math.isfinite(r2_) and math.isfinite(r3_) and math.isfinite(r4_)):
-            status = STATUS_INFEASIBLE
-            break
-        for m in range(ns):
-            s[m] = s[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
-        path += dt / 6.0 * (sp1 + 2.0 * sp2 + 2.0 * sp3 + sp4)
-        effort += dt / 6.0 * (w1 * w1 + 2.0 * w2 * w2 + 2.0 * w3 * w3 + w4 * w4)
-        i += 1
+            s[m] = s0[m]
+        aux[:] = 0.0
+        t_final = n_steps * dt
+        noisy = noise_std > 0.0
+        nx = 0.0
+        ny = 0.0
         if noisy:
-            nx, ny = position_noise(noise_seed, i, noise_std)
-        t_new = i * dt
-        e_old = e
-        ed_old = ed
-        e, ed, d, g, w, sat, chi_d, rate = _stage(law, pose, rhs, ideal, rate_native, lp, cp,
-                                                 vp, t_new, s, u, k1, aux, nx, ny)
-        if not (math.isfinite(chi_d) and math.isfinite(rate)):
+            nx, ny = position_noise(noise_seed, 0, noise_std)
+
+        e, ed, d, g, w, sat, chi_d, rate = _stage(ideal, rate_native, lp, cp, vp,
+                                                 0.0, s, u, k1, aux, nx, ny)
+        status = STATUS_OK
+        if not math.isfinite(chi_d) or not math.isfinite(rate):
             status = STATUS_INFEASIBLE
-            break
-        if sat < 0.0:
-            status = STATUS_LOST
-            break
-        finite = True
-        for m in range(ns):
-            if not math.isfinite(s[m]):
-                finite = False
-        if not finite or not math.isfinite(e):
-            status = STATUS_NONFINITE
-            break
-        # the LOS angle is undefined at the centre and γ̇ = V sin λ / d is unresolvable once the
-        # vehicle is within two steps of it: stop the run with an explicit status
-        if d < 2.0 * dt * math.sqrt(k1[0] * k1[0] + k1[1] * k1[1]) or d < 1e-9:
-            status = STATUS_CENTRE
-            break
-        now_inside = abs(e) <= eps
-        if now_inside != inside:
-            if now_inside:
-                target = eps if e_old > 0.0 else -eps
-            else:
-                target = eps if e > 0.0 else -eps
-            tc = t + dt * _hermite_root(e_old, ed_old, e, ed, dt, target, 0.0, 1.0)
-            if now_inside:
-                if math.isnan(first):
-                    first = tc
-                settle = tc
-            else:
-                last_exit = tc
-                settle = math.nan
-            inside = now_inside
-        elif not inside:
-            # both ends outside: the step may still have crossed the tube or grazed it
-            mid = _dip_into_tube(e_old, ed_old, e, ed, dt, eps)
-            if mid >= 0.0:
-                t_in = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
-                                              eps if e_old > 0.0 else -eps, 0.0, mid)
-                t_out = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
-                                               eps if e > 0.0 else -eps, mid, 1.0)
-                if math.isnan(first):
-                    first = t_in
-                last_exit = t_out
-                settle = math.nan
-        t = t_new
-        aw = abs(w)
-        if aw > peak:
-            peak = aw
-        nsat += sat
-        nsamp += 1.0
-        if t >= t_final - t_ss - 1e-12:
-            ss_sum += abs(e)
-            ss_n += 1.0
-        if d < minr:
-            minr = d
-        if d > maxr:
-            maxr = d
+        inside = abs(e) <= eps
+        first = 0.0 if inside else math.nan
+        last_exit = math.nan
+        settle = 0.0 if inside else math.nan
+        peak = abs(w)
+        nsat = sat
+        nsamp = 1.0
+        path = 0.0
+        effort = 0.0
+        ss_sum = 0.0
+        ss_n = 0.0
+        if t_final - t_ss <= 0.0:
+            ss_sum = abs(e)
+            ss_n = 1.0
+        minr = d
+        maxr = d
+        e0 = e
         for m in range(naux):
-            a = aux[m]
-            if a > aux_max[m]:
-                aux_max[m] = a
-            if a < aux_min[m]:
-                aux_min[m] = a
-            aux_mean[m] += a
-        if do_rec and i % rec_every == 0:
-            _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
-    for m in range(naux):
-        aux_mean[m] /= nsamp
-    met[M_FIRST] = first
-    met[M_LAST_EXIT] = last_exit
-    met[M_SETTLE] = settle
-    met[M_PEAK] = peak
-    met[M_SATFRAC] = nsat / nsamp
-    met[M_PATH] = path
-    met[M_EFFORT] = effort
-    met[M_E0] = e0
-    met[M_EF] = e
-    met[M_ESS] = ss_sum / ss_n if ss_n > 0 else math.nan
-    met[M_STATUS] = status
-    met[M_TEND] = t
-    met[M_MINR] = minr
-    met[M_MAXR] = maxr
-    return i
+            aux_max[m] = aux[m]
+            aux_min[m] = aux[m]
+            aux_mean[m] = aux[m]
+        if do_rec:
+            _record(rec, 0, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+        t = 0.0
+        i = 0
+        while i < n_steps and status == STATUS_OK:
+            # the three inner stages in one loop (one copy of the inlined law and vehicle):
+            # stage q + 2 at t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1
+            sp_sum = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
+            w2_sum = w * w
+            feasible = True
+            for q in range(3):
+                c = 1.0 if q == 2 else 0.5
+                kq = w6[2 + q]
+                kn = w6[3 + q]
+                for m in range(ns):
+                    tmp[m] = s[m] + c * dt * kq[m]
+                wq, cq, rq = _inner_stage(ideal, rate_native, lp, cp, vp, t + c * dt, tmp, u, kn,
+                                          aux, nx, ny)
+                wt = 1.0 if q == 2 else 2.0
+                sp_sum += wt * math.sqrt(kn[0] * kn[0] + kn[1] * kn[1])
+                w2_sum += wt * wq * wq
+                feasible = feasible and math.isfinite(cq) and math.isfinite(rq)
+            if not feasible:
+                status = STATUS_INFEASIBLE
+                break
+            for m in range(ns):
+                s[m] = s[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+            path += dt / 6.0 * sp_sum
+            effort += dt / 6.0 * w2_sum
+            i += 1
+            if noisy:
+                nx, ny = position_noise(noise_seed, i, noise_std)
+            t_new = i * dt
+            e_old = e
+            ed_old = ed
+            e, ed, d, g, w, sat, chi_d, rate = _stage(ideal, rate_native, lp, cp,
+                                                     vp, t_new, s, u, k1, aux, nx, ny)
+            if not (math.isfinite(chi_d) and math.isfinite(rate)):
+                status = STATUS_INFEASIBLE
+                break
+            if sat < 0.0:
+                status = STATUS_LOST
+                break
+            finite = True
+            for m in range(ns):
+                if not math.isfinite(s[m]):
+                    finite = False
+            if not finite or not math.isfinite(e):
+                status = STATUS_NONFINITE
+                break
+            # the LOS angle is undefined at the centre and γ̇ = V sin λ / d is unresolvable once the
+            # vehicle is within two steps of it: stop the run with an explicit status
+            if d < 2.0 * dt * math.sqrt(k1[0] * k1[0] + k1[1] * k1[1]) or d < 1e-9:
+                status = STATUS_CENTRE
+                break
+            now_inside = abs(e) <= eps
+            if now_inside != inside:
+                if now_inside:
+                    target = eps if e_old > 0.0 else -eps
+                else:
+                    target = eps if e > 0.0 else -eps
+                tc = t + dt * _hermite_root(e_old, ed_old, e, ed, dt, target, 0.0, 1.0)
+                if now_inside:
+                    if math.isnan(first):
+                        first = tc
+                    settle = tc
+                else:
+                    last_exit = tc
+                    settle = math.nan
+                inside = now_inside
+            elif not inside:
+                # both ends outside: the step may still have crossed the tube or grazed it
+                mid = _dip_into_tube(e_old, ed_old, e, ed, dt, eps)
+                if mid >= 0.0:
+                    t_in = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
+                                                  eps if e_old > 0.0 else -eps, 0.0, mid)
+                    t_out = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
+                                                   eps if e > 0.0 else -eps, mid, 1.0)
+                    if math.isnan(first):
+                        first = t_in
+                    last_exit = t_out
+                    settle = math.nan
+            t = t_new
+            aw = abs(w)
+            if aw > peak:
+                peak = aw
+            nsat += sat
+            nsamp += 1.0
+            if t >= t_final - t_ss - 1e-12:
+                ss_sum += abs(e)
+                ss_n += 1.0
+            if d < minr:
+                minr = d
+            if d > maxr:
+                maxr = d
+            for m in range(naux):
+                a = aux[m]
+                if a > aux_max[m]:
+                    aux_max[m] = a
+                if a < aux_min[m]:
+                    aux_min[m] = a
+                aux_mean[m] += a
+            if do_rec and i % rec_every == 0:
+                _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+        for m in range(naux):
+            aux_mean[m] /= nsamp
+        met[M_FIRST] = first
+        met[M_LAST_EXIT] = last_exit
+        met[M_SETTLE] = settle
+        met[M_PEAK] = peak
+        met[M_SATFRAC] = nsat / nsamp
+        met[M_PATH] = path
+        met[M_EFFORT] = effort
+        met[M_E0] = e0
+        met[M_EF] = e
+        met[M_ESS] = ss_sum / ss_n if ss_n > 0 else math.nan
+        met[M_STATUS] = status
+        met[M_TEND] = t
+        met[M_MINR] = minr
+        met[M_MAXR] = maxr
+        return i
 
+    @nb.njit(nogil=True)
+    def run_batch(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
+                  rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done,
+                  noise_std, noise_seed):
+        """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
 
-@nb.njit(cache=False, nogil=True)
-def run_batch(law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt,
-              rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done,
-              noise_std, noise_seed):
-    """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
+        ``noise_std`` [m] (float64) and ``noise_seed`` (uint64) are per-run arrays. The scratch
+        arrays live here for the whole batch, which keeps the borrowed views inside
+        :func:`run_one` valid.
+        """
+        n = s0.shape[0]
+        work = np.empty((6, s0.shape[1]))
+        u = np.empty(U_LEN)
+        aux = np.zeros(max(naux, 1))
+        for j in range(n):
+            rj = rec[j] if do_rec else rec[0]
+            n_done[j] = run_one(ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
+                                eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
+                                aux_max[j], aux_min[j], aux_mean[j], noise_std[j], noise_seed[j],
+                                work, u, aux)
 
-    ``geo`` is :func:`_geometry` or :func:`_no_geometry` (:func:`call_run_batch` maps the
-    vehicle's ``uses_geometry`` flag to it). ``noise_std`` [m] (float64) and ``noise_seed``
-    (uint64) are per-run arrays. The scratch arrays live here for the whole batch, which keeps
-    the borrowed views inside :func:`run_one` valid.
-    """
-    n = s0.shape[0]
-    work = np.empty((6, s0.shape[1]))
-    u = np.empty(U_LEN)
-    aux = np.zeros(max(naux, 1))
-    for j in range(n):
-        rj = rec[j] if do_rec else rec[0]
-        n_done[j] = run_one(law, pose, rhs, ideal, rate_native, geo, lp[j], cp[j], vp[j], s0[j],
-                            eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
-                            aux_max[j], aux_min[j], aux_mean[j], noise_std[j], noise_seed[j],
-                            work, u, aux)
+    return run_batch
 
 
 def call_run_batch(*args, threads: int | None = None) -> None:
-    """Run :func:`run_batch` over slices of the runs on a pool of threads (GIL released).
+    """Run the batch integrator (:func:`batch_kernel`) over slices of the runs on a pool of
+    threads (GIL released).
 
-    Runs are independent, so the split never changes a result.
+    ``args`` are the kernels ``(law, pose, rhs)``, ``ideal``, ``rate_native``, the vehicle's
+    ``uses_geometry`` flag, then ``run_batch``'s arguments. Runs are independent, so the split
+    never changes a result.
     """
     import os
     from concurrent.futures import ThreadPoolExecutor
 
-    (law, pose, rhs, ideal, rate_native, geo, lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec,
-     rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done, noise_std, noise_seed) = args
-    geo = _geometry if geo else _no_geometry
-    args = (law, pose, rhs, ideal, rate_native, geo) + args[6:]
+    law, pose, rhs, ideal, rate_native, uses_geometry = args[:6]
+    (lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max,
+     aux_min, aux_mean, n_done, noise_std, noise_seed) = args[6:]
+    # ``law_object.kernel`` is a bound method (a Dispatcher is a descriptor): key the compiled
+    # integrator on the dispatcher itself, or every new law object would recompile it
+    law, pose, rhs = (getattr(f, "__func__", f) for f in (law, pose, rhs))
+    run_batch = batch_kernel(law, pose, rhs, bool(uses_geometry))
     n = s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))
     if threads == 1:
-        run_batch(*args)
+        run_batch(ideal, rate_native, *args[6:])
         return
     bounds = np.linspace(0, n, threads + 1).astype(np.int64)
 
     def part(i: int) -> None:
         a, b = bounds[i], bounds[i + 1]
-        run_batch(law, pose, rhs, ideal, rate_native, geo, lp[a:b], cp[a:b], vp[a:b], s0[a:b],
-                  eps[a:b], n_steps, dt, rec_every, do_rec, rec[a:b] if do_rec else rec,
-                  t_ss, naux, met[a:b], aux_max[a:b], aux_min[a:b], aux_mean[a:b], n_done[a:b],
-                  noise_std[a:b], noise_seed[a:b])
+        run_batch(ideal, rate_native, lp[a:b], cp[a:b], vp[a:b], s0[a:b], eps[a:b], n_steps, dt,
+                  rec_every, do_rec, rec[a:b] if do_rec else rec, t_ss, naux, met[a:b],
+                  aux_max[a:b], aux_min[a:b], aux_mean[a:b], n_done[a:b], noise_std[a:b],
+                  noise_seed[a:b])
 
     with ThreadPoolExecutor(threads) as pool:
         list(pool.map(part, range(threads)))
