@@ -225,3 +225,31 @@ def test_borrowed_view_shares_data_shape_and_strides():
     assert (n, stride, total) == (3, 32, 60.0)
     np.testing.assert_array_equal(a[1], [0.0, 10.0, 20.0, 30.0])
     assert not a[0].any() and not a[2].any()
+
+
+def test_course_loop_reads_the_command_rate_only_as_unfiltered_feedforward():
+    rows = lambda *vs: np.vstack([v.params() for v in vs])  # noqa: E731
+    plain = CourseLoop(speed=20.0)
+    ff = CourseLoop(speed=20.0, feedforward=True)
+    filtered_ff = CourseLoop(speed=20.0, feedforward=True, tau_filter=0.2)
+    assert not CourseLoop.reads_command_rate(rows(plain, filtered_ff))
+    assert CourseLoop.reads_command_rate(rows(plain, ff))
+    assert Kinematic.reads_command_rate(rows(Kinematic(speed=20.0)))  # integrates it
+
+
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_skipping_the_unread_stage_rate_changes_no_result(monkeypatch, feedforward):
+    # the inner stages drop the law's rate only where the vehicle never reads it: without
+    # feed-forward, forcing the full computation gives bit-identical metrics and records; with
+    # it, dropping the rate would change the run (so the vehicle's answer is what matters)
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5, feedforward=feedforward)
+    starts = np.array([[450.0, -250.0], [60.0, 30.0], [0.0, 205.0]])
+    kw = dict(t_final=40.0, tube=0.5, dt=0.02, record=True)
+    auto = simulate(law, veh, starts, **kw)
+    monkeypatch.setattr(CourseLoop, "reads_command_rate",
+                        classmethod(lambda cls, vp: not feedforward))
+    forced = simulate(law, veh, starts, **kw)
+    same = auto.metrics.equals(forced.metrics) and np.array_equal(
+        auto.records, forced.records, equal_nan=True)
+    assert same != feedforward

@@ -116,12 +116,16 @@ def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
 
 
 @functools.cache
-def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool) -> Any:
+def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate: bool = True
+                 ) -> Any:
     """The compiled batch integrator ``run_batch`` for one law kernel and one vehicle.
 
     ``law``, ``pose`` and ``rhs`` are the law's and the vehicle's compiled kernels; with
     ``uses_geometry`` the inner stages also write the standoff geometry into ``u`` (vehicles
-    that read it), otherwise they skip it. The kernels enter the integrator's closures as
+    that read it), otherwise they skip it. Without ``stage_rate`` the inner stages pass the
+    vehicle a zero command rate and the compiler drops the law's rate computation there: only
+    for batches whose vehicles never read it (:meth:`Vehicle.reads_command_rate`); step ends
+    always compute and check it. The kernels enter the integrator's closures as
     compile-time constants, so Numba inlines the whole law → geometry → vehicle chain into each
     Runge–Kutta stage (``inline="always"``): as arguments (first-class functions) they stayed
     calls, each passing a dozen arrays, which measured 2x slower per stage. Built once per
@@ -140,17 +144,18 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool) -> Any:
         u[2] = rate_native
         return x, y, chi_d, rate
 
-
     @nb.njit(inline="always")
     def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx,
                      ny):
         # an inner Runge–Kutta stage: the derivative only (the geometry only for vehicles that
         # read it in u); returns (turn rate, command, its rate)
         x, y, chi_d, rate = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny)
+        if not stage_rate:  # a compile-time constant: the unread rate becomes dead code
+            rate = 0.0
+            u[1] = 0.0
         geo(cp, x, y, u)
         w, sat = rhs(vp, t, s, u, sdot, aux)
         return w, chi_d, rate
-
 
     @nb.njit(inline="always")
     def _stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
@@ -168,7 +173,6 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool) -> Any:
             gdot = math.nan
         edot = ddot - r1 * gdot
         return e, edot, d, g, w, sat, chi_d, rate
-
 
     @nb.njit
     def run_one(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
@@ -386,25 +390,26 @@ def call_run_batch(*args, threads: int | None = None) -> None:
     """Run the batch integrator (:func:`batch_kernel`) over slices of the runs on a pool of
     threads (GIL released).
 
-    ``args`` are the kernels ``(law, pose, rhs)``, ``ideal``, ``rate_native``, the vehicle's
-    ``uses_geometry`` flag, then ``run_batch``'s arguments. Runs are independent, so the split
+    ``args`` are the kernels ``(law, pose, rhs)``, ``ideal``, ``rate_native``, the
+    ``uses_geometry`` and ``stage_rate`` flags of :func:`batch_kernel`, then ``run_batch``'s
+    arguments. Runs are independent, so the split
     never changes a result.
     """
     import os
     from concurrent.futures import ThreadPoolExecutor
 
-    law, pose, rhs, ideal, rate_native, uses_geometry = args[:6]
+    law, pose, rhs, ideal, rate_native, uses_geometry, stage_rate = args[:7]
     (lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max,
-     aux_min, aux_mean, n_done, noise_std, noise_seed) = args[6:]
+     aux_min, aux_mean, n_done, noise_std, noise_seed) = args[7:]
     # ``law_object.kernel`` is a bound method (a Dispatcher is a descriptor): key the compiled
     # integrator on the dispatcher itself, or every new law object would recompile it
     law, pose, rhs = (getattr(f, "__func__", f) for f in (law, pose, rhs))
-    run_batch = batch_kernel(law, pose, rhs, bool(uses_geometry))
+    run_batch = batch_kernel(law, pose, rhs, bool(uses_geometry), bool(stage_rate))
     n = s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))
     if threads == 1:
-        run_batch(ideal, rate_native, *args[6:])
+        run_batch(ideal, rate_native, *args[7:])
         return
     bounds = np.linspace(0, n, threads + 1).astype(np.int64)
 

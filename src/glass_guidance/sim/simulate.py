@@ -133,9 +133,10 @@ def simulate_packed(
     amean = np.zeros_like(amax)
     done = np.zeros(n, dtype=np.int64)
     ideal = bool(vehicle_type.ideal_course and not rate_native)
+    stage_rate = bool(rate_native) or vehicle_type.reads_command_rate(vp)
     _k.call_run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_type.rhs_kernel, ideal,
-                 1.0 if rate_native else 0.0, bool(vehicle_type.uses_geometry), lp, cp, vp,
-                 s0, eps, n_steps, h, rec_every,
+                 1.0 if rate_native else 0.0, bool(vehicle_type.uses_geometry), stage_rate,
+                 lp, cp, vp, s0, eps, n_steps, h, rec_every,
                  record, rec, float(steady_window), naux, met, amax, amin, amean, done,
                  nstd, nseed, threads=threads)
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))

@@ -62,6 +62,17 @@ class Vehicle:
         """Packed parameters for the compiled kernels."""
         raise NotImplementedError
 
+    @classmethod
+    def reads_command_rate(cls, vp: NDArray[np.float64]) -> bool:
+        """Whether ``rhs`` reads the command's rate ``u[1]`` for any row of packed parameters
+        ``vp`` (shape (N, n_params)) when driven by a course law.
+
+        True by default (safe); a vehicle that provably ignores it (e.g. a course loop without
+        feed-forward) returns False, and the simulator then skips the law's rate computation at
+        the inner Runge–Kutta stages (rate-native laws always pass it).
+        """
+        return True
+
     def initial_state(self, position, course: float, course_command: float) -> NDArray[np.float64]:
         """State vector at t = 0 for a start at ``position`` with ``course`` [rad]."""
         raise NotImplementedError

@@ -199,6 +199,12 @@ class CourseLoop(Vehicle):
         return np.array([float(self.speed), float(self.k_chi), float(self.omega_max),
                          float(self.tau_filter), 1.0 if self.feedforward else 0.0, *self.wind])
 
+    @classmethod
+    def reads_command_rate(cls, vp: NDArray[np.float64]) -> bool:  # noqa: D102
+        # the rate enters only as feed-forward (vp[4]) of an unfiltered command (vp[3] = τ = 0)
+        vp = np.atleast_2d(vp)
+        return bool(np.any((vp[:, 4] != 0.0) & ~(vp[:, 3] > 0.0)))
+
     def initial_state(self, position, course, course_command):  # noqa: D102
         return np.array([position[0], position[1], course, course_command], dtype=float)
 
