@@ -214,37 +214,123 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
         if noisy:
             nx, ny = position_noise(noise_seed, 0, noise_std)
 
-        e, ed, d, g, w, sat, chi_d, rate = _stage(ideal, rate_native, lp, cp, vp,
-                                                 0.0, s, u, k1, aux, nx, ny)
         status = STATUS_OK
-        if not math.isfinite(chi_d) or not math.isfinite(rate):
-            status = STATUS_INFEASIBLE
-        inside = abs(e) <= eps
-        first = 0.0 if inside else math.nan
+        e = 0.0
+        ed = 0.0
+        inside = False
+        first = math.nan
         last_exit = math.nan
-        settle = 0.0 if inside else math.nan
-        peak = abs(w)
-        nsat = sat
-        nsamp = 1.0
+        settle = math.nan
+        peak = 0.0
+        nsat = 0.0
+        nsamp = 0.0
         path = 0.0
         effort = 0.0
         ss_sum = 0.0
         ss_n = 0.0
-        if t_final - t_ss <= 0.0:
-            ss_sum = abs(e)
-            ss_n = 1.0
-        minr = d
-        maxr = d
-        e0 = e
-        for m in range(naux):
-            aux_max[m] = aux[m]
-            aux_min[m] = aux[m]
-            aux_mean[m] = aux[m]
-        if do_rec:
-            _record(rec, 0, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+        minr = 0.0
+        maxr = 0.0
+        e0 = 0.0
         t = 0.0
         i = 0
-        while i < n_steps and status == STATUS_OK:
+        while True:
+            # step end i (i = 0: the start): derivative, geometry and ė, then the events and
+            # metrics; one call site, so the law and vehicle are inlined once here
+            e_old = e
+            ed_old = ed
+            e, ed, d, g, w, sat, chi_d, rate = _stage(ideal, rate_native, lp, cp, vp, i * dt, s,
+                                                     u, k1, aux, nx, ny)
+            if i == 0:
+                if not math.isfinite(chi_d) or not math.isfinite(rate):
+                    status = STATUS_INFEASIBLE
+                inside = abs(e) <= eps
+                first = 0.0 if inside else math.nan
+                settle = 0.0 if inside else math.nan
+                peak = abs(w)
+                nsat = sat
+                nsamp = 1.0
+                if t_final - t_ss <= 0.0:
+                    ss_sum = abs(e)
+                    ss_n = 1.0
+                minr = d
+                maxr = d
+                e0 = e
+                for m in range(naux):
+                    aux_max[m] = aux[m]
+                    aux_min[m] = aux[m]
+                    aux_mean[m] = aux[m]
+                if do_rec:
+                    _record(rec, 0, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+            else:
+                if not (math.isfinite(chi_d) and math.isfinite(rate)):
+                    status = STATUS_INFEASIBLE
+                    break
+                if sat < 0.0:
+                    status = STATUS_LOST
+                    break
+                finite = True
+                for m in range(ns):
+                    if not math.isfinite(s[m]):
+                        finite = False
+                if not finite or not math.isfinite(e):
+                    status = STATUS_NONFINITE
+                    break
+                # the LOS angle is undefined at the centre and γ̇ = V sin λ / d is unresolvable
+                # once the vehicle is within two steps of it: stop the run with an explicit status
+                if d < 2.0 * dt * math.sqrt(k1[0] * k1[0] + k1[1] * k1[1]) or d < 1e-9:
+                    status = STATUS_CENTRE
+                    break
+                now_inside = abs(e) <= eps
+                if now_inside != inside:
+                    if now_inside:
+                        target = eps if e_old > 0.0 else -eps
+                    else:
+                        target = eps if e > 0.0 else -eps
+                    tc = t + dt * _hermite_root(e_old, ed_old, e, ed, dt, target, 0.0, 1.0)
+                    if now_inside:
+                        if math.isnan(first):
+                            first = tc
+                        settle = tc
+                    else:
+                        last_exit = tc
+                        settle = math.nan
+                    inside = now_inside
+                elif not inside:
+                    # both ends outside: the step may still have crossed the tube or grazed it
+                    mid = _dip_into_tube(e_old, ed_old, e, ed, dt, eps)
+                    if mid >= 0.0:
+                        t_in = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
+                                                      eps if e_old > 0.0 else -eps, 0.0, mid)
+                        t_out = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
+                                                       eps if e > 0.0 else -eps, mid, 1.0)
+                        if math.isnan(first):
+                            first = t_in
+                        last_exit = t_out
+                        settle = math.nan
+                t = i * dt
+                aw = abs(w)
+                if aw > peak:
+                    peak = aw
+                nsat += sat
+                nsamp += 1.0
+                if t >= t_final - t_ss - 1e-12:
+                    ss_sum += abs(e)
+                    ss_n += 1.0
+                if d < minr:
+                    minr = d
+                if d > maxr:
+                    maxr = d
+                for m in range(naux):
+                    a = aux[m]
+                    if a > aux_max[m]:
+                        aux_max[m] = a
+                    if a < aux_min[m]:
+                        aux_min[m] = a
+                    aux_mean[m] += a
+                if do_rec and i % rec_every == 0:
+                    _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+            if i >= n_steps or status != STATUS_OK:
+                break
             # the three inner stages in one loop (one copy of the inlined law and vehicle):
             # stage q + 2 at t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1
             sp_sum = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
@@ -272,78 +358,6 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
             i += 1
             if noisy:
                 nx, ny = position_noise(noise_seed, i, noise_std)
-            t_new = i * dt
-            e_old = e
-            ed_old = ed
-            e, ed, d, g, w, sat, chi_d, rate = _stage(ideal, rate_native, lp, cp,
-                                                     vp, t_new, s, u, k1, aux, nx, ny)
-            if not (math.isfinite(chi_d) and math.isfinite(rate)):
-                status = STATUS_INFEASIBLE
-                break
-            if sat < 0.0:
-                status = STATUS_LOST
-                break
-            finite = True
-            for m in range(ns):
-                if not math.isfinite(s[m]):
-                    finite = False
-            if not finite or not math.isfinite(e):
-                status = STATUS_NONFINITE
-                break
-            # the LOS angle is undefined at the centre and γ̇ = V sin λ / d is unresolvable once the
-            # vehicle is within two steps of it: stop the run with an explicit status
-            if d < 2.0 * dt * math.sqrt(k1[0] * k1[0] + k1[1] * k1[1]) or d < 1e-9:
-                status = STATUS_CENTRE
-                break
-            now_inside = abs(e) <= eps
-            if now_inside != inside:
-                if now_inside:
-                    target = eps if e_old > 0.0 else -eps
-                else:
-                    target = eps if e > 0.0 else -eps
-                tc = t + dt * _hermite_root(e_old, ed_old, e, ed, dt, target, 0.0, 1.0)
-                if now_inside:
-                    if math.isnan(first):
-                        first = tc
-                    settle = tc
-                else:
-                    last_exit = tc
-                    settle = math.nan
-                inside = now_inside
-            elif not inside:
-                # both ends outside: the step may still have crossed the tube or grazed it
-                mid = _dip_into_tube(e_old, ed_old, e, ed, dt, eps)
-                if mid >= 0.0:
-                    t_in = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
-                                                  eps if e_old > 0.0 else -eps, 0.0, mid)
-                    t_out = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
-                                                   eps if e > 0.0 else -eps, mid, 1.0)
-                    if math.isnan(first):
-                        first = t_in
-                    last_exit = t_out
-                    settle = math.nan
-            t = t_new
-            aw = abs(w)
-            if aw > peak:
-                peak = aw
-            nsat += sat
-            nsamp += 1.0
-            if t >= t_final - t_ss - 1e-12:
-                ss_sum += abs(e)
-                ss_n += 1.0
-            if d < minr:
-                minr = d
-            if d > maxr:
-                maxr = d
-            for m in range(naux):
-                a = aux[m]
-                if a > aux_max[m]:
-                    aux_max[m] = a
-                if a < aux_min[m]:
-                    aux_min[m] = a
-                aux_mean[m] += a
-            if do_rec and i % rec_every == 0:
-                _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
         for m in range(naux):
             aux_mean[m] /= nsamp
         met[M_FIRST] = first
