@@ -126,10 +126,12 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
     vehicle a zero command rate and the compiler drops the law's rate computation there: only
     for batches whose vehicles never read it (:meth:`Vehicle.reads_command_rate`); step ends
     always compute and check it. The kernels enter the integrator's closures as
-    compile-time constants, so Numba inlines the whole law → geometry → vehicle chain into each
-    Runge–Kutta stage (``inline="always"``): as arguments (first-class functions) they stayed
-    calls, each passing a dozen arrays, which measured 2x slower per stage. Built once per
-    combination and process (``functools.cache``); Numba compiles it on first use.
+    compile-time constants, so Numba inlines the stages and the law kernel (``inline="always"``)
+    into the run loop, which has one call site for the inner stages and one for the step ends;
+    the vehicle and curve kernels stay (borrowed-view) calls. As arguments (first-class
+    functions) all of them stayed calls, each passing a dozen arrays, which measured 1.6x slower
+    per stage. Built once per combination and process (``functools.cache``); Numba compiles it
+    on first use.
     """
     geo = _geometry if uses_geometry else _no_geometry
 
