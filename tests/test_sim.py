@@ -253,3 +253,17 @@ def test_skipping_the_unread_stage_rate_changes_no_result(monkeypatch, feedforwa
     same = auto.metrics.equals(forced.metrics) and np.array_equal(
         auto.records, forced.records, equal_nan=True)
     assert same != feedforward
+
+
+def test_one_run_and_a_batch_share_one_compiled_integrator():
+    # a single run's parameters are broadcast (read-only) views; the simulator hands the kernel
+    # writeable arrays so that one run and a batch do not compile the integrator twice
+    from glass_guidance.sim.kernel import batch_kernel
+    from glass_guidance.vehicles.planar import course_loop_pose, course_loop_rhs
+
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, tau_filter=0.1)
+    simulate(law, veh, [300.0, 0.0], t_final=1.0, tube=0.5, record=False)
+    simulate(law, veh, [[300.0, 0.0], [0.0, 350.0]], t_final=1.0, tube=0.5, record=True)
+    run_batch = batch_kernel(type(law).kernel, course_loop_pose, course_loop_rhs, False, False)
+    assert len(run_batch.signatures) == 1

@@ -147,8 +147,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
         return x, y, chi_d, rate
 
     @nb.njit(inline="always")
-    def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx,
-                     ny):
+    def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
         # an inner Runge–Kutta stage: the derivative only (the geometry only for vehicles that
         # read it in u); returns (turn rate, command, its rate)
         x, y, chi_d, rate = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny)

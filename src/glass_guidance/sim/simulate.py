@@ -22,13 +22,19 @@ MAX_STEPS = 1e9
 MAX_RECORD_BYTES = 4e9
 
 
+def _kernel_array(a: ArrayLike) -> NDArray[Any]:
+    # C-contiguous and writeable: a read-only input (a broadcast view, which is what one run
+    # gives) would otherwise make Numba compile the integrator a second time for that type
+    return np.require(a, requirements=["C", "W"])
+
+
 def _as_rows(a: ArrayLike, n: int, name: str) -> NDArray[np.float64]:
     arr = np.asarray(a, dtype=float)
     if arr.ndim == 1:
         arr = np.broadcast_to(arr, (n, arr.size))
     if arr.shape[0] != n:
         raise ValueError(f"{name}: expected {n} rows, got {arr.shape[0]}")
-    return np.ascontiguousarray(arr)
+    return _kernel_array(arr)
 
 
 def initial_states(
@@ -96,18 +102,18 @@ def simulate_packed(
     lp = _as_rows(lp, n, "law parameters")
     cp = _as_rows(cp, n, "curve parameters")
     vp = _as_rows(vp, n, "vehicle parameters")
-    eps = np.ascontiguousarray(np.broadcast_to(np.asarray(tube, dtype=float), (n,)))
+    eps = _kernel_array(np.broadcast_to(np.asarray(tube, dtype=float), (n,)))
     if not (math.isfinite(t_final) and t_final > 0):
         raise ValueError(f"t_final must be a finite number > 0, got {t_final!r}")
     if not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
     if np.any(~np.isfinite(eps)) or np.any(eps <= 0):
         raise ValueError("tube must be a finite number > 0")
-    nstd = np.ascontiguousarray(np.broadcast_to(
+    nstd = _kernel_array(np.broadcast_to(
         np.asarray(0.0 if noise_std is None else noise_std, dtype=float), (n,)))
     if np.any(~np.isfinite(nstd)) or np.any(nstd < 0):
         raise ValueError("noise_std must be finite numbers >= 0")
-    nseed = np.ascontiguousarray(np.broadcast_to(
+    nseed = _kernel_array(np.broadcast_to(
         np.asarray(0 if noise_seed is None else noise_seed, dtype=np.uint64), (n,)))
     if dt > t_final:
         raise ValueError(f"run.dt: step {dt!r} s is longer than run.t_final {t_final!r} s")
