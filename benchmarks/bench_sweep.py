@@ -7,6 +7,7 @@ headings uniform, tube 0.5 m), seeded through the sweep engine:
 1. compile / warm-up time (excluded from the rest, reported separately);
 2. wall time of the 10,000 runs: the compiled kernel alone (``simulate_packed``) and the whole
    sweep runner (expansion + seeding + packing + kernel + table, ``compute_runs``);
+   and, on one thread over 2,000 of them, the kernel's cost per Runge–Kutta stage;
 3. accuracy of the tube-entry time against a fine-step reference (dt / ``--ref-factor``) over
    ``--ref-runs`` of the same runs (percentiles of |ΔT|, fraction within 1 ms), with a check
    that the reference itself has converged (dt/f vs dt/2f);
@@ -69,12 +70,12 @@ def packed_inputs(spec, idx):
     return law, veh, initial_states(law, veh, pos, crs), pos, crs
 
 
-def kernel_run(law, veh, s0, dt, t_final=T_F):
+def kernel_run(law, veh, s0, dt, t_final=T_F, threads=None):
     from glass_guidance.sim import simulate_packed
 
     return simulate_packed(law.kernel, law.rate_native, type(veh), law.params(),
                            law.curve.params(), veh.params(), s0, TUBE, t_final, dt,
-                           speed=V).metrics["tube_entry_time_s"].to_numpy()
+                           speed=V, threads=threads).metrics["tube_entry_time_s"].to_numpy()
 
 
 def ivp_loop(pos, crs, rtol: float, atol: float):
@@ -183,6 +184,15 @@ def main() -> None:
           f"sweep runner {r_best:.2f} s ({rs}); target <= 5 s")
     print(f"  status: {table['status'].value_counts().to_dict()}, entered the tube: "
           f"{np.isfinite(t_sweep).sum()} of {a.runs}")
+    n1 = min(2000, a.runs)
+    t1 = []
+    for _ in range(a.repeat):
+        t0 = time.perf_counter()
+        kernel_run(law, veh, s0[:n1], a.dt, threads=1)
+        t1.append(time.perf_counter() - t0)
+    n_stages = n1 * 4 * math.ceil(T_F / a.dt - 1e-9)
+    print(f"  one thread, {n1} runs (best of {a.repeat}): {min(t1):.2f} s = "
+          f"{min(t1) / n_stages * 1e9:.0f} ns per RK4 stage")
 
     nref = min(a.ref_runs, a.runs)
     t0 = time.perf_counter()
