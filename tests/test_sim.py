@@ -235,35 +235,41 @@ def test_course_loop_reads_the_command_rate_only_as_unfiltered_feedforward():
     assert not CourseLoop.reads_command_rate(rows(plain, filtered_ff))
     assert CourseLoop.reads_command_rate(rows(plain, ff))
     assert Kinematic.reads_command_rate(rows(Kinematic(speed=20.0)))  # integrates it
+    assert CourseLoop.reads_command_rate(ff.params())  # one unpacked row
 
 
-@pytest.mark.parametrize("feedforward", [False, True])
-def test_skipping_the_unread_stage_rate_changes_no_result(monkeypatch, feedforward):
+@pytest.mark.parametrize("feedforward, tau", [(False, 0.0), (True, 0.0), (True, 0.2)])
+def test_skipping_the_unread_stage_rate_changes_no_result(monkeypatch, feedforward, tau):
     # the inner stages drop the law's rate only where the vehicle never reads it: without
-    # feed-forward, forcing the full computation gives bit-identical metrics and records; with
-    # it, dropping the rate would change the run (so the vehicle's answer is what matters)
+    # feed-forward or with a filtered command, forcing the full computation gives bit-identical
+    # metrics and records; with unfiltered feed-forward, dropping the rate changes the run (so
+    # the vehicle's answer is what matters)
     law = Glass(Circle(radius=200.0), k=0.02)
-    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5, feedforward=feedforward)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5, feedforward=feedforward,
+                     tau_filter=tau)
+    reads = CourseLoop.reads_command_rate(veh.params())
+    assert reads == (feedforward and tau == 0.0)
     starts = np.array([[450.0, -250.0], [60.0, 30.0], [0.0, 205.0]])
     kw = dict(t_final=40.0, tube=0.5, dt=0.02, record=True)
     auto = simulate(law, veh, starts, **kw)
-    monkeypatch.setattr(CourseLoop, "reads_command_rate",
-                        classmethod(lambda cls, vp: not feedforward))
+    monkeypatch.setattr(CourseLoop, "reads_command_rate", classmethod(lambda cls, vp: not reads))
     forced = simulate(law, veh, starts, **kw)
     same = auto.metrics.equals(forced.metrics) and np.array_equal(
         auto.records, forced.records, equal_nan=True)
-    assert same != feedforward
+    assert same != reads
 
 
 def test_one_run_and_a_batch_share_one_compiled_integrator():
     # a single run's parameters are broadcast (read-only) views; the simulator hands the kernel
-    # writeable arrays so that one run and a batch do not compile the integrator twice
+    # writeable arrays so that one run and a batch do not compile the integrator twice (the
+    # compiled integrator is shared by the session: compare its signatures before and after)
     from glass_guidance.sim.kernel import batch_kernel
     from glass_guidance.vehicles.planar import course_loop_pose, course_loop_rhs
 
     law = Glass(Circle(radius=200.0), k=0.02)
     veh = CourseLoop(speed=20.0, tau_filter=0.1)
-    simulate(law, veh, [300.0, 0.0], t_final=1.0, tube=0.5, record=False)
-    simulate(law, veh, [[300.0, 0.0], [0.0, 350.0]], t_final=1.0, tube=0.5, record=True)
     run_batch = batch_kernel(type(law).kernel, course_loop_pose, course_loop_rhs, False, False)
-    assert len(run_batch.signatures) == 1
+    simulate(law, veh, [300.0, 0.0], t_final=1.0, tube=0.5, record=False)
+    after_one = set(run_batch.signatures)
+    simulate(law, veh, [[300.0, 0.0], [0.0, 350.0]], t_final=1.0, tube=0.5, record=True)
+    assert set(run_batch.signatures) == after_one

@@ -16,8 +16,10 @@ Each law owns a compiled scalar kernel with the signature::
 (:mod:`glass_guidance.geometry.kernels`), ``(x, y)`` the vehicle position [m] in the math frame,
 ``chi`` its course [rad, CCW from +x], ``speed`` its ground speed [m/s]. With ``ideal=True`` the
 rate is evaluated along the commanded course itself (ideal kinematics, χ = χ_d). A law returns
-NaN where it is undefined (e.g. the arcsine law beyond its feasibility bound); the simulator turns
-that into a run status, never a NaN that travels.
+NaN where it is undefined (e.g. the arcsine law beyond its feasibility bound) in ``chi_d`` (and
+``rate``); the simulator turns that into a run status, never a NaN that travels. Inner
+Runge–Kutta stages check the rate only where the vehicle reads it, so the NaN must be in
+``chi_d``.
 """
 
 from __future__ import annotations

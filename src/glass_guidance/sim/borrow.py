@@ -6,8 +6,9 @@ the law → vehicle → geometry call chain. In the integrator that is a dozen a
 Runge–Kutta stage, measured at about half of a course-loop run's time (``perf``: ``NRT_incref`` /
 ``NRT_decref``). A *borrowed* view has a null memory-info pointer, so those operations reduce to a
 null test. It does not keep its buffer alive: it is valid only while the array it was taken
-from is alive, which :func:`glass_guidance.sim.kernel.run_batch` guarantees by holding every
-source array for the whole batch.
+from is alive, which the integrator's ``run_batch``
+(:func:`glass_guidance.sim.kernel.batch_kernel`) guarantees by holding every source array for
+the whole batch.
 """
 
 from __future__ import annotations

@@ -124,11 +124,14 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
     ``uses_geometry`` the inner stages also write the standoff geometry into ``u`` (vehicles
     that read it), otherwise they skip it. Without ``stage_rate`` the inner stages pass the
     vehicle a zero command rate and the compiler drops the law's rate computation there: only
-    for batches whose vehicles never read it (:meth:`Vehicle.reads_command_rate`); step ends
-    always compute and check it. The kernels enter the integrator's closures as
-    compile-time constants, so Numba inlines the stages and the law kernel (``inline="always"``)
-    into the run loop, which has one call site for the inner stages and one for the step ends;
-    the vehicle and curve kernels stay (borrowed-view) calls. As arguments (first-class
+    for batches whose vehicles never read it (:meth:`Vehicle.reads_command_rate`), and then the
+    inner stages check only the command for NaN (a law marks infeasibility in it, see
+    :mod:`glass_guidance.laws.base`); step ends always compute and check both.
+
+    The kernels enter the integrator's closures as compile-time constants, so Numba inlines the
+    stages and the law kernel (``inline="always"``) into the run loop, which has one call site
+    for the inner stages and one for the step ends; the vehicle and curve kernels stay
+    (borrowed-view) calls. As arguments (first-class
     functions) all of them stayed calls, each passing a dozen arrays, which measured 1.6x slower
     per stage. Built once per combination and process (``functools.cache``); Numba compiles it
     on first use.

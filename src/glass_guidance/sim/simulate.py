@@ -97,7 +97,7 @@ def simulate_packed(
     run's ``noise_seed`` (uint64) with a counter-based generator, so it depends on the seed only,
     never on batching or ``threads`` (number of worker threads; default one per core).
     """
-    s0 = np.atleast_2d(np.asarray(s0, dtype=float))
+    s0 = _kernel_array(np.atleast_2d(np.asarray(s0, dtype=float)))
     n = s0.shape[0]
     lp = _as_rows(lp, n, "law parameters")
     cp = _as_rows(cp, n, "curve parameters")
