@@ -410,8 +410,7 @@ def call_run_batch(*args, threads: int | None = None) -> None:
 
     ``args`` are the kernels ``(law, pose, rhs)``, ``ideal``, ``rate_native``, the
     ``uses_geometry`` and ``stage_rate`` flags of :func:`batch_kernel`, then ``run_batch``'s
-    arguments. Runs are independent, so the split
-    never changes a result.
+    arguments. Runs are independent, so the split never changes a result.
     """
     import os
     from concurrent.futures import ThreadPoolExecutor
