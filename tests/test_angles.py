@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from glass_guidance.angles import saturate, wrap_angle
+from glass_guidance.core.angles import saturate, wrap_angle
 
 
 def test_wrap_seam():

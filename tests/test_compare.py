@@ -147,7 +147,7 @@ def test_unknown_law_names_the_field_and_only_the_bad_value(changes, want):
 
 
 def test_start_courses_are_wrapped_like_the_rest_of_the_package():
-    from glass_guidance.angles import wrap_angle
+    from glass_guidance.core.angles import wrap_angle
 
     spec = parse_compare(_with(starts={"mode": "grid", "range_m": [300.0],
                                        "bearing_deg": [-170.0, 0.0, 170.0],

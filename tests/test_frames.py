@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from glass_guidance import frames
+from glass_guidance.core import frames
 from glass_guidance.laws.l1_loiter import l1_loiter_accel_ne, l1_loiter_kernel
 from glass_guidance.laws.npfg import npfg_kernel, npfg_loiter_ne
 

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry import Circle, Ellipse, Lame
 from glass_guidance.laws import Arcsine, Glass, matched_arcsine_gain
 

@@ -1,7 +1,7 @@
 """glass-guidance: GLASS standoff-inspection guidance (library, simulators, reproduction)."""
 
 from glass_guidance.analysis.law_check import check_law
-from glass_guidance.angles import saturate, wrap_angle
+from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.geometry import Circle, Curve, Ellipse, Lame
 from glass_guidance.io.scenario import load_scenario
 from glass_guidance.laws import (

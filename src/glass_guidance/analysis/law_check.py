@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.laws.base import GuidanceLaw
 
 __all__ = ["check_law", "LawCheckReport"]

@@ -36,7 +36,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.io.scenario import (
     CURVE_SPECS,
     VEHICLE_SPECS,

@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry.kernels import polar_rates
 from glass_guidance.laws.base import GuidanceLaw
 

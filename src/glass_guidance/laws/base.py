@@ -33,7 +33,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry.curves import Circle, Curve
 from glass_guidance.geometry.kernels import polar_rates
 

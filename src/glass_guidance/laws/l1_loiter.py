@@ -5,7 +5,7 @@ AIAA GNC 2004, as implemented in ArduPilot ``libraries/AP_L1_Control/AP_L1_Contr
 (``update_loiter``; see ``shared/reference/baselines.md`` §4.2). Parameters: period T
 (``L1_PERIOD``, default 17 s), damping ζ (``L1_DAMPING``, default 0.75).
 
-The kernel converts the state to ArduPilot's frame at its edge with :mod:`glass_guidance.frames`
+The kernel converts the state to ArduPilot's frame at its edge with :mod:`glass_guidance.core.frames`
 (North-East vectors, ``loiter_direction`` dir = +1 clockwise = −s, lateral acceleration positive
 to the right) and computes, with ``a × b = a_N b_E − a_E b_N``:
 
@@ -38,8 +38,8 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.angles import saturate, wrap_angle
-from glass_guidance.frames import (
+from glass_guidance.core.angles import saturate, wrap_angle
+from glass_guidance.core.frames import (
     lat_accel_left_from_right,
     loiter_direction_ne_from_s,
     ne_from_enu,

@@ -8,7 +8,7 @@ adaptation disabled (roll time constant 0), no wind (air velocity = ground veloc
 
 Computed in PX4's frame (North-East vectors, ``loiter_direction`` dir = +1 clockwise = −s,
 a × b = a_N b_E − a_E b_N, acceleration positive to the right), converted at the kernel edge
-with :mod:`glass_guidance.frames`:
+with :mod:`glass_guidance.core.frames`:
 
     u = (p − c)/d,  t̂ = dir·(−u_E, u_N),  e = −dir (d − R)  (+ = right of path),  κ = dir/R
     k_p = 4πζ/T,  e_b = V ζ T,  ē = min(|e|/e_b, 1),  θ = (π/2)(ē − 1)²,  P = sin²θ
@@ -33,7 +33,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.frames import (
+from glass_guidance.core.frames import (
     course_enu_from_ne,
     lat_accel_left_from_right,
     loiter_direction_ne_from_s,

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.glass import Glass
 from glass_guidance.reproduce._common import fmt, md_table, run_rows, save_figure, save_runs, steps

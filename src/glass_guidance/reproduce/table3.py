@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from glass_guidance.analysis.closed_form import course_loop_bias, tube_entry_time
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.glass import Glass
 from glass_guidance.plots import four_panel

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 from glass_guidance.sim import kernel as _k
 
 __all__ = ["SimResult", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES"]

@@ -37,7 +37,7 @@ import math
 
 import numba as nb
 
-from glass_guidance.angles import saturate, wrap_angle
+from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.vehicles.base import (
     U_CHI_D,
     U_D,

@@ -24,7 +24,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.angles import saturate, wrap_angle
+from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE, Vehicle
 
 __all__ = ["Kinematic", "CourseLoop"]

@@ -21,7 +21,7 @@ import math
 
 import numba as nb
 
-from glass_guidance.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angle
 
 __all__ = [
     "ne_from_enu", "enu_from_ne",

@@ -1,0 +1,1 @@
+"""Core helpers below every layer: angles, frames, plug-in declarations."""
