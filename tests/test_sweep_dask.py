@@ -51,7 +51,7 @@ def test_dask_cluster_gives_the_local_table(tmp_path, cluster):
 
 @pytest.mark.slow
 def test_cli_scheduler_flag(tmp_path, cluster):
-    from glass_guidance.cli_sweep import sweep
+    from glass_guidance.cli.sweep import sweep
 
     f = tmp_path / "s.toml"
     f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
@@ -76,7 +76,7 @@ def test_kill_9_keeps_finished_chunks_and_rerun_completes(tmp_path):
     f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
                  .resolve().read_text())
     out = tmp_path / "o"
-    cmd = [sys.executable, "-m", "glass_guidance.cli_sweep", str(f), "--out", str(out),
+    cmd = [sys.executable, "-m", "glass_guidance.cli.sweep", str(f), "--out", str(out),
            "--chunk-size", "10", "--no-progress"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
@@ -113,7 +113,7 @@ def test_ctrl_c_keeps_finished_chunks(tmp_path):
     f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
                  .resolve().read_text())
     out = tmp_path / "o"
-    cmd = [sys.executable, "-m", "glass_guidance.cli_sweep", str(f), "--out", str(out),
+    cmd = [sys.executable, "-m", "glass_guidance.cli.sweep", str(f), "--out", str(out),
            "--chunk-size", "10", "--no-progress"]
     # a shell that starts the test run in the background hands SIGINT down as ignored; give the
     # child the default disposition so Python turns the signal into KeyboardInterrupt

@@ -152,7 +152,7 @@ OS4 = {"base": str(Path(__file__).parent.parent / "examples" / "os4_paper.toml")
 
 def test_os4_grid_sweep_runs_and_matches_glass_run():
     from glass_guidance.io.scenario import parse_scenario
-    from glass_guidance.scenario_run import run_scenario
+    from glass_guidance.run import run_scenario
 
     spec = parse_sweep({**OS4, "run": {"t_final": 3.0}, "grid": {"guidance.k": [0.04, 0.08],
                                                "initial.position": [[40.0, 0.0, 2.0],

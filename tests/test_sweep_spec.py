@@ -87,7 +87,7 @@ def test_bad_sweep_files_are_rejected_with_one_line(data, needle):
 
 
 def test_cli_rejects_bad_file_with_status_2_before_running(tmp_path):
-    from glass_guidance.cli_sweep import sweep as cmd
+    from glass_guidance.cli.sweep import sweep as cmd
 
     bad = tmp_path / "bad.toml"
     bad.write_text('base = "nope.toml"\n[grid]\n"guidance.k" = [0.1]\n')

@@ -14,7 +14,7 @@ from glass_guidance.laws import (
     Npfg,
     matched_arcsine_gain,
 )
-from glass_guidance.scenario_run import run_scenario, write_run
+from glass_guidance.run import run_scenario, write_run
 from glass_guidance.sim import SimResult, simulate
 from glass_guidance.vehicles import OS4, CourseLoop, Kinematic, Vehicle
 

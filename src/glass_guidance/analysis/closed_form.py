@@ -29,7 +29,15 @@ def _check(name: str, value: float) -> float:
     return v
 
 
-def tube_entry_time(e0: ArrayLike, k: float, speed: float, tube: float) -> NDArray[np.float64]:
+def _check_array(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    v = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(v) & (v > 0.0)):
+        raise ValueError(f"{name} must be finite numbers > 0, got {value!r}")
+    return v
+
+
+def tube_entry_time(e0: ArrayLike, k: float, speed: ArrayLike, tube: ArrayLike
+                    ) -> NDArray[np.float64]:
     """GLASS tube-entry time (paper Theorem 3) under ė = −V tanh(k_G e).
 
     ``T_ε = ln( sinh(k_G|e0|) / sinh(k_G ε) ) / (k_G V)`` for |e0| > ε, else 0.
@@ -40,22 +48,22 @@ def tube_entry_time(e0: ArrayLike, k: float, speed: float, tube: float) -> NDArr
         Initial standoff error [m].
     k : float
         Shaping gain k_G [1/m].
-    speed : float
-        Ground speed V [m/s].
-    tube : float
-        Tube half-width ε [m].
+    speed : float or array_like
+        Ground speed V [m/s] (broadcast with ``e0``).
+    tube : float or array_like
+        Tube half-width ε [m] (broadcast with ``e0``).
     """
     k = _check("k", k)
-    speed = _check("speed", speed)
-    tube = _check("tube", tube)
+    speed = _check_array("speed", speed)
+    tube = _check_array("tube", tube)
     a = np.abs(np.asarray(e0, dtype=float))
     # ln sinh(x) computed stably for large x: x + ln((1 - exp(-2x))/2)
     with np.errstate(divide="ignore", invalid="ignore"):
         x = k * a
         lsinh = x + np.log1p(-np.exp(-2.0 * x)) - math.log(2.0)
-        lsinh_eps = k * tube + math.log1p(-math.exp(-2.0 * k * tube)) - math.log(2.0)
+        lsinh_eps = k * tube + np.log1p(-np.exp(-2.0 * k * tube)) - math.log(2.0)
         t = (lsinh - lsinh_eps) / (k * speed)
-    return np.where(a > tube, t, 0.0)
+    return np.where(a > tube, t, np.where(np.isnan(a), np.nan, 0.0))
 
 
 def error_trajectory(t: ArrayLike, e0: float, k: float, speed: float) -> NDArray[np.float64]:

@@ -173,7 +173,7 @@ def _rows_for(name, law, spec, vehicle, starts, res: SimResult | None, err: str 
         out["message"] = err
         return out[list(TABLE_COLUMNS)]
     m = res.metrics
-    out["course0_deg"] = np.degrees(res.info["course0"])
+    out["course0_deg"] = np.degrees(res.info.extra["course0"])
     for c in ("tube_entry_time_s", "tube_last_exit_time_s", "peak_turn_rate_rad_s",
               "saturated_fraction", "path_length_m", "turn_effort_rad2_s",
               "steady_state_error_m", "final_error_m"):
@@ -201,7 +201,7 @@ def _simulate(law, vehicle, starts, spec, record=False, idx=None):
                        dt=spec.run.dt, record=record, record_dt=0.1 if record else None,
                        steady_window=spec.run.steady_window)
     cmd = law.command(pos[:, 0], pos[:, 1], None, vehicle.speed).course
-    res.info["course0"] = np.where(np.isnan(crs), cmd, crs)
+    res.info.extra["course0"] = np.where(np.isnan(crs), cmd, crs)
     return res
 
 

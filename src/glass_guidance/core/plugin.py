@@ -54,6 +54,8 @@ class Param:
         Admissible values of a string field.
     length : int, optional
         Number of components of a vector field (a tuple of floats).
+    required : bool
+        A scenario file must give the field (the dataclass default serves the Python API only).
     scenario : bool
         The field is part of the scenario schema (and so sweepable). Fields that only the
         Python API sets (or that a scenario supplies another way) say False.
@@ -72,6 +74,7 @@ class Param:
     allow_inf: bool = False
     choices: tuple[Any, ...] | None = None
     length: int | None = None
+    required: bool = False
     scenario: bool = True
     scenario_deg: bool = False
 

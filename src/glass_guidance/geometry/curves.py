@@ -9,27 +9,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from glass_guidance.core.plugin import Registry, check_params, param
 from glass_guidance.geometry import kernels as _k
 
-__all__ = ["Curve", "Circle", "Ellipse", "Lame", "curve_from_params"]
+__all__ = ["Curve", "CURVES", "Circle", "Ellipse", "Lame", "curve_from_params"]
 
 
-def _check_positive(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return value
-
-
-def _check_point(name: str, value) -> tuple[float, float]:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be two finite numbers [x, y], got {value!r}")
-    return float(arr[0]), float(arr[1])
+#: standoff curves by name (``[curve] type = ...``)
+CURVES: Registry[Curve] = Registry("curve type")
 
 
 @dataclass(frozen=True)
@@ -40,8 +32,15 @@ class Curve:
     :func:`glass_guidance.geometry.kernels.curve_polar`, the same one the simulator uses.
     """
 
-    center: tuple[float, float] = (0.0, 0.0)
-    rotation: float = 0.0
+    center: tuple[float, float] = param((0.0, 0.0), unit="m", length=2,
+                                        doc="centre (x, y) of the curve")
+    rotation: float = param(0.0, unit="rad", scenario_deg=True,
+                            doc="rotation of the curve's axes, CCW")
+
+    name: ClassVar[str] = "curve"
+
+    def __post_init__(self) -> None:
+        check_params(self)
 
     def params(self) -> NDArray[np.float64]:
         """Packed parameter vector ``[kind, cx, cy, rotation, a, b, n]`` for compiled kernels."""
@@ -103,21 +102,21 @@ class Curve:
         return np.hypot(px, py) - self.r(np.arctan2(py, px))
 
 
+@CURVES.register
 @dataclass(frozen=True)
 class Circle(Curve):
     """Circle of ``radius`` [m] about ``center``."""
 
-    radius: float = 1.0
+    radius: float = param(1.0, unit="m", gt=0, required=True, doc="radius r_d")
 
-    def __post_init__(self) -> None:
-        _check_positive("radius", self.radius)
-        _check_point("center", self.center)
+    name: ClassVar[str] = "circle"
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         r = float(self.radius)
         return np.array([_k.CIRCLE, *map(float, self.center), float(self.rotation), r, r, 2.0])
 
 
+@CURVES.register
 @dataclass(frozen=True)
 class Ellipse(Curve):
     """Ellipse with semi-axis ``a`` [m] along its x axis and ``b`` [m] along its y axis.
@@ -125,13 +124,10 @@ class Ellipse(Curve):
     ``rotation`` [rad, CCW] turns the curve's axes about ``center``.
     """
 
-    a: float = 1.0
-    b: float = 1.0
+    a: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's x axis")
+    b: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's y axis")
 
-    def __post_init__(self) -> None:
-        _check_positive("a", self.a)
-        _check_positive("b", self.b)
-        _check_point("center", self.center)
+    name: ClassVar[str] = "ellipse"
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array(
@@ -139,6 +135,7 @@ class Ellipse(Curve):
         )
 
 
+@CURVES.register
 @dataclass(frozen=True)
 class Lame(Curve):
     """Lamé superellipse ``|x/a|^n + |y/b|^n = 1`` with exponent ``n >= 2``.
@@ -148,16 +145,11 @@ class Lame(Curve):
     differentiable, so r'' exists in closed form everywhere.
     """
 
-    a: float = 1.0
-    b: float = 1.0
-    n: float = 4.0
+    a: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's x axis")
+    b: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's y axis")
+    n: float = param(4.0, ge=2, required=True, doc="exponent n >= 2")
 
-    def __post_init__(self) -> None:
-        _check_positive("a", self.a)
-        _check_positive("b", self.b)
-        if not math.isfinite(float(self.n)) or float(self.n) < 2.0:
-            raise ValueError(f"n must be a finite number >= 2, got {self.n!r}")
-        _check_point("center", self.center)
+    name: ClassVar[str] = "lame"
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array(

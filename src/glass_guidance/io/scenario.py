@@ -10,26 +10,27 @@ Shape (every section is validated; unknown keys are errors)::
     [initial]   position = [x, y]; course_deg (optional, default: the law's commanded course)
     [run]       t_final = 80.0; tube = 0.05; dt (optional); record_dt = 0.05; steady_window = 20.0
 
-New laws and vehicles register a spec class with :func:`register_law` / :func:`register_vehicle`.
+The ``[curve]``, ``[guidance]`` and ``[vehicle]`` sections are generated from the registered
+plug-in dataclasses (:func:`spec_for`): a new law or vehicle needs no code here.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+import typing
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, create_model
 
-from glass_guidance.geometry.curves import Circle, Curve, Ellipse, Lame
-from glass_guidance.laws.arcsine import Arcsine
-from glass_guidance.laws.base import GuidanceLaw
-from glass_guidance.laws.glass import Glass
-from glass_guidance.vehicles.base import Vehicle
-from glass_guidance.vehicles.planar import CourseLoop, Kinematic
+from glass_guidance.core.plugin import ParamField, Registry, param_fields
+from glass_guidance.geometry import CURVES, Curve
+from glass_guidance.laws import LAWS, GuidanceLaw
+from glass_guidance.vehicles import VEHICLES, Vehicle
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -37,8 +38,9 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = [
-    "ScenarioError", "Scenario", "load_scenario", "parse_scenario", "register_law",
-    "register_vehicle", "LAW_SPECS", "VEHICLE_SPECS", "Spec", "read_toml",
+    "ScenarioError", "Scenario", "load_scenario", "parse_scenario", "spec_for", "CURVE_SPECS",
+    "LAW_SPECS", "VEHICLE_SPECS", "Spec", "PluginSpec", "CurveSpec", "LawSpec", "VehicleSpec",
+    "read_toml",
 ]
 
 
@@ -57,183 +59,150 @@ NonNeg = Annotated[float, Field(ge=0)]
 Point2 = Annotated[list[float], Field(min_length=2, max_length=2)]
 
 
-# ----------------------------------------------------------------------------- curves
-class CircleSpec(Spec):
-    type: Literal["circle"]
-    radius: Pos
-    center: Point2 = [0.0, 0.0]
-    rotation_deg: float = 0.0
+# ----------------------------------------------------------------------------- plug-in sections
+class PluginSpec(Spec):
+    """Base of the sections generated from a plug-in dataclass (see :func:`spec_for`)."""
+
+    #: the plug-in class the section builds
+    plugin_cls: ClassVar[type] = object
+    #: name of the discriminator field (``type``, ``law``, ``model``)
+    tag: ClassVar[str] = ""
+
+    def plugin_kwargs(self) -> dict[str, Any]:
+        """The section's values as keyword arguments of the plug-in class (units converted)."""
+        out: dict[str, Any] = {}
+        for pf in param_fields(self.plugin_cls):
+            if not pf.info.scenario:
+                continue
+            if pf.info.scenario_deg:
+                out[pf.name] = math.radians(getattr(self, f"{pf.name}_deg"))
+                continue
+            v = getattr(self, pf.name)
+            out[pf.name] = tuple(v) if isinstance(v, list) else v
+        return out
+
+
+class CurveSpec(PluginSpec):
+    """``[curve]``: one registered curve type and its parameters."""
 
     def build(self) -> Curve:
-        return Circle(radius=self.radius, center=tuple(self.center),
-                      rotation=math.radians(self.rotation_deg))
+        """The curve."""
+        return self.plugin_cls(**self.plugin_kwargs())  # type: ignore[no-any-return]
 
 
-class EllipseSpec(Spec):
-    type: Literal["ellipse"]
-    a: Pos
-    b: Pos
-    center: Point2 = [0.0, 0.0]
-    rotation_deg: float = 0.0
-
-    def build(self) -> Curve:
-        return Ellipse(a=self.a, b=self.b, center=tuple(self.center),
-                       rotation=math.radians(self.rotation_deg))
-
-
-class LameSpec(Spec):
-    type: Literal["lame"]
-    a: Pos
-    b: Pos
-    n: Annotated[float, Field(ge=2)]
-    center: Point2 = [0.0, 0.0]
-    rotation_deg: float = 0.0
-
-    def build(self) -> Curve:
-        return Lame(a=self.a, b=self.b, n=self.n, center=tuple(self.center),
-                    rotation=math.radians(self.rotation_deg))
-
-
-CURVE_SPECS: dict[str, type[Spec]] = {"circle": CircleSpec, "ellipse": EllipseSpec,
-                                      "lame": LameSpec}
-
-
-# ----------------------------------------------------------------------------- laws
-class LawSpec(Spec):
-    """Base of guidance sections; subclasses set ``law`` and implement :meth:`build`."""
+class LawSpec(PluginSpec):
+    """``[guidance]``: one registered law, its parameters and the orbit direction."""
 
     direction: Literal["ccw", "cw"] = "ccw"
 
     @property
     def sign(self) -> int:
+        """Orbit direction s: +1 CCW, −1 CW."""
         return 1 if self.direction == "ccw" else -1
 
-    def build(self, curve: Curve) -> GuidanceLaw:  # pragma: no cover - abstract
-        raise NotImplementedError
-
-
-class GlassSpec(LawSpec):
-    law: Literal["glass"]
-    k: Pos = 0.02
-    paper_sign: bool = False
-
     def build(self, curve: Curve) -> GuidanceLaw:
-        return Glass(curve=curve, direction=self.sign, k=self.k, paper_sign=self.paper_sign)
+        """The law on ``curve``."""
+        return self.plugin_cls(curve=curve, direction=self.sign,  # type: ignore[no-any-return]
+                               **self.plugin_kwargs())
 
 
-class ArcsineSpec(LawSpec):
-    law: Literal["arcsine"]
-    k: float = -1.0
+class VehicleSpec(PluginSpec):
+    """``[vehicle]``: one registered vehicle model and its parameters."""
 
-    def build(self, curve: Curve) -> GuidanceLaw:
-        if not isinstance(curve, Circle):
-            raise ScenarioError("guidance.law: 'arcsine' is defined for curve.type = 'circle' only")
-        if self.k == 0.0:
-            raise ScenarioError("guidance.k: must be non-zero for the arcsine law")
-        return Arcsine(curve=curve, direction=self.sign, k=self.k)
-
-
-LAW_SPECS: dict[str, type[LawSpec]] = {"glass": GlassSpec, "arcsine": ArcsineSpec}
-
-
-# ----------------------------------------------------------------------------- vehicles
-class VehicleSpec(Spec):
-    """Base of vehicle sections; subclasses set ``model`` and implement :meth:`build`."""
-
-    speed: Pos = 20.0
-
-    #: dimension of [initial] position this vehicle takes
-    position_dim: ClassVar[int] = 2
-
-    def build(self) -> Vehicle:  # pragma: no cover - abstract
-        raise NotImplementedError
-
-
-class KinematicSpec(VehicleSpec):
-    model: Literal["kinematic"]
+    @property
+    def position_dim(self) -> int:
+        """Dimension of ``[initial] position`` this vehicle takes (2 or 3)."""
+        return int(self.plugin_cls.position_dim)  # type: ignore[attr-defined]
 
     def build(self) -> Vehicle:
-        return Kinematic(speed=self.speed)
+        """The vehicle."""
+        return self.plugin_cls(**self.plugin_kwargs())  # type: ignore[no-any-return]
 
 
-class CourseLoopSpec(VehicleSpec):
-    model: Literal["course-loop"]
-    k_chi: Pos = 50.0
-    omega_max: Pos = 0.5
-    tau_filter: NonNeg = 0.0
-    feedforward: bool = False
-
-    def build(self) -> Vehicle:
-        return CourseLoop(speed=self.speed, k_chi=self.k_chi, omega_max=self.omega_max,
-                          tau_filter=self.tau_filter, feedforward=self.feedforward)
+def _nonzero(v: float | None) -> float | None:
+    if v is not None and v == 0.0:
+        raise ValueError("must be non-zero")
+    return v
 
 
-class Os4Spec(VehicleSpec):
-    """``[vehicle] model = "os4"``: the OS4 6-DOF quadrotor (defaults: the paper's values).
+def _annotation(pf: ParamField) -> tuple[Any, Any]:
+    """Pydantic annotation and default of one declared parameter."""
+    info = pf.info
+    args = typing.get_args(pf.type)
+    optional = type(None) in args
+    base = next((a for a in args if a is not type(None)), pf.type) if args else pf.type
+    default: Any = pf.default
+    if info.choices is not None:
+        ann: Any = Literal[info.choices]  # type: ignore[valid-type]
+    elif base is bool:
+        ann = bool
+    elif base is str:
+        ann = str
+    elif info.length is not None:
+        ann = Annotated[list[float], Field(min_length=info.length, max_length=info.length)]
+        default = list(default)
+    else:
+        bounds = {k: getattr(info, k) for k in ("gt", "ge", "lt", "le")
+                  if getattr(info, k) is not None}
+        ann = Annotated[float, Field(**bounds)]
+        if info.nonzero:
+            ann = Annotated[ann, AfterValidator(_nonzero)]
+        if info.scenario_deg:
+            default = math.degrees(default)
+    if optional:
+        ann = ann | None
+    return ann, (... if info.required else default)
 
-    ``[initial] position = [x, y, z]`` (z up, m). Parameters: see
-    :class:`~glass_guidance.vehicles.OS4`.
+
+_SPEC_CACHE: dict[type, type[PluginSpec]] = {}
+
+
+def spec_for(cls: type, base: type[PluginSpec], tag: str) -> type[PluginSpec]:
+    """The scenario section of plug-in class ``cls``, generated from its declared parameters.
+
+    Every :func:`~glass_guidance.core.plugin.param` field with ``scenario=True`` becomes a
+    field with the same name, default and bounds (angles declared ``scenario_deg`` as
+    ``<name>_deg`` in degrees); ``tag`` (``type``/``law``/``model``) takes the class's name.
     """
-
-    model: Literal["os4"]
-    position_dim: ClassVar[int] = 3
-    speed: Pos = 2.0
-    mode: Literal["improved", "paper"] = "improved"
-    rotor_limits: Literal["saturated", "ideal-commands"] | None = None
-    phase_lock: bool | None = None
-    target_altitude: float = 10.0
-    mass: Pos = 0.24
-    ixx: Pos = 2.3e-3
-    iyy: Pos = 2.3e-3
-    izz: Pos = 4.0e-3
-    arm: Pos = 0.20
-    thrust_factor: Pos = 3.0e-6
-    drag_factor: Pos = 1.0e-7
-    rotor_inertia: NonNeg = 2.0e-5
-    gravity: Pos = 9.81
-    omega_min: NonNeg = 0.0
-    omega_max: Pos = 600.0
-    k_chi: Pos = 3.0
-    omega_course_max: Pos = 0.8
-    tau_filter: Pos = 0.6
-    k_v: Pos = 2.5
-    a_max: Pos = 8.0
-    k_rad: NonNeg = 0.8
-    phi_max_deg: Pos = 40.0
-    theta_max_deg: Pos = 40.0
-    k_gamma: NonNeg = 0.6
-    v_min: NonNeg = 0.5
-    v_max: Pos = 4.0
-    k_z: NonNeg = 2.0
-    k_vz: NonNeg = 4.0
-    kp_phi: NonNeg | None = None
-    kd_phi: NonNeg | None = None
-    kp_theta: NonNeg | None = None
-    kd_theta: NonNeg | None = None
-    kp_psi: NonNeg = 20.0
-    kd_psi: NonNeg = 10.0
-    az_max: Pos = 3.0
-    yaw_accel_max: Pos = 2.0
-
-    def build(self) -> Vehicle:
-        from glass_guidance.vehicles.os4 import OS4
-
-        return OS4(**self.model_dump(exclude={"model"}))
+    if cls in _SPEC_CACHE:
+        return _SPEC_CACHE[cls]
+    fields: dict[str, Any] = {tag: (Literal[cls.name], ...)}  # type: ignore[attr-defined]
+    for pf in param_fields(cls):
+        if pf.info.scenario:
+            key = f"{pf.name}_deg" if pf.info.scenario_deg else pf.name
+            fields[key] = _annotation(pf)
+    model = create_model(f"{cls.__name__}Spec", __base__=base, **fields)
+    model.plugin_cls = cls
+    model.tag = tag
+    model.__doc__ = f"``[{base.__name__[:-4].lower()}] {tag} = {cls.name!r}`` ({cls.__name__})."  # type: ignore
+    _SPEC_CACHE[cls] = model
+    return model
 
 
-VEHICLE_SPECS: dict[str, type[VehicleSpec]] = {"kinematic": KinematicSpec,
-                                               "course-loop": CourseLoopSpec,
-                                               "os4": Os4Spec}
+class _Specs(Mapping[str, type[PluginSpec]]):
+    """Live view ``name -> section class`` over a plug-in registry."""
+
+    def __init__(self, registry: Registry[Any], base: type[PluginSpec], tag: str) -> None:
+        self._registry = registry
+        self._base = base
+        self._tag = tag
+
+    def __getitem__(self, name: str) -> type[PluginSpec]:
+        if name not in self._registry:
+            raise KeyError(name)
+        return spec_for(self._registry[name], self._base, self._tag)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._registry.names())
+
+    def __len__(self) -> int:
+        return len(self._registry)
 
 
-def register_law(name: str, spec: type[LawSpec]) -> None:
-    """Make ``[guidance] law = name`` available in scenario files."""
-    LAW_SPECS[name] = spec
-
-
-def register_vehicle(name: str, spec: type[VehicleSpec]) -> None:
-    """Make ``[vehicle] model = name`` available in scenario files."""
-    VEHICLE_SPECS[name] = spec
+#: scenario sections of the registered curves, laws and vehicles (derived from their classes)
+CURVE_SPECS: Mapping[str, type[PluginSpec]] = _Specs(CURVES, CurveSpec, "type")
+LAW_SPECS: Mapping[str, type[PluginSpec]] = _Specs(LAWS, LawSpec, "law")
+VEHICLE_SPECS: Mapping[str, type[PluginSpec]] = _Specs(VEHICLES, VehicleSpec, "model")
 
 
 # ----------------------------------------------------------------------------- the rest
@@ -248,13 +217,14 @@ class RunSpec(Spec):
     dt: Pos | None = None
     record_dt: Pos = 0.05
     steady_window: Pos = 20.0
+    position_noise_std: NonNeg = 0.0
 
 
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario: the specs of its five sections."""
 
-    curve: Spec
+    curve: CurveSpec
     guidance: LawSpec
     vehicle: VehicleSpec
     initial: InitialSpec
@@ -263,14 +233,19 @@ class Scenario:
 
     def build(self) -> tuple[GuidanceLaw, Vehicle]:
         """Instantiate the law (on its curve) and the vehicle."""
+        section = "curve"
         try:
             curve = self.curve.build()
+            section = "guidance"
             law = self.guidance.build(curve)
+            section = "vehicle"
             vehicle = self.vehicle.build()
         except ScenarioError:
             raise
         except ValueError as exc:
-            raise ScenarioError(f"{self.source}: {exc}") from None
+            msg = str(exc)
+            where = "" if msg.startswith(f"{section}.") else f"{section}: "
+            raise ScenarioError(f"{self.source}: {where}{msg}") from None
         return law, vehicle
 
     def start(self) -> tuple[np.ndarray, float | None]:
@@ -309,7 +284,7 @@ def _format_error(exc: ValidationError, source: str, tagged: set[str]) -> str:
     elif kind == "missing":
         msg = "missing required field"
     else:
-        msg = err["msg"]
+        msg = err["msg"].removeprefix("Value error, ")
         if "input" in err and kind not in ("model_type",):
             msg += f" (got {err['input']!r})"
     return f"{source}: {field}: {msg}"
@@ -420,6 +395,3 @@ def read_toml(path: str | Path, error: type[ValueError] = ScenarioError) -> dict
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise error(f"{path}: not valid TOML ({exc})") from None
 
-
-# the baseline laws (lyapunov, nelson, l1, npfg) register their [guidance] sections
-from glass_guidance.io import law_specs as _baseline_laws  # noqa: E402,F401

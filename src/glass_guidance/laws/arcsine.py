@@ -17,9 +17,11 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from glass_guidance.analysis.closed_form import arcsine_tube_time
 from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.plugin import param
 from glass_guidance.geometry.kernels import polar_rates
-from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.laws.base import LAWS, GuidanceLaw, circle_radius
 
 __all__ = ["Arcsine", "arcsine_kernel", "matched_arcsine_gain", "arcsine_feasible"]
 
@@ -72,6 +74,7 @@ def matched_arcsine_gain(k_glass: float, d0: float, r_d: float) -> float:
     return math.sin(sigma_g - 0.5 * math.pi) / (r_d / d0 - 1.0)
 
 
+@LAWS.register
 @dataclass(frozen=True)
 class Arcsine(GuidanceLaw):
     """Arcsine look-angle law on a circle (comparative-study baseline).
@@ -86,17 +89,37 @@ class Arcsine(GuidanceLaw):
         Gain k_D (dimensionless); negative values converge with e_D = r_d/d − 1.
     """
 
-    k: float = -1.0
+    k: float = param(-1.0, nonzero=True, doc="gain k_D (negative converges)")
 
     name: ClassVar[str] = "arcsine"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = arcsine_kernel
     circle_only: ClassVar[bool] = True
+    gain_field: ClassVar[str] = "k"
+    gain_sign: ClassVar[int] = -1
+    gain_bounds: ClassVar[tuple[float, float]] = (1e-3, 20.0)
+    closed_form_model: ClassVar[str | None] = (
+        "ḋ = −V k_D e_D at constant speed V with χ = χ_d (ideal kinematics), outside start, "
+        "k_D < 0")
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not math.isfinite(float(self.k)) or float(self.k) == 0.0:
-            raise ValueError(f"k must be a finite non-zero number, got {self.k!r}")
+    def near_orbit_rate(self, speed: float) -> float:
+        """ρ = −V k_D / r_d [1/s] (e_D = r_d/d − 1)."""
+        return -float(speed) * self.k / self.curve.radius  # type: ignore[attr-defined]
+
+    @classmethod
+    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
+        return -float(rate) * circle_radius(curve) / float(speed)
+
+    def closed_form_tube_time(self, speed, e0, d0, tube):
+        """The errata's closed form from an outside start (d0 − r_d > ε) with k_D < 0."""
+        out = np.array(super().closed_form_tube_time(speed, e0, d0, tube))
+        sp, d, eps = np.broadcast_arrays(np.asarray(speed, float), np.asarray(d0, float),
+                                         np.asarray(tube, float))
+        r_d = self.curve.radius  # type: ignore[attr-defined]
+        for j in np.ndindex(out.shape):
+            if d[j] - r_d > eps[j] and self.k < 0:
+                out[j] = arcsine_tube_time(d[j], r_d, self.k, sp[j], eps[j])
+        return out
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.k), float(self.direction)])

@@ -24,7 +24,6 @@ Runge–Kutta stages check the rate only where the vehicle reads it, so the NaN 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -34,10 +33,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.core.angles import wrap_angle
-from glass_guidance.geometry.curves import Circle, Curve
+from glass_guidance.core.plugin import Registry, check_params, param_fields
+from glass_guidance.geometry.curves import CURVES, Curve
 from glass_guidance.geometry.kernels import polar_rates
 
-__all__ = ["GuidanceLaw", "LawCommand", "evaluate_kernel", "look_angle_command"]
+__all__ = ["GuidanceLaw", "LawCommand", "LAWS", "evaluate_kernel", "look_angle_command"]
 
 
 @nb.njit(cache=True)
@@ -89,6 +89,13 @@ class LawCommand:
 class GuidanceLaw:
     """Base class of guidance laws; subclasses set ``kernel`` and :meth:`params`.
 
+    Parameters are dataclass fields declared with :func:`glass_guidance.core.plugin.param`
+    (unit, range); the scenario schema, sweeps and the checks on construction derive from them.
+    What gain selection needs is declared here too: ``gain_field`` (the primary gain that
+    tuning and matching change), ``gain_sign`` (+1, or −1 for a gain that converges when
+    negative), ``gain_bounds`` (search range of |gain|), :meth:`near_orbit_rate` and
+    :meth:`gain_for_rate`.
+
     Attributes
     ----------
     curve : Curve
@@ -105,19 +112,48 @@ class GuidanceLaw:
     kernel: ClassVar[Any] = None
     #: the law is defined on circles only
     circle_only: ClassVar[bool] = False
-    #: parameters that must be finite and > 0
-    positive_fields: ClassVar[tuple[str, ...]] = ()
+    #: primary gain (a parameter field), its admissible sign and search range of |gain|
+    gain_field: ClassVar[str] = ""
+    gain_sign: ClassVar[int] = 1
+    gain_bounds: ClassVar[tuple[float, float]] = (1e-3, 1.0)
+    #: the model whose closed-form tube-entry time :meth:`closed_form_tube_time` gives
+    #: (``None``: the law has none)
+    closed_form_model: ClassVar[str | None] = None
 
     def __post_init__(self) -> None:
         if self.direction not in (1, -1):
             raise ValueError(f"direction must be +1 (ccw) or -1 (cw), got {self.direction!r}")
-        if self.circle_only and not isinstance(self.curve, Circle):
+        if self.circle_only and self.curve.name != "circle":
             raise ValueError(f"the {self.name} law is defined for circles only "
                              "(curve.type = 'circle')")
-        for field in self.positive_fields:
-            raw = getattr(self, field)
-            if not math.isfinite(float(raw)) or float(raw) <= 0.0:
-                raise ValueError(f"{field} must be a finite number > 0, got {raw!r}")
+        check_params(self)
+
+    @classmethod
+    def supported_curves(cls) -> tuple[str, ...]:
+        """Curve types (registered names) the law is defined on."""
+        return ("circle",) if cls.circle_only else tuple(CURVES.names())
+
+    def near_orbit_rate(self, speed: float) -> float:
+        """Near-orbit linear convergence rate ρ [1/s] of the standoff error at speed V [m/s].
+
+        The decay rate of the slowest mode of e linearised about the orbit under ideal
+        kinematics; "matched" comparisons give every law the same ρ.
+        """
+        raise NotImplementedError(f"{self.name}: no near-orbit rate declared")
+
+    @classmethod
+    def gain_for_rate(cls, rate: float, curve: Curve, speed: float,
+                      params: dict[str, Any]) -> float:
+        """Primary gain that gives near-orbit rate ``rate`` [1/s] (inverse of
+        :meth:`near_orbit_rate`); ``params`` are the law's other parameters."""
+        raise NotImplementedError(f"{cls.name}: no near-orbit rate declared")
+
+    def closed_form_tube_time(self, speed: ArrayLike, e0: ArrayLike, d0: ArrayLike,
+                              tube: ArrayLike) -> NDArray[np.float64]:
+        """Closed-form tube-entry time [s] of the model :attr:`closed_form_model` (ideal
+        kinematics at constant speed ``speed`` [m/s] from initial error ``e0`` and range ``d0``
+        [m], tube ``tube`` [m]); NaN where the law has none. Arrays broadcast."""
+        return np.full(np.broadcast(speed, e0, d0, tube).shape, np.nan)
 
     def params(self) -> NDArray[np.float64]:
         """Packed law parameters passed to the compiled kernel."""
@@ -162,9 +198,27 @@ class GuidanceLaw:
         """
         out: dict[str, Any] = {"law": self.name,
                                "direction": "ccw" if self.direction == 1 else "cw"}
-        for f in dataclasses.fields(self):
-            if f.name in ("curve", "direction"):
-                continue
-            v = getattr(self, f.name)
-            out[f.name] = v if isinstance(v, bool) else float(v)
+        for pf in param_fields(type(self)):
+            v = getattr(self, pf.name)
+            out[pf.name] = v if isinstance(v, bool | str) else float(v)
         return out
+
+
+def circle_radius(curve: Curve) -> float:
+    """Radius r_d [m] of a circle (``ValueError`` for other curves: near-orbit rate matching
+    of the circle-only laws needs it)."""
+    if curve.name != "circle":
+        raise ValueError("near-orbit rate matching of this law needs a circle")
+    return float(curve.radius)  # type: ignore[attr-defined]
+
+
+def second_order_rate(period: float, damping: float) -> float:
+    """Slowest-mode decay rate [1/s] of s² + 2ζω s + ω² with ω = 2π/T: ζω for ζ ≤ 1, else
+    ω(ζ − √(ζ² − 1))."""
+    omega = 2.0 * math.pi / float(period)
+    z = float(damping)
+    return omega * (z if z <= 1.0 else z - math.sqrt(z * z - 1.0))
+
+
+#: guidance laws by name (``[guidance] law = ...``); a law registers with its decorator
+LAWS: Registry[GuidanceLaw] = Registry("law")

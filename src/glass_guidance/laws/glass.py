@@ -22,9 +22,11 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from glass_guidance.analysis.closed_form import tube_entry_time
 from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.plugin import param
 from glass_guidance.geometry.kernels import polar_rates, polar_state
-from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.laws.base import LAWS, GuidanceLaw
 
 __all__ = ["Glass", "glass_kernel"]
 
@@ -66,6 +68,7 @@ def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     return wrap_angle(chi_d), rate
 
 
+@LAWS.register
 @dataclass(frozen=True)
 class Glass(GuidanceLaw):
     """GLASS guidance law on any :class:`~glass_guidance.geometry.Curve`.
@@ -83,13 +86,30 @@ class Glass(GuidanceLaw):
         whose error dynamics diverge (errata item 1). For demonstration only.
     """
 
-    k: float = 0.02
-    paper_sign: bool = False
+    k: float = param(0.02, unit="1/m", gt=0, doc="shaping gain k_G")
+    paper_sign: bool = param(False, doc="the constraint as printed in the paper (diverges)")
 
     name: ClassVar[str] = "glass"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = glass_kernel
-    positive_fields: ClassVar[tuple[str, ...]] = ("k",)
+    gain_field: ClassVar[str] = "k"
+    gain_bounds: ClassVar[tuple[float, float]] = (1e-3, 1.0)
+    closed_form_model: ClassVar[str | None] = (
+        "Theorem 3: e(t) of ė = −V tanh(k_G e) at constant speed V with χ = χ_d (ideal kinematics)")
+
+    def near_orbit_rate(self, speed: float) -> float:
+        """ρ = V k_G [1/s] (ė = −V tanh(k_G e))."""
+        return float(speed) * self.k
+
+    @classmethod
+    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
+        return float(rate) / float(speed)
+
+    def closed_form_tube_time(self, speed, e0, d0, tube):
+        """Theorem 3 (corrected sign, any curve); NaN for ``paper_sign`` (it diverges)."""
+        if self.paper_sign:
+            return super().closed_form_tube_time(speed, e0, d0, tube)
+        return np.asarray(tube_entry_time(e0, self.k, speed, tube), dtype=float)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.k), float(self.direction), -1.0 if self.paper_sign else 1.0])

@@ -34,7 +34,8 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.laws.base import GuidanceLaw, look_angle_command
+from glass_guidance.core.plugin import param
+from glass_guidance.laws.base import LAWS, GuidanceLaw, circle_radius, look_angle_command
 
 __all__ = ["Lyapunov", "lyapunov_kernel"]
 
@@ -58,6 +59,7 @@ def lyapunov_kernel(lp, cp, x, y, chi, speed, ideal):
     return look_angle_command(s, lam, dlam, g, d, chi, speed, ideal)
 
 
+@LAWS.register
 @dataclass(frozen=True)
 class Lyapunov(GuidanceLaw):
     """Frew–Lawrence–Morris Lyapunov guidance vector field (circles only).
@@ -72,13 +74,22 @@ class Lyapunov(GuidanceLaw):
         Circulation gain (dimensionless, > 0); 2 is the published field.
     """
 
-    c: float = 2.0
+    c: float = param(2.0, gt=0, doc="circulation gain (2: the published field)")
 
     name: ClassVar[str] = "lyapunov"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = lyapunov_kernel
     circle_only: ClassVar[bool] = True
-    positive_fields: ClassVar[tuple[str, ...]] = ("c",)
+    gain_field: ClassVar[str] = "c"
+    gain_bounds: ClassVar[tuple[float, float]] = (0.05, 50.0)
+
+    def near_orbit_rate(self, speed: float) -> float:
+        """ρ = 2V / (c r_d) [1/s]."""
+        return 2.0 * float(speed) / (self.c * circle_radius(self.curve))
+
+    @classmethod
+    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
+        return 2.0 * float(speed) / (float(rate) * circle_radius(curve))
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.c), float(self.direction)])

@@ -21,7 +21,8 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.laws.base import GuidanceLaw, look_angle_command
+from glass_guidance.core.plugin import param
+from glass_guidance.laws.base import LAWS, GuidanceLaw, look_angle_command
 
 __all__ = ["Nelson", "nelson_kernel"]
 
@@ -43,6 +44,7 @@ def nelson_kernel(lp, cp, x, y, chi, speed, ideal):
     return look_angle_command(s, lam, dlam, g, d, chi, speed, ideal)
 
 
+@LAWS.register
 @dataclass(frozen=True)
 class Nelson(GuidanceLaw):
     """Nelson et al. orbit vector field (circles only).
@@ -57,13 +59,22 @@ class Nelson(GuidanceLaw):
         Transition gain k [1/m], > 0.
     """
 
-    k: float = 0.02
+    k: float = param(0.02, unit="1/m", gt=0, doc="transition gain")
 
     name: ClassVar[str] = "nelson"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = nelson_kernel
     circle_only: ClassVar[bool] = True
-    positive_fields: ClassVar[tuple[str, ...]] = ("k",)
+    gain_field: ClassVar[str] = "k"
+    gain_bounds: ClassVar[tuple[float, float]] = (1e-4, 1.0)
+
+    def near_orbit_rate(self, speed: float) -> float:
+        """ρ = V k [1/s]."""
+        return float(speed) * self.k
+
+    @classmethod
+    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
+        return float(rate) / float(speed)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.k), float(self.direction)])

@@ -39,7 +39,8 @@ from glass_guidance.core.frames import (
     loiter_direction_ne_from_s,
     ne_from_enu,
 )
-from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.core.plugin import param
+from glass_guidance.laws.base import LAWS, GuidanceLaw, second_order_rate
 
 __all__ = ["Npfg", "npfg_kernel", "npfg_loiter_ne"]
 
@@ -108,6 +109,7 @@ def npfg_kernel(lp, cp, x, y, chi, speed, ideal):
     return chi, lat_accel_left_from_right(a_right) / max(speed, 1e-9)
 
 
+@LAWS.register
 @dataclass(frozen=True)
 class Npfg(GuidanceLaw):
     """PX4 NPFG loiter, no wind (rate-native: ω_cmd = a_lat/V; circles only).
@@ -124,14 +126,24 @@ class Npfg(GuidanceLaw):
         ``NPFG_DAMPING`` ζ, > 0 (PX4 default 0.7071).
     """
 
-    period: float = 10.0
-    damping: float = 0.7071
+    period: float = param(10.0, unit="s", gt=0, doc="period T")
+    damping: float = param(0.7071, gt=0, doc="damping ratio ζ")
 
     name: ClassVar[str] = "npfg"
     rate_native: ClassVar[bool] = True
     kernel: ClassVar[Any] = npfg_kernel
     circle_only: ClassVar[bool] = True
-    positive_fields: ClassVar[tuple[str, ...]] = ("period", "damping")
+    gain_field: ClassVar[str] = "period"
+    gain_bounds: ClassVar[tuple[float, float]] = (1.0, 300.0)
+
+    def near_orbit_rate(self, speed: float) -> float:
+        """Slowest-mode decay rate of ë + 4πζ/T ė + (2π/T)² e = 0 [1/s]."""
+        return second_order_rate(self.period, self.damping)
+
+    @classmethod
+    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
+        damping = params.get("damping", 0.7071)
+        return second_order_rate(1.0, damping) / float(rate)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.period), float(self.damping), float(self.direction)])

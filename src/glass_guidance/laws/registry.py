@@ -20,43 +20,31 @@ npfg          period T [s]            as l1 (ë + 4πζ/T ė + ω_n² e = 0)    
 ============  ======================  =====================================  ==================
 
 "Matched" gains give every law the same ρ; the derivations are in each law's docstring.
+
+Everything here is derived from the law classes registered in :data:`~glass_guidance.laws.base.LAWS`
+(their ``gain_field``, ``gain_sign``, ``gain_bounds``, :meth:`near_orbit_rate` and
+:meth:`gain_for_rate`); no law is named in this module.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from glass_guidance.geometry.curves import Circle, Curve
-from glass_guidance.laws.arcsine import Arcsine
-from glass_guidance.laws.base import GuidanceLaw
-from glass_guidance.laws.glass import Glass
-from glass_guidance.laws.l1_loiter import L1Loiter
-from glass_guidance.laws.lyapunov import Lyapunov
-from glass_guidance.laws.nelson import Nelson
-from glass_guidance.laws.npfg import Npfg
+from glass_guidance.core.plugin import param_fields
+from glass_guidance.geometry.curves import Curve
+from glass_guidance.laws.base import LAWS, GuidanceLaw
 
 __all__ = ["LAWS", "LAW_INFO", "LawInfo", "law_class", "make_law", "law_names", "law_gain",
            "with_gain", "near_orbit_rate", "gain_for_rate", "matched_law"]
 
 
-def _radius(curve: Curve) -> float:
-    if not isinstance(curve, Circle):
-        raise ValueError("near-orbit rate matching of this law needs a circle")
-    return float(curve.radius)
-
-
-def _second_order_factor(zeta: float) -> float:
-    # slowest-mode decay rate of s² + 2ζω s + ω² per unit ω
-    return zeta if zeta <= 1.0 else zeta - math.sqrt(zeta * zeta - 1.0)
-
-
 @dataclass(frozen=True)
 class LawInfo:
-    """What tuning and matching need to know of one law.
+    """What tuning and matching need to know of one law (a view of its class declarations).
 
     Attributes
     ----------
@@ -87,44 +75,41 @@ class LawInfo:
     rate: Callable[[Any, float], float]
     gain_from_rate: Callable[[float, Curve, float, dict[str, Any]], float]
 
+    @classmethod
+    def of(cls, law_cls: type[GuidanceLaw]) -> LawInfo:
+        """The view of a registered law class."""
+        units = {pf.name: pf.info.unit for pf in param_fields(law_cls)}
+        return cls(law_cls, law_cls.gain_field, units.get(law_cls.gain_field, "") or "-",
+                   law_cls.gain_sign, law_cls.gain_bounds, law_cls.supported_curves(),
+                   lambda law, v: law.near_orbit_rate(v), law_cls.gain_for_rate)
 
-LAW_INFO: dict[str, LawInfo] = {
-    "glass": LawInfo(
-        Glass, "k", "1/m", 1, (1e-3, 1.0), ("circle", "ellipse", "lame"),
-        lambda law, v: v * law.k, lambda rho, c, v, p: rho / v),
-    "arcsine": LawInfo(
-        Arcsine, "k", "-", -1, (1e-3, 20.0), ("circle",),
-        lambda law, v: -v * law.k / _radius(law.curve),
-        lambda rho, c, v, p: -rho * _radius(c) / v),
-    "lyapunov": LawInfo(
-        Lyapunov, "c", "-", 1, (0.05, 50.0), ("circle",),
-        lambda law, v: 2.0 * v / (law.c * _radius(law.curve)),
-        lambda rho, c, v, p: 2.0 * v / (rho * _radius(c))),
-    "nelson": LawInfo(
-        Nelson, "k", "1/m", 1, (1e-4, 1.0), ("circle",),
-        lambda law, v: v * law.k, lambda rho, c, v, p: rho / v),
-    "l1": LawInfo(
-        L1Loiter, "period", "s", 1, (1.0, 300.0), ("circle",),
-        lambda law, v: 2 * math.pi / law.period * _second_order_factor(law.damping),
-        lambda rho, c, v, p: 2 * math.pi * _second_order_factor(p.get("damping", 0.75)) / rho),
-    "npfg": LawInfo(
-        Npfg, "period", "s", 1, (1.0, 300.0), ("circle",),
-        lambda law, v: 2 * math.pi / law.period * _second_order_factor(law.damping),
-        lambda rho, c, v, p: 2 * math.pi * _second_order_factor(p.get("damping", 0.7071)) / rho),
-}
 
-#: name -> law class
-LAWS: dict[str, type[GuidanceLaw]] = {name: info.cls for name, info in LAW_INFO.items()}
+class _LawInfoView(Mapping[str, LawInfo]):
+    """``LAW_INFO[name]``: the :class:`LawInfo` of each registered law (live view)."""
+
+    def __getitem__(self, name: str) -> LawInfo:
+        if name not in LAWS:
+            raise KeyError(name)
+        return LawInfo.of(LAWS[name])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(LAWS.names())
+
+    def __len__(self) -> int:
+        return len(LAWS)
+
+
+LAW_INFO: Mapping[str, LawInfo] = _LawInfoView()
 
 
 def law_names() -> list[str]:
     """Registered law names, in registry order."""
-    return list(LAW_INFO)
+    return LAWS.names()
 
 
 def _info(name: str) -> LawInfo:
-    if name not in LAW_INFO:
-        raise ValueError(f"law: unknown law {name!r} (expected one of {', '.join(LAW_INFO)})")
+    if name not in LAWS:
+        raise ValueError(f"law: unknown law {name!r} (expected one of {', '.join(LAWS)})")
     return LAW_INFO[name]
 
 
@@ -159,7 +144,7 @@ def with_gain(law: GuidanceLaw, value: float) -> GuidanceLaw:
 
 def near_orbit_rate(law: GuidanceLaw, speed: float) -> float:
     """Near-orbit linear convergence rate ρ [1/s] of ``law`` at ground speed ``speed`` [m/s]."""
-    return float(_info(law.name).rate(law, float(speed)))
+    return float(law.near_orbit_rate(float(speed)))
 
 
 def gain_for_rate(name: str, rate: float, curve: Curve, speed: float, **params: Any) -> float:

@@ -38,7 +38,7 @@ def section(out_dir: Path, progress: bool = False) -> str:
     for k in steps(ref.GAINS_TABLE2, progress, "Table 2 gains"):
         res = simulate(Glass(curve, k=k), vehicle, [starts[n] for n in names],
                        t_final=ref.T_FINAL_IDEAL, tube=ref.TUBE, record_dt=0.02)
-        dt = float(res.info["dt"])
+        dt = float(res.info.dt)
         runs.append(run_rows(res, start=names, k_G=k, tube_m=ref.TUBE, vehicle="kinematic"))
         paper = dict(zip(names, ref.PAPER_TABLE2[k], strict=True))
         for i, name in enumerate(names):

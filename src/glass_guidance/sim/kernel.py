@@ -180,8 +180,8 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
 
     @nb.njit
     def run_one(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
-                rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, noise_std,
-                noise_seed, work, u, aux):
+                rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, aux_ss,
+                noise_std, noise_seed, work, u, aux):
         """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
 
         ``noise_std`` > 0 [m] adds white Gaussian noise to the position the law sees, drawn per
@@ -199,6 +199,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
         aux_max = borrowed(aux_max)
         aux_min = borrowed(aux_min)
         aux_mean = borrowed(aux_mean)
+        aux_ss = borrowed(aux_ss)
         u = borrowed(u)
         aux = borrowed(aux)
         w6 = borrowed(work)
@@ -256,6 +257,8 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                 if t_final - t_ss <= 0.0:
                     ss_sum = abs(e)
                     ss_n = 1.0
+                for m in range(naux):
+                    aux_ss[m] = abs(aux[m]) if t_final - t_ss <= 0.0 else 0.0
                 minr = d
                 maxr = d
                 e0 = e
@@ -320,6 +323,8 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                 if t >= t_final - t_ss - 1e-12:
                     ss_sum += abs(e)
                     ss_n += 1.0
+                    for m in range(naux):
+                        aux_ss[m] += abs(aux[m])
                 if d < minr:
                     minr = d
                 if d > maxr:
@@ -364,6 +369,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                 nx, ny = position_noise(noise_seed, i, noise_std)
         for m in range(naux):
             aux_mean[m] /= nsamp
+            aux_ss[m] = aux_ss[m] / ss_n if ss_n > 0 else math.nan
         met[M_FIRST] = first
         met[M_LAST_EXIT] = last_exit
         met[M_SETTLE] = settle
@@ -382,8 +388,8 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
 
     @nb.njit(nogil=True)
     def run_batch(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
-                  rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, n_done,
-                  noise_std, noise_seed):
+                  rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, aux_ss,
+                  n_done, noise_std, noise_seed):
         """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
 
         ``noise_std`` [m] (float64) and ``noise_seed`` (uint64) are per-run arrays. The scratch
@@ -398,8 +404,8 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
             rj = rec[j] if do_rec else rec[0]
             n_done[j] = run_one(ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
                                 eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
-                                aux_max[j], aux_min[j], aux_mean[j], noise_std[j], noise_seed[j],
-                                work, u, aux)
+                                aux_max[j], aux_min[j], aux_mean[j], aux_ss[j], noise_std[j],
+                                noise_seed[j], work, u, aux)
 
     return run_batch
 
@@ -417,7 +423,7 @@ def call_run_batch(*args, threads: int | None = None) -> None:
 
     law, pose, rhs, ideal, rate_native, uses_geometry, stage_rate = args[:7]
     (lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max,
-     aux_min, aux_mean, n_done, noise_std, noise_seed) = args[7:]
+     aux_min, aux_mean, aux_ss, n_done, noise_std, noise_seed) = args[7:]
     # ``law_object.kernel`` is a bound method (a Dispatcher is a descriptor): key the compiled
     # integrator on the dispatcher itself, or every new law object would recompile it
     law, pose, rhs = (getattr(f, "__func__", f) for f in (law, pose, rhs))
@@ -434,8 +440,8 @@ def call_run_batch(*args, threads: int | None = None) -> None:
         a, b = bounds[i], bounds[i + 1]
         run_batch(ideal, rate_native, lp[a:b], cp[a:b], vp[a:b], s0[a:b], eps[a:b], n_steps, dt,
                   rec_every, do_rec, rec[a:b] if do_rec else rec, t_ss, naux, met[a:b],
-                  aux_max[a:b], aux_min[a:b], aux_mean[a:b], n_done[a:b], noise_std[a:b],
-                  noise_seed[a:b])
+                  aux_max[a:b], aux_min[a:b], aux_mean[a:b], aux_ss[a:b], n_done[a:b],
+                  noise_std[a:b], noise_seed[a:b])
 
     with ThreadPoolExecutor(threads) as pool:
         list(pool.map(part, range(threads)))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -13,7 +13,8 @@ from numpy.typing import NDArray
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.sim import kernel as _k
 
-__all__ = ["SimResult", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES"]
+__all__ = ["SimResult", "SimInfo", "AuxStat", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES",
+           "SUMMARY_METRICS"]
 
 #: Metric columns, in the order of the kernel's metric array; SI units.
 METRIC_NAMES = (
@@ -33,6 +34,13 @@ METRIC_NAMES = (
     "max_range_m",
 )
 
+#: the metrics a run summary (``summary.json``, a sweep row) reports, SI units
+SUMMARY_METRICS = (
+    "tube_entry_time_s", "tube_last_exit_time_s", "tube_settle_time_s", "initial_error_m",
+    "final_error_m", "steady_state_error_m", "peak_turn_rate_rad_s", "saturated_fraction",
+    "path_length_m", "turn_effort_rad2_s", "min_range_m", "max_range_m", "end_time_s",
+)
+
 STATUS_NAMES = {
     _k.STATUS_OK: "ok",
     _k.STATUS_INFEASIBLE: "infeasible",
@@ -42,6 +50,48 @@ STATUS_NAMES = {
 }
 
 BASE_CHANNELS = ("x", "y", "chi", "chi_d", "chi_d_rate", "turn_rate", "e", "d", "gamma")
+
+
+class AuxStat(NamedTuple):
+    """Per-run statistics of one auxiliary vehicle output (arrays of one value per run)."""
+
+    max: NDArray[np.float64]
+    min: NDArray[np.float64]
+    mean: NDArray[np.float64]
+    #: mean of |value| over the steady window (the last ``steady_window`` seconds)
+    steady_abs_mean: NDArray[np.float64]
+
+
+@dataclass
+class SimInfo:
+    """What a batch simulation was run with.
+
+    Attributes
+    ----------
+    dt : float
+        RK4 step [s] actually used (``t_final`` divided into whole steps).
+    t_final : float
+        Simulated time [s].
+    speed : float
+        Nominal ground speed V [m/s] (for the curvature channel; NaN if unknown).
+    steady_window : float
+        Length [s] of the final window of ``steady_state_error_m``.
+    tube : float
+        Tube half-width ε [m] (NaN when runs differ).
+    law, vehicle : dict
+        ``describe()`` of the law and the vehicle (empty when runs differ).
+    extra : dict
+        Annotations of the study that made the result (e.g. ``glass compare``'s gain mode).
+    """
+
+    dt: float
+    t_final: float
+    speed: float = math.nan
+    steady_window: float = 20.0
+    tube: float = math.nan
+    law: dict[str, Any] = field(default_factory=dict)
+    vehicle: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -69,7 +119,8 @@ class SimResult:
     Attributes
     ----------
     metrics : pandas.DataFrame
-        One row per run, columns :data:`METRIC_NAMES` plus ``status``.
+        One row per run, columns :data:`METRIC_NAMES`, the vehicle's declared
+        :attr:`~glass_guidance.vehicles.base.Vehicle.aux_metrics`, and ``status``.
     time : ndarray or None
         Sample times [s] of the recorded series, shape (n_samples,).
     records : ndarray or None
@@ -77,8 +128,8 @@ class SimResult:
     channels : tuple of str
         Names of the recorded channels.
     aux_stats : dict
-        Per-run max/min/mean of each auxiliary vehicle output, ``{name: (max, min, mean)}``.
-    info : dict
+        Per-run statistics of each auxiliary vehicle output, ``{name: AuxStat}``.
+    info : SimInfo
         Law, vehicle, step and tube used.
     """
 
@@ -86,8 +137,8 @@ class SimResult:
     time: NDArray[np.float64] | None
     records: NDArray[np.float64] | None
     channels: tuple[str, ...]
-    aux_stats: dict[str, tuple[NDArray, NDArray, NDArray]] = field(default_factory=dict)
-    info: dict[str, Any] = field(default_factory=dict)
+    aux_stats: dict[str, AuxStat] = field(default_factory=dict)
+    info: SimInfo = field(default_factory=lambda: SimInfo(dt=math.nan, t_final=math.nan))
 
     def __len__(self) -> int:
         return len(self.metrics)
@@ -104,7 +155,7 @@ class SimResult:
         block = self.records[i, :n]
         df = pd.DataFrame(block, columns=list(self.channels))
         df.insert(0, "t", self.time[:n])
-        speed = self.info.get("speed", math.nan)
+        speed = self.info.speed
         df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
         with np.errstate(invalid="ignore", divide="ignore"):
             df["curvature"] = df["turn_rate"].to_numpy() / speed

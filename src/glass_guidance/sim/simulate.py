@@ -11,10 +11,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.sim import kernel as _k
-from glass_guidance.sim.result import BASE_CHANNELS, METRIC_NAMES, STATUS_NAMES, SimResult
+from glass_guidance.sim.compose import vehicle_rhs
+from glass_guidance.sim.result import (
+    BASE_CHANNELS,
+    METRIC_NAMES,
+    STATUS_NAMES,
+    AuxStat,
+    SimInfo,
+    SimResult,
+)
 from glass_guidance.vehicles.base import Vehicle
 
-__all__ = ["simulate", "simulate_packed", "initial_states", "MAX_STEPS", "MAX_RECORD_BYTES"]
+__all__ = ["simulate", "simulate_packed", "initial_states", "aux_metric_columns", "MAX_STEPS",
+           "MAX_RECORD_BYTES"]
 
 #: Largest number of RK4 steps per run accepted (a guard against mistyped t_final or dt).
 MAX_STEPS = 1e9
@@ -67,6 +76,27 @@ def initial_states(
     return np.array([vehicle.initial_state(p, c, m) for p, c, m in rows])
 
 
+_COMBINE = {"max": np.max, "min": np.min, "mean": np.mean, "steady_abs_mean": np.mean}
+
+
+def aux_metric_columns(vehicle_type: type[Vehicle], aux_stats: dict[str, AuxStat]
+                       ) -> dict[str, NDArray[np.float64]]:
+    """The vehicle's declared :attr:`~Vehicle.aux_metrics` as metric columns (one value per run).
+
+    Parameters
+    ----------
+    vehicle_type : type
+        Vehicle class (its ``aux_metrics`` declarations).
+    aux_stats : dict
+        ``{aux name: AuxStat}`` of the batch.
+    """
+    out = {}
+    for am in vehicle_type.aux_metrics:
+        stack = np.stack([getattr(aux_stats[c], am.stat) for c in am.channels])
+        out[am.name] = am.scale * _COMBINE[am.stat](stack, axis=0)
+    return out
+
+
 def simulate_packed(
     law_kernel: Any,
     rate_native: bool,
@@ -82,7 +112,7 @@ def simulate_packed(
     record_dt: float | None = None,
     steady_window: float = 20.0,
     speed: float = math.nan,
-    info: dict[str, Any] | None = None,
+    info: SimInfo | None = None,
     noise_std: ArrayLike | None = None,
     noise_seed: ArrayLike | None = None,
     threads: int | None = None,
@@ -137,22 +167,28 @@ def simulate_packed(
     amax = np.zeros((n, max(naux, 1)))
     amin = np.zeros_like(amax)
     amean = np.zeros_like(amax)
+    ass = np.zeros_like(amax)
     done = np.zeros(n, dtype=np.int64)
     ideal = bool(vehicle_type.ideal_course and not rate_native)
     stage_rate = bool(rate_native) or vehicle_type.reads_command_rate(vp)
-    _k.call_run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_type.rhs_kernel, ideal,
+    _k.call_run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_rhs(vehicle_type), ideal,
                  1.0 if rate_native else 0.0, bool(vehicle_type.uses_geometry), stage_rate,
                  lp, cp, vp, s0, eps, n_steps, h, rec_every,
-                 record, rec, float(steady_window), naux, met, amax, amin, amean, done,
+                 record, rec, float(steady_window), naux, met, amax, amin, amean, ass, done,
                  nstd, nseed, threads=threads)
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
     metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
     channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
         + vehicle_type.aux_names
-    aux_stats = {name: (amax[:, m], amin[:, m], amean[:, m])
+    aux_stats = {name: AuxStat(amax[:, m], amin[:, m], amean[:, m], ass[:, m])
                  for m, name in enumerate(vehicle_type.aux_names)}
-    meta = {"dt": h, "t_final": float(t_final), "speed": float(speed),
-            "steady_window": float(steady_window), **(info or {})}
+    for name, column in aux_metric_columns(vehicle_type, aux_stats).items():
+        metrics.insert(len(metrics.columns) - 1, name, column)
+    meta = info if info is not None else SimInfo(dt=h, t_final=float(t_final))
+    meta.dt = h
+    meta.t_final = float(t_final)
+    meta.speed = float(speed)
+    meta.steady_window = float(steady_window)
     return SimResult(
         metrics=metrics,
         time=np.arange(n_rec) * h * rec_every if record else None,
@@ -175,6 +211,8 @@ def simulate(
     record: bool = True,
     record_dt: float | None = None,
     steady_window: float = 20.0,
+    noise_std: ArrayLike | None = None,
+    noise_seed: ArrayLike | None = None,
 ) -> SimResult:
     """Simulate ``law`` on ``vehicle`` from one or many starts (one code path for both).
 
@@ -200,6 +238,11 @@ def simulate(
         Sampling interval of the recorded series [s] (default: every step).
     steady_window : float
         Length [s] of the final window for ``steady_state_error_m``.
+    noise_std : float or array_like, optional
+        Standard deviation σ [m] of white Gaussian noise on the position the law sees (per run;
+        default 0 = off), held over each step (see :func:`simulate_packed`).
+    noise_seed : int or array_like, optional
+        Seed (uint64) of each run's noise.
 
     Returns
     -------
@@ -207,10 +250,11 @@ def simulate(
     """
     pos = np.atleast_2d(np.asarray(positions, dtype=float))
     s0 = initial_states(law, vehicle, pos, courses)
-    info = {"law": law.describe(), "vehicle": vehicle.describe(), "tube": float(tube)}
+    info = SimInfo(dt=math.nan, t_final=float(t_final), tube=float(tube), law=law.describe(),
+                   vehicle=vehicle.describe())
     return simulate_packed(
         law.kernel, law.rate_native, type(vehicle), law.params(), law.curve.params(),
         vehicle.params(), s0, tube, t_final, vehicle.default_dt() if dt is None else dt,
         record=record, record_dt=record_dt, steady_window=steady_window,
-        speed=float(vehicle.speed), info=info,
+        speed=float(vehicle.speed), info=info, noise_std=noise_std, noise_seed=noise_seed,
     )

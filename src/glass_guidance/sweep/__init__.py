@@ -7,8 +7,9 @@ one table; the shared runner), :func:`run_seeds` (per-run seeds).
 
 from glass_guidance.sweep.api import DEFAULT_CHUNK_SIZE, SweepOutcome, run_sweep
 from glass_guidance.sweep.expand import run_inputs, run_seeds
+from glass_guidance.sweep.load import load_sweep, parse_sweep
 from glass_guidance.sweep.runner import METRIC_COLUMNS, ChunkResult, compute_runs
-from glass_guidance.sweep.spec import Distribution, SweepError, SweepSpec, load_sweep, parse_sweep
+from glass_guidance.sweep.spec import Distribution, SweepError, SweepSpec
 
 __all__ = ["load_sweep", "parse_sweep", "SweepSpec", "SweepError", "Distribution", "run_sweep",
            "SweepOutcome", "DEFAULT_CHUNK_SIZE", "compute_runs", "ChunkResult", "METRIC_COLUMNS",

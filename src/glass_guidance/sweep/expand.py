@@ -7,8 +7,6 @@ computed anywhere (a chunk on this machine, a Dask task elsewhere) with identica
 from __future__ import annotations
 
 import copy
-import dataclasses
-import math
 import re
 from typing import Any
 
@@ -19,16 +17,13 @@ from glass_guidance.io.scenario import (
     CURVE_SPECS,
     LAW_SPECS,
     VEHICLE_SPECS,
-    RunSpec,
     Scenario,
     ScenarioError,
     parse_scenario,
 )
-from glass_guidance.sweep.spec import EXTENSION_FIELDS, Distribution, SweepError, SweepSpec
-from glass_guidance.vehicles.base import Vehicle
+from glass_guidance.sweep.spec import Distribution, SweepError, SweepSpec
 
-__all__ = ["run_seeds", "run_inputs", "apply_overrides", "build_scenario", "apply_extensions",
-           "validate_spec", "Extensions"]
+__all__ = ["run_seeds", "run_inputs", "apply_overrides", "build_scenario", "validate_spec"]
 
 _DISC = {"curve": ("type", CURVE_SPECS), "guidance": ("law", LAW_SPECS),
          "vehicle": ("model", VEHICLE_SPECS)}
@@ -102,73 +97,19 @@ def apply_overrides(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str
             reg = _DISC[sec][1]
             if value in reg:
                 known = set(reg[value].model_fields)
-                table = {k: v for k, v in table.items() if k in known
-                         or f"{sec}.{k}" in EXTENSION_FIELDS}
+                table = {k: v for k, v in table.items() if k in known}
                 data[sec] = table
         table[key] = value
     return data
 
 
-@dataclasses.dataclass(frozen=True)
-class Extensions:
-    """Sweep-level inputs the scenario schema does not carry (see :mod:`~.spec`)."""
-
-    wind: tuple[float, float] | None = None
-    position_noise_std: float = 0.0
-
-
-def _split_extensions(data: dict[str, Any]) -> tuple[dict[str, Any], Extensions]:
-    wind = None
-    noise = 0.0
-    for name in EXTENSION_FIELDS:
-        sec, key = name.split(".")
-        table = data.get(sec)
-        if not isinstance(table, dict) or key not in table:
-            continue
-        if sec in _DISC:
-            disc, reg = _DISC[sec]
-            cls = reg.get(table.get(disc))
-            if cls is not None and key in cls.model_fields:
-                continue  # the schema knows it: leave it to the scenario
-        elif key in RunSpec.model_fields:
-            continue
-        data = {**data, sec: {k: v for k, v in table.items() if k != key}}
-        v = table[key]
-        if name == "vehicle.wind":
-            arr = np.asarray(v, dtype=object)
-            if arr.shape != (2,) or not all(isinstance(x, int | float) and not isinstance(x, bool)
-                                            and math.isfinite(x) for x in arr):
-                raise ScenarioError(f"vehicle.wind: must be two finite numbers [w_x, w_y] m/s "
-                                    f"(got {v!r})")
-            wind = (float(v[0]), float(v[1]))
-        else:
-            if (not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
-                    or v < 0):
-                raise ScenarioError(f"run.position_noise_std: must be a finite number >= 0 "
-                                    f"(got {v!r})")
-            noise = float(v)
-    return data, Extensions(wind, noise)
-
-
-def build_scenario(data: dict[str, Any], source: str) -> tuple[Scenario, Extensions]:
-    """Validate raw scenario ``data`` (extension fields split off first)."""
-    clean, ext = _split_extensions(data)
-    return parse_scenario(clean, source), ext
-
-
-def apply_extensions(vehicle: Vehicle, ext: Extensions) -> Vehicle:
-    """The vehicle with the sweep's wind applied (error if the model has no wind)."""
-    if ext.wind is None or ext.wind == (0.0, 0.0):
-        return vehicle
-    if "wind" not in {f.name for f in dataclasses.fields(vehicle)}:
-        raise ScenarioError(f"vehicle.wind: not supported by vehicle model {vehicle.name!r}")
-    return dataclasses.replace(vehicle, wind=ext.wind)
+def build_scenario(data: dict[str, Any], source: str) -> Scenario:
+    """Validate raw scenario ``data`` (one run's)."""
+    return parse_scenario(data, source)
 
 
 def _check(data: dict[str, Any], source: str) -> None:
-    scn, ext = build_scenario(data, source)
-    law, vehicle = scn.build()
-    apply_extensions(vehicle, ext)
+    build_scenario(data, source).build()
 
 
 _FAR = 1e12  # a normal's tails reach any finite bound: probe this far out

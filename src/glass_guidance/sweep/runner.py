@@ -16,17 +16,10 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from glass_guidance.analysis.closed_form import tube_entry_time
 from glass_guidance.io.scenario import ScenarioError
-from glass_guidance.laws.glass import Glass
-from glass_guidance.scenario_run import SUMMARY_METRICS, analytic_tube_entry_time
+from glass_guidance.sim.result import SUMMARY_METRICS
 from glass_guidance.sim.simulate import initial_states, simulate_packed
-from glass_guidance.sweep.expand import (
-    apply_extensions,
-    apply_overrides,
-    build_scenario,
-    run_inputs,
-)
+from glass_guidance.sweep.expand import apply_overrides, build_scenario, run_inputs
 from glass_guidance.sweep.spec import SweepSpec
 
 __all__ = ["compute_runs", "ChunkResult", "METRIC_COLUMNS", "input_columns"]
@@ -75,19 +68,6 @@ def input_columns(spec: SweepSpec, values: list[dict[str, Any]]) -> dict[str, ND
         else:
             cols[name] = np.asarray([str(v) for v in vals], dtype=object)
     return cols
-
-
-def _analytic(law: Any, speed: NDArray, e0: NDArray, d0: NDArray, tube: NDArray) -> NDArray:
-    if isinstance(law, Glass) and not law.paper_sign and np.all(speed == speed[0]) \
-            and np.all(tube == tube[0]):
-        return np.asarray(tube_entry_time(e0, law.k, float(speed[0]), float(tube[0])), float)
-    out = np.full(e0.size, np.nan)
-    for j in range(e0.size):
-        if math.isfinite(e0[j]):
-            v = analytic_tube_entry_time(law, float(speed[j]), float(e0[j]), float(d0[j]),
-                                         float(tube[j]))
-            out[j] = np.nan if v is None else v
-    return out
 
 
 @dataclass
@@ -150,15 +130,13 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
         first = values[rows[0]]
         data = apply_overrides(spec.base, first)
         try:
-            scn, ext = build_scenario(data, f"run {int(index[rows[0]])}")
+            scn = build_scenario(data, f"run {int(index[rows[0]])}")
             law, vehicle = scn.build()
-            vehicle = apply_extensions(vehicle, ext)
         except ScenarioError as exc:
             message[rows] = str(exc).splitlines()[0]
             continue
         cx, cy = law.curve.center
-        # noise: a sweep extension, or the scenario's own field once the schema has one
-        base_noise = ext.position_noise_std or float(getattr(scn.run, "position_noise_std", 0.0))
+        base_noise = float(scn.run.position_noise_std)
         dim = scn.vehicle.position_dim  # what the vehicle takes: [x, y] or [x, y, z]
         ok_rows, pos, crs, noise = [], [], [], []
         for j in rows:
@@ -236,8 +214,10 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
             by_law.setdefault(id(law), []).append(k)
         for ks in by_law.values():
             ks_a = np.asarray(ks)
-            met["analytic_tube_entry_time_s"][rows[ks_a]] = _analytic(
-                b.laws[ks[0]], speed[ks_a], e0[ks_a], d0[ks_a], tube[ks_a])
+            closed = b.laws[ks[0]].closed_form_tube_time(speed[ks_a], e0[ks_a], d0[ks_a],
+                                                         tube[ks_a])
+            met["analytic_tube_entry_time_s"][rows[ks_a]] = np.where(np.isfinite(e0[ks_a]),
+                                                                     closed, np.nan)
         if keep_timeseries:
             ts = res.to_pandas()
             ts["run"] = index[rows][ts["run"].to_numpy()]

@@ -19,10 +19,10 @@ A sweep file is TOML::
     "initial.position" = { dist = "annulus", r_min = 20.0, r_max = 600.0 }
     "initial.course_deg" = { dist = "uniform", low = -180.0, high = 180.0 }
 
-Field names are dotted scenario fields (``section.key``), plus two sweep extensions the
-scenario schema may not know yet: ``vehicle.wind`` = [w_x, w_y] constant wind [m/s] (planar
-vehicles) and ``run.position_noise_std`` = σ [m], white Gaussian noise on the position the law
-sees (held over each integration step, drawn from the run's seed).
+Field names are dotted scenario fields (``section.key``): every field of the scenario schema,
+which is generated from the plug-in declarations (e.g. ``vehicle.wind`` = [w_x, w_y] constant
+wind [m/s] of the planar vehicles, ``run.position_noise_std`` = σ [m], white Gaussian noise on
+the position the law sees, held over each integration step and drawn from the run's seed).
 
 Distributions: ``uniform`` (low, high), ``loguniform`` (low > 0, high), ``normal`` (mean, std),
 ``choice`` (values), ``annulus`` (r_min, r_max, optional center; uniform in area; 2-D points).
@@ -56,7 +56,6 @@ from glass_guidance.io.scenario import (
     InitialSpec,
     RunSpec,
     ScenarioError,
-    read_toml,
 )
 
 if sys.version_info >= (3, 11):
@@ -64,12 +63,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["SweepError", "SweepSpec", "Distribution", "load_sweep", "parse_sweep",
-           "EXTENSION_FIELDS", "SECTIONS"]
+__all__ = ["SweepError", "SweepSpec", "Distribution", "read_sweep_dict", "SECTIONS"]
 
 SECTIONS = ("curve", "guidance", "vehicle", "initial", "run")
-#: sweep-level fields handled by the sweep runner when the scenario schema lacks them
-EXTENSION_FIELDS = ("vehicle.wind", "run.position_noise_std")
 _TOP_KEYS = {"name", "description", "base", "seed", "grid", "monte_carlo", *SECTIONS}
 _MC_KEYS = {"n", "seed", "common_random_numbers"}
 _DISTS = {
@@ -240,7 +236,7 @@ def _known_keys(section: str, base: dict[str, Any], varied: set[str]) -> set[str
     keys: set[str] = set()
     for cls in classes:
         keys |= set(cls.model_fields)
-    return keys | {f.split(".")[1] for f in EXTENSION_FIELDS if f.startswith(section + ".")}
+    return keys
 
 
 def _check_field(where: str, name: str, base: dict[str, Any], varied: set[str]) -> None:
@@ -335,16 +331,19 @@ class SweepSpec:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def parse_sweep(data: dict[str, Any], source: str = "<sweep>",
-                base_dir: str | Path | None = None) -> SweepSpec:
-    """Validate a sweep given as nested dicts (parsed TOML); see the module docstring.
+def read_sweep_dict(data: dict[str, Any], source: str = "<sweep>",
+                    base_dir: str | Path | None = None) -> SweepSpec:
+    """Check the structure of a sweep given as nested dicts (parsed TOML) and build its spec.
+
+    The scenario-level checks (every grid value, every distribution's support) are
+    :func:`glass_guidance.sweep.expand.validate_spec`'s; :func:`glass_guidance.sweep.parse_sweep`
+    runs both.
 
     Raises
     ------
     SweepError
-        One line naming the offending field; raised before anything runs.
+        One line naming the offending field.
     """
-    from glass_guidance.sweep.expand import validate_spec  # late: expand imports this module
 
     def fail(msg: str) -> SweepError:
         return SweepError(f"{source}: {msg}")
@@ -426,7 +425,6 @@ def parse_sweep(data: dict[str, Any], source: str = "<sweep>",
             raise SweepError("nothing to sweep: add a [grid] or a [monte_carlo] table")
         spec = SweepSpec(base=base, grid=grid, mc_n=mc_n, mc_fields=mc_fields, seed=seed,
                          common_random_numbers=crn, name=name, source=source)
-        validate_spec(spec)
     except SweepError as exc:
         if str(exc).startswith(f"{source}: "):
             raise
@@ -434,15 +432,3 @@ def parse_sweep(data: dict[str, Any], source: str = "<sweep>",
     except ScenarioError as exc:
         raise fail(str(exc)) from None
     return spec
-
-
-def load_sweep(path: str | Path) -> SweepSpec:
-    """Read and validate a TOML sweep file (``base`` paths are relative to it).
-
-    Raises
-    ------
-    SweepError
-        Missing/invalid file or any invalid field (one-line message).
-    """
-    path = Path(path)
-    return parse_sweep(read_toml(path, SweepError), str(path), base_dir=path.parent)

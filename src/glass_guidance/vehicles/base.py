@@ -23,16 +23,51 @@ Vehicles never import a law.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Vehicle", "U_CHI_D", "U_RATE", "U_RATE_NATIVE", "U_E", "U_GAMMA", "U_D", "U_R1",
-           "U_LEN"]
+from glass_guidance.core.plugin import Registry, param_fields
+
+__all__ = ["Vehicle", "VEHICLES", "AuxMetric", "U_CHI_D", "U_RATE", "U_RATE_NATIVE", "U_E",
+           "U_GAMMA", "U_D", "U_R1", "U_LEN"]
 
 U_CHI_D, U_RATE, U_RATE_NATIVE, U_E, U_GAMMA, U_D, U_R1 = range(7)
 U_LEN = 7
+
+
+@dataclass(frozen=True)
+class AuxMetric:
+    """A named per-run metric a vehicle derives from its auxiliary outputs (``aux_names``).
+
+    The simulator stores it as a column ``name`` of :attr:`SimResult.metrics`.
+
+    Attributes
+    ----------
+    name : str
+        Column name, with its unit as suffix (``peak_tilt_deg``).
+    channels : tuple of str
+        Auxiliary outputs it reads. Several combine as max of maxima (``"max"``), min of minima
+        (``"min"``) or mean of means (``"mean"``, ``"steady_abs_mean"``).
+    stat : {"max", "min", "mean", "steady_abs_mean"}
+        Over all samples (step ends) of the run; ``"steady_abs_mean"``: mean of |value| over
+        the run's steady window (the last ``steady_window`` seconds).
+    scale : float
+        Factor applied to the statistic (e.g. 180/π for degrees).
+    unit : str
+        Unit of the scaled value.
+    """
+
+    name: str
+    channels: tuple[str, ...]
+    stat: Literal["max", "min", "mean", "steady_abs_mean"]
+    scale: float = 1.0
+    unit: str = ""
+
+
+#: vehicle models by name (``[vehicle] model = ...``); a vehicle registers with its decorator
+VEHICLES: Registry[Vehicle] = Registry("vehicle model")
 
 
 @dataclass(frozen=True)
@@ -50,8 +85,19 @@ class Vehicle:
     name: ClassVar[str] = "vehicle"
     pose_kernel: ClassVar[Any] = None
     rhs_kernel: ClassVar[Any] = None
+    #: or, instead of ``rhs_kernel``, a controller and a plant kernel the simulator composes
+    #: (:mod:`glass_guidance.sim.compose`): ``controller(vp, t, s, u, sdot, aux) ->
+    #: (turn_rate, flag, act)`` and ``plant(vp, t, s, act, sdot, aux) -> lost``
+    controller_kernel: ClassVar[Any] = None
+    plant_kernel: ClassVar[Any] = None
     state_names: ClassVar[tuple[str, ...]] = ()
     aux_names: ClassVar[tuple[str, ...]] = ()
+    #: per-run metrics derived from the auxiliary outputs (columns of ``SimResult.metrics``)
+    aux_metrics: ClassVar[tuple[AuxMetric, ...]] = ()
+    #: dimension of a start position: [x, y] or [x, y, z]
+    position_dim: ClassVar[int] = 2
+    #: True for vehicles flown by an external simulator (not the compiled integrator)
+    external: ClassVar[bool] = False
     #: True when the vehicle follows a course command exactly (χ = χ_d, no course state).
     ideal_course: ClassVar[bool] = False
     #: True when ``rhs`` reads the geometry entries of ``u`` (e, γ, d, r'); the simulator then
@@ -85,10 +131,14 @@ class Vehicle:
         """Course-rate limit ω_max [rad/s] (``inf`` if none)."""
         return float("inf")
 
-    def extra_summary(self, result: Any, i: int) -> dict[str, Any]:
-        """Vehicle-specific summary metrics of run ``i`` of a :class:`SimResult` (default none)."""
+    def summary_labels(self) -> dict[str, Any]:
+        """Settings in effect that a run summary repeats at its top level (default none)."""
         return {}
 
     def describe(self) -> dict[str, Any]:
-        """Parameters as a plain dict."""
-        return {"model": self.name, "speed": float(self.speed)}
+        """Parameters as a plain dict: the model name and every declared parameter."""
+        out: dict[str, Any] = {"model": self.name}
+        for pf in param_fields(type(self)):
+            v = getattr(self, pf.name)
+            out[pf.name] = list(v) if isinstance(v, tuple) else v
+        return out

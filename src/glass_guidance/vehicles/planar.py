@@ -25,23 +25,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.core.angles import saturate, wrap_angle
-from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE, Vehicle
+from glass_guidance.core.plugin import check_params, param
+from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE, VEHICLES, Vehicle
 
 __all__ = ["Kinematic", "CourseLoop"]
-
-
-def _wind(value) -> tuple[float, float]:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"wind must be two finite numbers (w_x, w_y) m/s, got {value!r}")
-    return float(arr[0]), float(arr[1])
-
-
-def _positive(name: str, value: float, allow_inf: bool = False) -> float:
-    v = float(value)
-    if math.isnan(v) or v <= 0.0 or (math.isinf(v) and not allow_inf):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return v
 
 
 @nb.njit(cache=True)
@@ -121,6 +108,16 @@ def course_loop_rhs(vp, t, s, u, sdot, aux):
     return w, 1.0 if abs(raw) >= wmax else 0.0
 
 
+def _wind_field() -> Any:
+    return param((0.0, 0.0), unit="m/s", length=2,
+                 doc="constant wind (w_x, w_y) added to the velocity")
+
+
+def _speed_field() -> Any:
+    return param(20.0, unit="m/s", gt=0, doc="nominal (air) speed V")
+
+
+@VEHICLES.register
 @dataclass(frozen=True)
 class Kinematic(Vehicle):
     """Ideal kinematics at constant speed ``speed`` [m/s]: χ = χ_d exactly.
@@ -128,7 +125,8 @@ class Kinematic(Vehicle):
     ``wind`` = (w_x, w_y) [m/s] adds a constant drift to the velocity (default none).
     """
 
-    wind: tuple[float, float] = (0.0, 0.0)
+    speed: float = _speed_field()
+    wind: tuple[float, float] = _wind_field()
 
     name: ClassVar[str] = "kinematic"
     pose_kernel: ClassVar[Any] = kinematic_pose
@@ -138,22 +136,16 @@ class Kinematic(Vehicle):
     ideal_course: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
-        _positive("speed", self.speed)
-        object.__setattr__(self, "wind", _wind(self.wind))
+        check_params(self)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.speed), *self.wind])
-
-    def describe(self) -> dict[str, Any]:  # noqa: D102
-        out = super().describe()
-        if self.wind != (0.0, 0.0):
-            out["wind"] = list(self.wind)
-        return out
 
     def initial_state(self, position, course, course_command):  # noqa: D102
         return np.array([position[0], position[1], course], dtype=float)
 
 
+@VEHICLES.register
 @dataclass(frozen=True)
 class CourseLoop(Vehicle):
     """First-order, rate-limited course loop (paper's "nonideal" case).
@@ -174,11 +166,13 @@ class CourseLoop(Vehicle):
         Constant wind (w_x, w_y) [m/s] added to the velocity; default none.
     """
 
-    k_chi: float = 50.0
-    omega_max: float = 0.5
-    tau_filter: float = 0.0
-    feedforward: bool = False
-    wind: tuple[float, float] = (0.0, 0.0)
+    speed: float = _speed_field()
+    k_chi: float = param(50.0, unit="1/s", gt=0, doc="course-loop gain k_χ")
+    omega_max: float = param(0.5, unit="rad/s", gt=0, allow_inf=True,
+                             doc="turn-rate limit ω_max (inf: none)")
+    tau_filter: float = param(0.0, unit="s", ge=0, doc="command-filter time constant τ (0: off)")
+    feedforward: bool = param(False, doc="feed the command's rate forward")
+    wind: tuple[float, float] = _wind_field()
 
     name: ClassVar[str] = "course-loop"
     pose_kernel: ClassVar[Any] = course_loop_pose
@@ -187,13 +181,7 @@ class CourseLoop(Vehicle):
     uses_geometry: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
-        _positive("speed", self.speed)
-        _positive("k_chi", self.k_chi)
-        _positive("omega_max", self.omega_max, allow_inf=True)
-        tau = float(self.tau_filter)
-        if not math.isfinite(tau) or tau < 0.0:
-            raise ValueError(f"tau_filter must be a finite number >= 0, got {self.tau_filter!r}")
-        object.__setattr__(self, "wind", _wind(self.wind))
+        check_params(self)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.speed), float(self.k_chi), float(self.omega_max),
@@ -213,9 +201,3 @@ class CourseLoop(Vehicle):
 
     def turn_rate_limit(self) -> float:  # noqa: D102
         return float(self.omega_max)
-
-    def describe(self) -> dict[str, Any]:  # noqa: D102
-        return {**super().describe(), "k_chi": float(self.k_chi),
-                "omega_max": float(self.omega_max), "tau_filter": float(self.tau_filter),
-                "feedforward": bool(self.feedforward),
-                **({"wind": list(self.wind)} if self.wind != (0.0, 0.0) else {})}

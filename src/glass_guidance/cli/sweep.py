@@ -28,7 +28,7 @@ def sweep(sweep_file: Path, out: Path, scheduler: str | None, chunk_size: int | 
           workers: int | None, keep_timeseries: bool, no_progress: bool) -> None:
     """Run the grid / Monte Carlo sweep SWEEP.toml into DIR: runs.parquet (one row per run),
     summary.md and figures."""
-    from glass_guidance.cli import user_errors
+    from glass_guidance.cli.errors import user_errors
     from glass_guidance.sweep import load_sweep, run_sweep
 
     with user_errors():

@@ -26,7 +26,7 @@ def tune(scenario: Path, omega_max: float | None, objective: str, low: float | N
     """Best gain of the SCENARIO's law: fastest tube entry from its start whose commanded turn
     rate along the ideal (kinematic) trajectory never exceeds the limit."""
     from glass_guidance.analysis.tuning import tune_law
-    from glass_guidance.cli import user_errors
+    from glass_guidance.cli.errors import user_errors
     from glass_guidance.io.scenario import load_scenario
     from glass_guidance.laws.registry import LAW_INFO
 
@@ -83,7 +83,7 @@ def tune(scenario: Path, omega_max: float | None, objective: str, low: float | N
 def compare(compare_file: Path, out: Path, no_figures: bool, no_progress: bool) -> None:
     """Run every selected law on the same vehicle, curve and starts; write results.parquet/csv
     (one row per law x start), gains.csv, summary.md and figures into DIR."""
-    from glass_guidance.cli import user_errors
+    from glass_guidance.cli.errors import user_errors
     from glass_guidance.compare.runner import run_compare, write_compare
     from glass_guidance.compare.spec import load_compare
 

@@ -18,37 +18,31 @@ from typing import Any
 import pandas as pd
 import tomli_w
 
-from glass_guidance.analysis.closed_form import arcsine_tube_time, tube_entry_time
 from glass_guidance.io.scenario import Scenario
 from glass_guidance.io.writers import write_csv, write_figure, write_json, write_text
-from glass_guidance.laws.arcsine import Arcsine
 from glass_guidance.laws.base import GuidanceLaw
-from glass_guidance.laws.glass import Glass
-from glass_guidance.sim.result import SimResult
+from glass_guidance.sim.result import SUMMARY_METRICS, SimResult
 from glass_guidance.sim.simulate import simulate
 from glass_guidance.vehicles.base import Vehicle
 
-__all__ = ["ScenarioResult", "run_scenario", "write_run", "analytic_tube_entry_time"]
-
-SUMMARY_METRICS = (
-    "tube_entry_time_s", "tube_last_exit_time_s", "tube_settle_time_s", "initial_error_m",
-    "final_error_m", "steady_state_error_m", "peak_turn_rate_rad_s", "saturated_fraction",
-    "path_length_m", "turn_effort_rad2_s", "min_range_m", "max_range_m", "end_time_s",
-)
+__all__ = ["ScenarioResult", "run_scenario", "write_run", "closed_form_summary",
+           "SUMMARY_METRICS"]
 
 
-def analytic_tube_entry_time(law: GuidanceLaw, speed: float, e0: float, d0: float,
-                             tube: float) -> float | None:
-    """Closed-form tube-entry time for the law, where one exists (else ``None``).
+def closed_form_summary(law: GuidanceLaw, vehicle: Vehicle, speed: float, e0: float, d0: float,
+                        tube: float) -> dict[str, Any]:
+    """The law's closed-form tube-entry time and what it is the closed form of.
 
-    GLASS (corrected sign): Theorem 3, any curve. Arcsine: the errata's closed form from an
-    outside start with a converging gain (k_D < 0). Both assume ideal kinematics.
+    Returns ``analytic_tube_entry_time_s`` (``None`` where the law has none),
+    ``analytic_model`` (the model it solves) and ``analytic_applies``: whether the vehicle
+    that flew is that model (ideal kinematics: χ = χ_d at constant speed). For any other
+    vehicle the closed form is a reference, not a prediction of the flown time.
     """
-    if isinstance(law, Glass) and not law.paper_sign:
-        return float(tube_entry_time(e0, law.k, speed, tube))
-    if isinstance(law, Arcsine) and d0 - law.curve.radius > tube and law.k < 0:
-        return arcsine_tube_time(d0, law.curve.radius, law.k, speed, tube)
-    return None
+    t = float(law.closed_form_tube_time(speed, e0, d0, tube))
+    ok = math.isfinite(t)
+    return {"analytic_tube_entry_time_s": t if ok else None,
+            "analytic_model": law.closed_form_model if ok else None,
+            "analytic_applies": bool(ok and vehicle.ideal_course and not law.rate_native)}
 
 
 @dataclass
@@ -84,18 +78,21 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     run = scenario.run
     sim = simulate(law, vehicle, pos[None, :], None if course is None else [course],
                    t_final=run.t_final, tube=run.tube, dt=run.dt, record=True,
-                   record_dt=run.record_dt, steady_window=run.steady_window)
+                   record_dt=run.record_dt, steady_window=run.steady_window,
+                   noise_std=run.position_noise_std)
     row = sim.metrics.iloc[0]
     summary: dict[str, Any] = {name: float(row[name]) for name in SUMMARY_METRICS}
     summary["status"] = str(row["status"])
     cx, cy = law.curve.center
     d0 = math.hypot(pos[0] - cx, pos[1] - cy)
-    summary["analytic_tube_entry_time_s"] = analytic_tube_entry_time(
-        law, vehicle.speed, summary["initial_error_m"], d0, run.tube)
+    summary.update(closed_form_summary(law, vehicle, vehicle.speed, summary["initial_error_m"],
+                                       d0, run.tube))
     summary["tube_m"] = run.tube
-    summary["dt_s"] = sim.info["dt"]
+    summary["dt_s"] = sim.info.dt
     summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
-    summary.update(vehicle.extra_summary(sim, 0))
+    for am in vehicle.aux_metrics:
+        summary[am.name] = float(row[am.name])
+    summary.update(vehicle.summary_labels())
     summary["law"] = law.describe()
     summary["vehicle"] = vehicle.describe()
     for k, v in list(summary.items()):

@@ -1,0 +1,48 @@
+"""``glass run``: one scenario."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import click
+
+from glass_guidance.cli.errors import check_out_dir, user_errors
+from glass_guidance.io.scenario import load_scenario
+
+__all__ = ["run_cmd"]
+
+
+@click.command("run")
+@click.argument("scenario", type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--out", "out", type=click.Path(path_type=Path, file_okay=False), required=True,
+              help="Output directory (created if needed).")
+@click.option("--no-figure", is_flag=True, help="Skip figure.png.")
+def run_cmd(scenario: Path, out: Path, no_figure: bool) -> None:
+    """Run one SCENARIO (TOML) and write summary.json, timeseries.csv, figure.png, scenario.toml."""
+    from glass_guidance.run import run_scenario, write_run
+
+    with user_errors():
+        check_out_dir(out)
+        scn = load_scenario(scenario)
+        result = run_scenario(scn)
+    # stage everything next to the target, then move it into place: no half-written DIR
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out, prefix=".staging-") as tmp:
+        files = write_run(result, tmp, figure=not no_figure)
+        for f in files:
+            f.replace(out / f.name)
+    s = result.summary
+    if s["analytic_tube_entry_time_s"] is None:
+        closed = "no closed form for this law"
+    else:
+        which = "applies to this vehicle" if s["analytic_applies"] else \
+            "ideal kinematics, not this vehicle"
+        closed = f"closed form {_fmt(s['analytic_tube_entry_time_s'])} s: {which}"
+    click.echo(f"{scn.source}: status {s['status']}, tube entry "
+               f"{_fmt(s['tube_entry_time_s'])} s ({closed}), final error "
+               f"{_fmt(s['final_error_m'])} m -> {out}")
+
+
+def _fmt(v: float | None) -> str:
+    return "never" if v is None else f"{v:.4f}"
