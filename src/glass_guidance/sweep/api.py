@@ -102,7 +102,10 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: Any = None,
     table = store.assemble()
     outcome = SweepOutcome(store.out, table, None, spec.n_runs, n, len(ranges), wall)
     if report:
-        from glass_guidance.sweep.report import write_report
+        from glass_guidance.sweep.report import band_runs, write_report
+        from glass_guidance.sweep.runner import compute_runs
 
-        outcome.summary_path, outcome.figures = write_report(spec, store, outcome)
+        idx = band_runs(spec)
+        series = compute_runs(spec, idx, keep_timeseries=True).timeseries if idx.size else None
+        outcome.summary_path, outcome.figures = write_report(spec, store, outcome, series)
     return outcome

@@ -8,12 +8,13 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from numpy.typing import NDArray
 
 from glass_guidance.io.writers import write_csv, write_figure, write_text
 from glass_guidance.sweep.spec import SweepSpec
 from glass_guidance.sweep.store import SweepStore
 
-__all__ = ["write_report", "metric_stats", "BAND_SAMPLE", "CSV_MAX_RUNS"]
+__all__ = ["write_report", "band_runs", "metric_stats", "BAND_SAMPLE", "CSV_MAX_RUNS"]
 
 #: runs re-simulated (deterministically, with series) for the error-band figure
 BAND_SAMPLE = 400
@@ -58,7 +59,17 @@ def _numeric_grid_fields(spec: SweepSpec) -> list[str]:
             if all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)]
 
 
-def write_report(spec: SweepSpec, store: SweepStore, outcome: Any) -> tuple[Path, list[Path]]:
+def band_runs(spec: SweepSpec) -> NDArray[np.int64]:
+    """Indices of the (at most :data:`BAND_SAMPLE`) evenly spaced runs whose series the
+    error-band figure shows; empty for a sweep without Monte Carlo draws."""
+    if not spec.mc_n:
+        return np.zeros(0, dtype=np.int64)
+    return np.unique(np.linspace(0, spec.n_runs - 1, min(spec.n_runs, BAND_SAMPLE))
+                     .astype(np.int64))
+
+
+def write_report(spec: SweepSpec, store: SweepStore, outcome: Any,
+                 band_series: pd.DataFrame | None = None) -> tuple[Path, list[Path]]:
     """Write ``summary.md``, ``runs.csv`` (small sweeps) and the figures; return their paths."""
     out = store.out
     grid_cols = _numeric_grid_fields(spec)
@@ -116,20 +127,17 @@ def write_report(spec: SweepSpec, store: SweepStore, outcome: Any) -> tuple[Path
         lines += ["## By grid point", "", _md_table(per), ""]
 
     if len(grid_cols) >= 2:
-        from glass_guidance.sweep.figures import heatmap_figure
+        from glass_guidance.plots.sweep import heatmap_figure
 
         fig = heatmap_figure(table, grid_cols[0], grid_cols[1],
                              title=f"{spec.name}: median tube-entry time [s]")
         figures.append(write_figure(fig, out / "figures" / "heatmap_tube_time.png"))
     if spec.mc_n:
-        from glass_guidance.sweep.figures import bands_figure, ecdf_figure, error_matrix
-        from glass_guidance.sweep.runner import compute_runs
+        from glass_guidance.plots.sweep import bands_figure, ecdf_figure, error_matrix
 
         figures.append(write_figure(ecdf_figure(table, title=spec.name),
                                     out / "figures" / "ecdf.png"))
-        idx = np.unique(np.linspace(0, spec.n_runs - 1, min(spec.n_runs, BAND_SAMPLE))
-                        .astype(np.int64))
-        ts = compute_runs(spec, idx, keep_timeseries=True).timeseries
+        ts = band_series
         if ts is not None and len(ts):
             t, e = error_matrix(ts)
             tube = spec.base.get("run", {}).get("tube", 0.05)
