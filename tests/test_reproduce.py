@@ -1,6 +1,6 @@
 """Reproduction: the registry, and the produced tables checked against the errata's numbers.
 
-The reference numbers below are typed in from ``shared/paper/errata.md`` independently of
+The reference numbers below are typed in from the errata page (``docs/errata.md``) independently of
 ``glass_guidance.reproduce.references``, so a slip in either place fails the test.
 """
 

@@ -2,7 +2,7 @@
 
 Source: E. W. Frew, D. A. Lawrence, S. Morris, "Coordinated Standoff Tracking of Moving Targets
 Using Lyapunov Guidance Vector Fields", J. Guidance, Control, and Dynamics 31(2):290–306, 2008
-(stationary-target field; see ``shared/reference/baselines.md`` §2).
+(stationary-target field).
 
 With relative position (x, y) about the centre, range d, radius r_d, the desired velocity is
 

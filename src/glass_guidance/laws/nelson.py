@@ -1,8 +1,8 @@
 """Nelson–Barber–McLain–Beard vector-field orbit following on a circle.
 
 Source: D. R. Nelson, D. B. Barber, T. W. McLain, R. W. Beard, "Vector Field Path Following for
-Miniature Air Vehicles", IEEE Trans. Robotics 23(3):519–529, 2007 (orbit field; see
-``shared/reference/baselines.md`` §8b). Commanded course, with e = d − r_d (positive outside):
+Miniature Air Vehicles", IEEE Trans. Robotics 23(3):519–529, 2007 (orbit field). Commanded
+course, with e = d − r_d (positive outside):
 
     χ_d = γ + s·(π/2 + atan(k e)),      λ_d'(d) = k / (1 + k² e²),
 

@@ -2,7 +2,7 @@
 
 Source: T. Stastny, R. Siegwart, "On Flying Backwards: Preventing Run-away of Small, Low-speed,
 Fixed-wing UAVs in Strong Winds", IROS 2019, as implemented in PX4 ``src/lib/npfg/npfg.cpp``
-(``navigateLoiter``, ``guideToPath``; see ``shared/reference/baselines.md`` §5). Parameters:
+(``navigateLoiter``, ``guideToPath``). Parameters:
 period T (``NPFG_PERIOD``, default 10 s), damping ζ (``NPFG_DAMPING``, default 0.7071); period
 adaptation disabled (roll time constant 0), no wind (air velocity = ground velocity).
 

@@ -116,7 +116,8 @@ def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime) -
         f"{os.cpu_count()} CPU cores) in **{total_s:.1f} s**, every number computed in this run.",
         "",
         "How to read: *ours* = computed now by this package; *paper* = printed in "
-        "`glass_paper.tex`; *authors' code* / *errata* = the reference values of `errata.md` "
+        "the paper; *authors' code* / *errata* = the reference values of the errata page of "
+        "the documentation (`docs/errata.md`) "
         "(the authors' MATLAB scripts run in GNU Octave). Differences are ours − reference.",
         "",
         "| section | status | time [s] |",
