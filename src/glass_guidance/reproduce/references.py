@@ -2,8 +2,8 @@
 
 Everything in this module is *input*: either a parameter of the paper's set-up, or a number printed
 in the paper (``PAPER_*``) or on the errata page ``docs/errata.md`` (``ERRATA_*``, "authors'
-code" = the authors' MATLAB scripts run in GNU Octave). The reproduction never copies these into its own results; it
-only prints them beside the values it computes, with the difference.
+code" = the authors' MATLAB scripts run in GNU Octave). The reproduction never copies these into
+its own results; it only prints them beside the values it computes, with the difference.
 """
 
 from __future__ import annotations
