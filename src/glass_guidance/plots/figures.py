@@ -194,6 +194,15 @@ def four_panel(
     return fig
 
 
+def _unwrapped_deg(angle: np.ndarray) -> np.ndarray:
+    """Unwrapped angle [deg] of an angle series [rad]; NaN samples (an undefined course) stay
+    NaN without cutting the unwrapping of the rest."""
+    out = np.full(angle.shape, np.nan)
+    ok = np.isfinite(angle)
+    out[ok] = np.degrees(np.unwrap(angle[ok]))
+    return out
+
+
 def scenario_figure(
     run: RunTimeSeries | SimResult,
     curve: Curve,
@@ -224,7 +233,8 @@ def scenario_figure(
     -------
     matplotlib.figure.Figure
         Figure with six axes: the four of :func:`four_panel` (same order), then course and
-        commanded course vs time [deg], then look angle vs time [deg].
+        commanded course vs time [deg] (the command only when the run has a ``chi_d`` column),
+        then look angle vs time [deg].
     """
     runs = collect_runs(run)
     if len(runs) != 1:
@@ -239,10 +249,12 @@ def scenario_figure(
     df = series.to_pandas()
     t = df["t"].to_numpy()
     ax_chi, ax_lam = axes[4], axes[5]
-    ax_chi.plot(t, np.degrees(np.unwrap(df["chi"].to_numpy())), lw=1.3, label="course χ")
-    ax_chi.plot(t, np.degrees(np.unwrap(df["chi_d"].to_numpy())), "--", lw=1.1,
-                label="command χ_d")
-    ax_chi.set(xlabel="t [s]", ylabel="[deg] (unwrapped)", title="Course and command")
+    ax_chi.plot(t, _unwrapped_deg(df["chi"].to_numpy()), lw=1.3, label="course χ")
+    if "chi_d" in df:  # a trajectory evaluated from samples has no command
+        ax_chi.plot(t, _unwrapped_deg(df["chi_d"].to_numpy()), "--", lw=1.1,
+                    label="command χ_d")
+    ax_chi.set(xlabel="t [s]", ylabel="[deg] (unwrapped)",
+               title="Course and command" if "chi_d" in df else "Course")
     ax_chi.legend(fontsize="small", loc="best")
     ax_lam.plot(t, np.degrees(df["lambda"].to_numpy()), lw=1.3)
     ax_lam.set(xlabel="t [s]", ylabel="λ = χ − γ [deg]", title="Look angle")
