@@ -26,10 +26,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import typing
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
+
+import numpy as np
 
 __all__ = ["Param", "ParamField", "param", "param_fields", "check_params", "Registry"]
 
@@ -90,28 +93,41 @@ class Param:
             parts.append("non-zero")
         return " and ".join(parts)
 
-    def check(self, name: str, value: Any) -> Any:
-        """Return ``value`` normalised (tuple for vectors) or raise ``ValueError`` naming it."""
+    def check(self, name: str, value: Any, typ: Any = float) -> Any:
+        """Return ``value`` normalised (tuple for vectors) or raise naming the parameter.
+
+        ``typ`` is the field's annotation (``float``, ``bool``, ``str``, ``X | None``,
+        ``tuple[float, ...]``): a value of the wrong kind is a ``TypeError``, one out of range a
+        ``ValueError``.
+        """
+        args = typing.get_args(typ)
+        optional = type(None) in args
+        base = next((a for a in args if a is not type(None)), typ) if args else typ
         if value is None:
-            return None
+            if optional:
+                return None
+            raise TypeError(f"{name} must be given (got None)")
         if self.choices is not None:
             if value not in self.choices:
                 raise ValueError(f"{name} must be {self.describe_range()}, got {value!r}")
             return value
-        if isinstance(value, bool) or isinstance(value, str):
+        if base is bool:
+            if not isinstance(value, bool | np.bool_):
+                raise TypeError(f"{name} must be true or false, got {value!r}")
+            return bool(value)
+        if base is str:
+            if not isinstance(value, str):
+                raise TypeError(f"{name} must be a string, got {value!r}")
             return value
         if self.length is not None:
             try:
-                vals = tuple(float(v) for v in value)
-            except (TypeError, ValueError):
-                vals = ()
+                vals = tuple(_number(name, v) for v in value)
+            except TypeError:
+                raise TypeError(f"{name} must be {self.length} numbers, got {value!r}") from None
             if len(vals) != self.length or not all(math.isfinite(v) for v in vals):
                 raise ValueError(f"{name} must be {self.length} finite numbers, got {value!r}")
             return vals
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a number, got {value!r}") from None
+        v = _number(name, value)
         if math.isnan(v) or (math.isinf(v) and not (self.allow_inf and v > 0)):
             raise ValueError(f"{name} must be a finite number, got {value!r}")
         bad = ((self.gt is not None and not v > self.gt)
@@ -123,6 +139,13 @@ class Param:
             raise ValueError(f"{name} must be a finite number {self.describe_range()}, "
                              f"got {value!r}")
         return value
+
+
+def _number(name: str, value: Any) -> float:
+    """``value`` as a float; strings, booleans and non-numbers are a ``TypeError``."""
+    if isinstance(value, str | bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    return float(value)
 
 
 def param(default: Any, **meta: Any) -> Any:
@@ -160,7 +183,7 @@ def check_params(obj: Any) -> None:
     Vector fields are normalised to tuples of floats in place (frozen dataclasses too).
     """
     for pf in param_fields(type(obj)):
-        value = pf.info.check(pf.name, getattr(obj, pf.name))
+        value = pf.info.check(pf.name, getattr(obj, pf.name), pf.type)
         if value is not getattr(obj, pf.name):
             object.__setattr__(obj, pf.name, value)
 

@@ -121,7 +121,9 @@ class GuidanceLaw:
     closed_form_model: ClassVar[str | None] = None
 
     def __post_init__(self) -> None:
-        if self.direction not in (1, -1):
+        if not isinstance(self.curve, Curve):
+            raise TypeError(f"curve must be a Curve (e.g. Circle(radius=...)), got {self.curve!r}")
+        if isinstance(self.direction, bool) or self.direction not in (1, -1):
             raise ValueError(f"direction must be +1 (ccw) or -1 (cw), got {self.direction!r}")
         if self.circle_only and self.curve.name != "circle":
             raise ValueError(f"the {self.name} law is defined for circles only "
