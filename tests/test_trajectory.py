@@ -256,7 +256,7 @@ def _ok_case():
 
 
 @pytest.mark.parametrize("bad_t, match", [
-    (lambda t: t[::-1], r"^t: .*strictly increasing"),
+    (lambda t: t[::-1], r"^t: .*strictly increasing \(t\[0\] = 10\.0, t\[1\] = 9\.9\)$"),
     (lambda t: np.where(np.arange(t.size) == 5, t[4], t), r"^t: .*strictly increasing"),
     (lambda t: np.where(np.arange(t.size) == 3, np.nan, t), r"^t: sample 3 is not finite"),
     (lambda t: t[:, None], r"^t: expected a 1-D array"),

@@ -196,12 +196,12 @@ def _check_times(t: ArrayLike) -> NDArray[np.float64]:
         raise ValueError(f"t: at least 2 samples are needed, got {t.size}")
     if not np.all(np.isfinite(t)):
         i = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise ValueError(f"t: sample {i} is not finite ({t[i]!r})")
+        raise ValueError(f"t: sample {i} is not finite ({float(t[i])!r})")
     bad = np.flatnonzero(np.diff(t) <= 0.0)
     if bad.size:
         i = int(bad[0])
         raise ValueError(f"t: sample times must be strictly increasing "
-                         f"(t[{i}] = {t[i]!r}, t[{i + 1}] = {t[i + 1]!r})")
+                         f"(t[{i}] = {float(t[i])!r}, t[{i + 1}] = {float(t[i + 1])!r})")
     return t
 
 
