@@ -42,7 +42,7 @@ from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry.curves import Curve
 from glass_guidance.geometry.kernels import polar_state
 from glass_guidance.sim import kernel as _k
-from glass_guidance.sim.kernel import _dip_into_tube, _hermite_root
+from glass_guidance.sim.events import tube_step
 from glass_guidance.sim.result import STATUS_NAMES, SUMMARY_METRICS
 
 __all__ = ["TrajectoryMetrics", "evaluate_trajectory", "SATURATION_RTOL"]
@@ -120,43 +120,6 @@ def _polar_series(cp, x, y, vx, vy, have_v):
             gdot = (px * vy[i] - py * vx[i]) / (di * di)
             ed[i] = ddot - r1 * gdot
     return d, g, e, ed
-
-
-@nb.njit(cache=True)
-def tube_step(inside, first, last_exit, settle, t0, h, e0, de0, e1, de1, eps):
-    """Update the tube events over one interval [t0, t0 + h] (the simulator's event logic).
-
-    ``inside`` says whether |e| <= ε at t0; (e0, ė0) and (e1, ė1) are e [m] and ė [m/s] at both
-    ends. Crossings are located on the cubic Hermite interpolant; an interval with both ends
-    outside is checked for a crossing of the whole tube or a graze. Returns the updated
-    ``(inside, first entry, last exit, settle)`` times [s] (NaN: not yet / not inside).
-    """
-    now_inside = abs(e1) <= eps
-    if now_inside != inside:
-        if now_inside:
-            target = eps if e0 > 0.0 else -eps
-        else:
-            target = eps if e1 > 0.0 else -eps
-        tc = t0 + h * _hermite_root(e0, de0, e1, de1, h, target, 0.0, 1.0)
-        if now_inside:
-            if math.isnan(first):
-                first = tc
-            settle = tc
-        else:
-            last_exit = tc
-            settle = math.nan
-    elif not inside:
-        mid = _dip_into_tube(e0, de0, e1, de1, h, eps)
-        if mid >= 0.0:
-            t_in = t0 + h * _hermite_root(e0, de0, e1, de1, h, eps if e0 > 0.0 else -eps,
-                                          0.0, mid)
-            t_out = t0 + h * _hermite_root(e0, de0, e1, de1, h, eps if e1 > 0.0 else -eps,
-                                           mid, 1.0)
-            if math.isnan(first):
-                first = t_in
-            last_exit = t_out
-            settle = math.nan
-    return now_inside, first, last_exit, settle
 
 
 @nb.njit(cache=True)

@@ -246,10 +246,14 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
     spec = CompareSpec(source=source, **parts)  # type: ignore[arg-type]
     try:
         curve = spec.curve.build()  # type: ignore[attr-defined]
-        spec.vehicle.build()  # type: ignore[attr-defined]
+        vehicle = spec.vehicle.build()  # type: ignore[attr-defined]
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
-    kind = type(curve).__name__.lower()
+    if vehicle.external:
+        raise ScenarioError(f"{source}: vehicle.model: {vehicle.name!r} is flown by an external "
+                            "simulator, one run at a time (glass run); comparisons need a "
+                            "vehicle of the compiled integrator")
+    kind = curve.name
     for n in spec.laws.names:
         if kind not in LAW_INFO[n].curves:
             raise ScenarioError(f"{source}: laws.names: {n!r} does not support curve.type = "

@@ -21,7 +21,8 @@ import tomli_w
 from glass_guidance.io.scenario import Scenario
 from glass_guidance.io.writers import write_csv, write_figure, write_json, write_text
 from glass_guidance.laws.base import GuidanceLaw
-from glass_guidance.sim.result import SUMMARY_METRICS, SimResult
+from glass_guidance.sim.external import fly_external
+from glass_guidance.sim.result import SUMMARY_METRICS, RunTimeSeries, SimResult
 from glass_guidance.sim.simulate import simulate
 from glass_guidance.vehicles.base import Vehicle
 
@@ -57,8 +58,8 @@ class ScenarioResult:
         Named metrics in SI units (``None``/NaN where undefined), see ``SUMMARY_METRICS``.
     timeseries : pandas.DataFrame
         One row per recorded sample.
-    sim : SimResult
-        The raw simulation result.
+    sim : SimResult or None
+        The raw simulation result (None for a vehicle flown by another simulator).
     law, vehicle :
         The objects built from the scenario.
     """
@@ -66,7 +67,7 @@ class ScenarioResult:
     scenario: Scenario
     summary: dict[str, Any]
     timeseries: pd.DataFrame
-    sim: SimResult
+    sim: SimResult | None
     law: GuidanceLaw
     vehicle: Vehicle
 
@@ -76,6 +77,10 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     law, vehicle = scenario.build()
     pos, course = scenario.start()
     run = scenario.run
+    cx, cy = law.curve.center
+    d0 = math.hypot(pos[0] - cx, pos[1] - cy)
+    if vehicle.external:
+        return _run_external(scenario, law, vehicle, pos, d0)
     sim = simulate(law, vehicle, pos[None, :], None if course is None else [course],
                    t_final=run.t_final, tube=run.tube, dt=run.dt, record=True,
                    record_dt=run.record_dt, steady_window=run.steady_window,
@@ -83,8 +88,6 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     row = sim.metrics.iloc[0]
     summary: dict[str, Any] = {name: float(row[name]) for name in SUMMARY_METRICS}
     summary["status"] = str(row["status"])
-    cx, cy = law.curve.center
-    d0 = math.hypot(pos[0] - cx, pos[1] - cy)
     summary.update(closed_form_summary(law, vehicle, vehicle.speed, summary["initial_error_m"],
                                        d0, run.tube))
     summary["tube_m"] = run.tube
@@ -93,12 +96,36 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     for am in vehicle.aux_metrics:
         summary[am.name] = float(row[am.name])
     summary.update(vehicle.summary_labels())
+    return ScenarioResult(scenario, _finish(summary, law, vehicle), sim.run(0).to_pandas(), sim,
+                          law, vehicle)
+
+
+def _finish(summary: dict[str, Any], law: GuidanceLaw, vehicle: Vehicle) -> dict[str, Any]:
     summary["law"] = law.describe()
     summary["vehicle"] = vehicle.describe()
     for k, v in list(summary.items()):
         if isinstance(v, float) and not math.isfinite(v):
             summary[k] = None
-    return ScenarioResult(scenario, summary, sim.run(0).to_pandas(), sim, law, vehicle)
+    return summary
+
+
+def _run_external(scenario: Scenario, law: GuidanceLaw, vehicle: Vehicle, pos: Any,
+                  d0: float) -> ScenarioResult:
+    """A vehicle flown by another simulator: fly it, then evaluate the flown trajectory."""
+    run = scenario.run
+    if run.position_noise_std > 0.0:
+        raise ValueError(f"{scenario.source}: run.position_noise_std: not supported by vehicle "
+                         f"model {vehicle.name!r}")
+    summary, ts = fly_external(law, vehicle, pos, run.t_final, tube=run.tube,
+                               steady_window=run.steady_window)
+    e0 = summary["initial_error_m"]
+    summary.update(closed_form_summary(law, vehicle, vehicle.speed,
+                                       math.nan if e0 is None else e0, d0, run.tube))
+    summary["tube_m"] = run.tube
+    summary["dt_s"] = vehicle.default_dt()
+    summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
+    summary.update(vehicle.summary_labels())
+    return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
 
 
 def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) -> list[Path]:
@@ -112,7 +139,7 @@ def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) 
     if figure:
         from glass_guidance.plots import scenario_figure
 
-        fig = scenario_figure(result.sim.run(0), result.law.curve,
+        fig = scenario_figure(RunTimeSeries(result.timeseries), result.law.curve,
                               tube=result.scenario.run.tube,
                               omega_max=result.vehicle.turn_rate_limit(),
                               title=Path(result.scenario.source).name)

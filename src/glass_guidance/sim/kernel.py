@@ -2,9 +2,10 @@
 
 Fixed-step classical Runge–Kutta (RK4). Each run is integrated independently (slices of runs
 go to a pool of threads, :func:`call_run_batch`), so a result never depends on how runs are
-batched. Tube events (|e| = ε) are located inside the step on the cubic Hermite interpolant of
-e(t) built from e and ė at both ends of the step (ė from the exact state derivative), to ~1e-10
-of the step. The hot loop passes borrowed (not reference-counted) array views, see
+batched. Tube events (|e| = ε) are located inside the step by
+:func:`glass_guidance.sim.events.tube_step` on the cubic Hermite interpolant of e(t) built from
+e and ė at both ends of the step (ė from the exact state derivative), to ~1e-10 of the step.
+The hot loop passes borrowed (not reference-counted) array views, see
 :mod:`glass_guidance.sim.borrow`.
 """
 
@@ -19,6 +20,7 @@ import numpy as np
 
 from glass_guidance.geometry.kernels import polar_state
 from glass_guidance.sim.borrow import borrowed
+from glass_guidance.sim.events import tube_step
 from glass_guidance.sim.noise import position_noise
 from glass_guidance.vehicles.base import U_LEN
 
@@ -53,49 +55,6 @@ def _geometry(cp, x, y, u):
 def _no_geometry(cp, x, y, u):
     # inner stages of vehicles that do not read the geometry in u
     return 0.0, 0.0, 0.0, 0.0
-
-
-@nb.njit(cache=True)
-def _hermite(e0, de0, e1, de1, h, tau):
-    """Cubic Hermite interpolant of e on a step of length ``h`` at τ ∈ [0, 1]."""
-    t2 = tau * tau
-    t3 = t2 * tau
-    return ((2 * t3 - 3 * t2 + 1) * e0 + (t3 - 2 * t2 + tau) * h * de0
-            + (-2 * t3 + 3 * t2) * e1 + (t3 - t2) * h * de1)
-
-
-@nb.njit(cache=True)
-def _hermite_root(e0, de0, e1, de1, h, target, lo, hi):
-    """τ ∈ [lo, hi] where the Hermite interpolant crosses ``target`` (bisection; the two ends
-    must lie on opposite sides of it)."""
-    f_lo = _hermite(e0, de0, e1, de1, h, lo) - target
-    for _ in range(60):
-        tau = 0.5 * (lo + hi)
-        p = _hermite(e0, de0, e1, de1, h, tau) - target
-        if (p > 0.0) == (f_lo > 0.0):
-            lo = tau
-            f_lo = p
-        else:
-            hi = tau
-    return 0.5 * (lo + hi)
-
-
-@nb.njit(cache=True)
-def _dip_into_tube(e0, de0, e1, de1, h, eps):
-    """A τ inside the step where |e| <= ε although both ends are outside, or −1.
-
-    A sign change of e means the whole tube was crossed within the step; otherwise the
-    interpolant is sampled for a graze (only when an end is close enough to dip in).
-    """
-    if e0 * e1 < 0.0:
-        return _hermite_root(e0, de0, e1, de1, h, 0.0, 0.0, 1.0)
-    if min(abs(e0), abs(e1)) > eps + 0.5 * h * (abs(de0) + abs(de1)):
-        return -1.0
-    for q in range(1, 32):
-        tau = q / 32.0
-        if abs(_hermite(e0, de0, e1, de1, h, tau)) <= eps:
-            return tau
-    return -1.0
 
 
 @nb.njit(cache=True)
@@ -287,33 +246,8 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                 if d < 2.0 * dt * math.sqrt(k1[0] * k1[0] + k1[1] * k1[1]) or d < 1e-9:
                     status = STATUS_CENTRE
                     break
-                now_inside = abs(e) <= eps
-                if now_inside != inside:
-                    if now_inside:
-                        target = eps if e_old > 0.0 else -eps
-                    else:
-                        target = eps if e > 0.0 else -eps
-                    tc = t + dt * _hermite_root(e_old, ed_old, e, ed, dt, target, 0.0, 1.0)
-                    if now_inside:
-                        if math.isnan(first):
-                            first = tc
-                        settle = tc
-                    else:
-                        last_exit = tc
-                        settle = math.nan
-                    inside = now_inside
-                elif not inside:
-                    # both ends outside: the step may still have crossed the tube or grazed it
-                    mid = _dip_into_tube(e_old, ed_old, e, ed, dt, eps)
-                    if mid >= 0.0:
-                        t_in = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
-                                                      eps if e_old > 0.0 else -eps, 0.0, mid)
-                        t_out = t + dt * _hermite_root(e_old, ed_old, e, ed, dt,
-                                                       eps if e > 0.0 else -eps, mid, 1.0)
-                        if math.isnan(first):
-                            first = t_in
-                        last_exit = t_out
-                        settle = math.nan
+                inside, first, last_exit, settle = tube_step(inside, first, last_exit, settle,
+                                                             t, dt, e_old, ed_old, e, ed, eps)
                 t = i * dt
                 aw = abs(w)
                 if aw > peak:

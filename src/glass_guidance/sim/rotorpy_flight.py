@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
+from glass_guidance.sim.external import register_flight
 from glass_guidance.vehicles.rotorpy_vehicle import ROTORPY_INSTALL_HINT, RotorPy
 
 __all__ = ["fly_rotorpy", "FlightRecord", "RotorPyNotInstalledError", "SETPOINT_CHANNELS"]
@@ -303,6 +304,7 @@ def _hover_speed(params: dict[str, Any]) -> float:
     return math.sqrt(params["mass"] * 9.81 / (params["num_rotors"] * params["k_eta"]))
 
 
+@register_flight("rotorpy")
 def fly_rotorpy(law: Any, vehicle: RotorPy, start_position: ArrayLike, t_final: float, *,
                 yaw: str = "face-curve") -> FlightRecord:
     """Fly ``law`` on a RotorPy multirotor from rest at ``start_position`` for ``t_final`` s.

@@ -23,7 +23,8 @@ from glass_guidance.io.scenario import (
 )
 from glass_guidance.sweep.spec import Distribution, SweepError, SweepSpec
 
-__all__ = ["run_seeds", "run_inputs", "apply_overrides", "build_scenario", "validate_spec"]
+__all__ = ["run_seeds", "run_inputs", "apply_overrides", "build_scenario", "validate_spec",
+           "check_compiled"]
 
 _DISC = {"curve": ("type", CURVE_SPECS), "guidance": ("law", LAW_SPECS),
          "vehicle": ("model", VEHICLE_SPECS)}
@@ -109,7 +110,16 @@ def build_scenario(data: dict[str, Any], source: str) -> Scenario:
 
 
 def _check(data: dict[str, Any], source: str) -> None:
-    build_scenario(data, source).build()
+    _, vehicle = build_scenario(data, source).build()
+    check_compiled(vehicle, source)
+
+
+def check_compiled(vehicle: Any, source: str) -> None:
+    """Reject a vehicle flown by another simulator: batches need the compiled integrator."""
+    if vehicle.external:
+        raise ScenarioError(f"{source}: vehicle.model: {vehicle.name!r} is flown by an external "
+                            "simulator, one run at a time (glass run); sweeps and comparisons "
+                            "need a vehicle of the compiled integrator")
 
 
 _FAR = 1e12  # a normal's tails reach any finite bound: probe this far out

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from glass_guidance.core.plugin import check_params, param
-from glass_guidance.vehicles.base import Vehicle
+from glass_guidance.vehicles.base import VEHICLES, Vehicle
 
 __all__ = ["RotorPy", "ROTORPY_INSTALL_HINT"]
 
@@ -40,6 +40,7 @@ ROTORPY_INSTALL_HINT = ('vehicle.model = "rotorpy" needs the optional extra: '
 ROTORPY_OVER_SPEED = 20.0
 
 
+@VEHICLES.register
 @dataclass(frozen=True)
 class RotorPy(Vehicle):
     """A RotorPy multirotor flown by GLASS setpoints through RotorPy's ``SE3Control``.
