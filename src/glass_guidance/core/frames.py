@@ -6,6 +6,7 @@ second East, angles measured from North, positive clockwise seen from above, pos
 acceleration = turn **right**, ``loiter_direction`` +1 = clockwise. The mapping is
 
 * position / velocity: ``(north, east) = (y, x)`` (a swap; its own inverse);
+* 3-D position / velocity (NED, z down): ``(north, east, down) = (y, x, -z)``;
 * course: ``chi_ne = wrap(pi/2 - chi_enu)`` (its own inverse);
 * turn rate and lateral acceleration: ``w_ne = -w_enu``, ``a_right = -a_left``;
 * loiter direction: ``dir_ne = -s`` (``dir_ne = +1`` clockwise ⇔ ``s = -1``).
@@ -24,7 +25,7 @@ import numba as nb
 from glass_guidance.core.angles import wrap_angle
 
 __all__ = [
-    "ne_from_enu", "enu_from_ne",
+    "ne_from_enu", "enu_from_ne", "ned_from_enu", "enu_from_ned",
     "course_ne_from_enu", "course_enu_from_ne",
     "rate_ne_from_enu", "rate_enu_from_ne",
     "lat_accel_right_from_left", "lat_accel_left_from_right",
@@ -42,6 +43,18 @@ def ne_from_enu(x, y):
 def enu_from_ne(north, east):
     """(x, y) ENU of a north-east vector (north, east): a swap."""
     return east, north
+
+
+@nb.njit(cache=True)
+def ned_from_enu(x, y, z):
+    """(north, east, down) [m or m/s] of a 3-D ENU vector (x East, y North, z up)."""
+    return y, x, -z
+
+
+@nb.njit(cache=True)
+def enu_from_ned(north, east, down):
+    """(x, y, z) ENU (z up) [m or m/s] of a 3-D north-east-down vector."""
+    return east, north, -down
 
 
 @nb.vectorize(["float64(float64)"], cache=True)
