@@ -2,10 +2,11 @@
 
 Source: S. Park, J. Deyst, J. P. How, "A New Nonlinear Guidance Logic for Trajectory Tracking",
 AIAA GNC 2004, as implemented in ArduPilot ``libraries/AP_L1_Control/AP_L1_Control.cpp``
-(``update_loiter``; see ``shared/reference/baselines.md`` §4.2). Parameters: period T
+(``update_loiter``). Parameters: period T
 (``L1_PERIOD``, default 17 s), damping ζ (``L1_DAMPING``, default 0.75).
 
-The kernel converts the state to ArduPilot's frame at its edge with :mod:`glass_guidance.core.frames`
+The kernel converts the state to ArduPilot's frame at its edge with
+:mod:`glass_guidance.core.frames`
 (North-East vectors, ``loiter_direction`` dir = +1 clockwise = −s, lateral acceleration positive
 to the right) and computes, with ``a × b = a_N b_E − a_E b_N``:
 
@@ -22,8 +23,11 @@ On the circle a = dir·V²/R. The library receives ω_cmd = a_left/V = −a/V [r
 and the current course (``rate_native = True``). Near the orbit the error obeys
 ë + K_v ė + K_x e = 0 (natural frequency 2π/T, damping ζ).
 
-Omitted (documented): the anti-indecision latch on ν (stateful), the loiter-radius scaling with
-bank limit/altitude, and the roll/pitch conversion. ``command(..., course=None)`` (no course
+The anti-indecision latch on ν (``_prevent_indecision``: keep the previous turn decision while
+the aircraft points away from the centre and ν flips sign near ±π) needs state, so the stateless
+kernel omits it; :func:`l1_loiter_latched_kernel` (the law's ``stateful_kernel``) carries the last
+ν and applies it (:func:`l1_prevent_indecision`). Omitted (documented): the loiter-radius scaling
+with bank limit/altitude, and the roll/pitch conversion. ``command(..., course=None)`` (no course
 given) evaluates the law along the tangent of the concentric circle, χ = γ + s·π/2, which is also
 the default initial course. Defined on circles only.
 """
@@ -40,13 +44,36 @@ from numpy.typing import NDArray
 
 from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.core.frames import (
+    course_ne_from_enu,
     lat_accel_left_from_right,
     loiter_direction_ne_from_s,
     ne_from_enu,
 )
-from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.core.plugin import param
+from glass_guidance.laws.base import LAWS, GuidanceLaw, second_order_rate
 
-__all__ = ["L1Loiter", "l1_loiter_kernel", "l1_loiter_accel_ne"]
+__all__ = ["L1Loiter", "l1_loiter_kernel", "l1_loiter_accel_ne", "l1_loiter_accel_latched_ne",
+           "l1_loiter_latched_kernel", "l1_prevent_indecision", "NU_LATCH", "BEARING_LATCH"]
+
+#: |ν| [rad] beyond which the anti-indecision latch may act (ArduPilot: 0.9 π)
+NU_LATCH = 0.9 * math.pi
+#: |target bearing − yaw| [rad] beyond which the aircraft points away from the centre (120°)
+BEARING_LATCH = 2.0 * math.pi / 3.0
+
+
+@nb.njit(cache=True)
+def l1_prevent_indecision(nu, last_nu, bearing_error):
+    """ArduPilot's anti-indecision latch on the L1 angle ν [rad] (pure).
+
+    Returns ``last_nu`` instead of ``nu`` when both exceed :data:`NU_LATCH` in magnitude, have
+    opposite signs, and the aircraft points away from the centre: |``bearing_error``| (the
+    wrapped bearing to the centre minus the yaw, [rad]) > :data:`BEARING_LATCH`. Otherwise
+    returns ``nu``. ``last_nu = 0`` (the state after a reset) never latches.
+    """
+    if (abs(nu) > NU_LATCH and abs(last_nu) > NU_LATCH and abs(bearing_error) > BEARING_LATCH
+            and nu * last_nu < 0.0):
+        return last_nu
+    return nu
 
 
 @nb.njit(cache=True)
@@ -56,6 +83,21 @@ def l1_loiter_accel_ne(period, damping, direction, radius, an, ae, vn, ve):
     Parameters are the L1 period [s] and damping, ``direction`` (+1 CW), the loiter radius [m],
     the centre→aircraft vector (an, ae) [m] and ground velocity (vn, ve) [m/s], all North-East.
     Returns ``(a_lat, capture)`` with ``capture`` 1.0 in capture mode, 0.0 in circle mode.
+    Stateless: :func:`l1_loiter_accel_latched_ne` with ``last_nu = 0`` (the latch never acts).
+    """
+    a, capture, _ = l1_loiter_accel_latched_ne(period, damping, direction, radius, an, ae, vn, ve,
+                                               0.0, 0.0)
+    return a, capture
+
+
+@nb.njit(cache=True)
+def l1_loiter_accel_latched_ne(period, damping, direction, radius, an, ae, vn, ve, yaw, last_nu):
+    """:func:`l1_loiter_accel_ne` with the anti-indecision latch: ``(a_lat, capture, nu)``.
+
+    ``yaw`` [rad, from North, clockwise] is the aircraft's heading (the planar vehicles pass their
+    course), ``last_nu`` [rad] the ν this function returned at the previous update (0 after a
+    reset). ``nu`` is the capture angle after the latch and before its clamp to ±π/2: the
+    caller keeps it as the next ``last_nu``.
     """
     omega = 2.0 * math.pi / period
     kx = omega * omega
@@ -77,7 +119,11 @@ def l1_loiter_accel_ne(period, damping, direction, radius, an, ae, vn, ve):
             ue = 0.0
     xtrack = un * ve - ue * vn
     ltrack = -(vn * un + ve * ue)
-    nu = saturate(math.atan2(xtrack, ltrack), 0.5 * math.pi)
+    nu_raw = math.atan2(xtrack, ltrack)
+    if last_nu != 0.0:
+        # bearing from the aircraft to the centre (from North, clockwise) minus the yaw
+        nu_raw = l1_prevent_indecision(nu_raw, last_nu, wrap_angle(math.atan2(-ae, -an) - yaw))
+    nu = saturate(nu_raw, 0.5 * math.pi)
     a_cap = k_l1 * vg * vg / l1 * math.sin(nu)
     e_r = dist - radius
     a_pd = kx * e_r + kv * (-ltrack)
@@ -87,8 +133,8 @@ def l1_loiter_accel_ne(period, damping, direction, radius, an, ae, vn, ve):
     a_ctr = v_t * v_t / max(0.5 * radius, radius + e_r)
     a_circ = direction * (a_pd + a_ctr)
     if e_r > 0.0 and direction * a_cap < direction * a_circ:
-        return a_cap, 1.0
-    return a_circ, 0.0
+        return a_cap, 1.0, nu_raw
+    return a_circ, 0.0, nu_raw
 
 
 @nb.njit(cache=True, inline="always")  # inlined into each integrator stage
@@ -107,6 +153,30 @@ def l1_loiter_kernel(lp, cp, x, y, chi, speed, ideal):
     return chi, w
 
 
+@nb.njit(cache=True, inline="always")
+def l1_loiter_latched_kernel(lp, cp, x, y, chi, speed, ideal, last_nu):
+    """:func:`l1_loiter_kernel` with the anti-indecision latch: ``(χ, ω_cmd, ν)``.
+
+    Same arguments plus ``last_nu`` [rad], the ν returned by the previous call (0.0 after a
+    reset: no latch, the result then equals :func:`l1_loiter_kernel`'s); the caller stores the
+    returned ν for the next call. The heading the latch compares with the bearing to the centre
+    is the course ``chi`` (no sideslip).
+    """
+    s = lp[2]
+    px = x - cp[1]
+    py = y - cp[2]
+    if ideal:
+        chi = wrap_angle(math.atan2(py, px) + s * 0.5 * math.pi)
+    an, ae = ne_from_enu(px, py)
+    vn, ve = ne_from_enu(speed * math.cos(chi), speed * math.sin(chi))
+    a_right, _, nu = l1_loiter_accel_latched_ne(lp[0], lp[1], loiter_direction_ne_from_s(s),
+                                                cp[4], an, ae, vn, ve, course_ne_from_enu(chi),
+                                                last_nu)
+    w = lat_accel_left_from_right(a_right) / max(speed, 1e-9)
+    return chi, w, nu
+
+
+@LAWS.register
 @dataclass(frozen=True)
 class L1Loiter(GuidanceLaw):
     """ArduPilot L1 loiter (rate-native: produces ω_cmd = a_lat/V; circles only).
@@ -123,14 +193,27 @@ class L1Loiter(GuidanceLaw):
         ``L1_DAMPING`` ζ, > 0 (ArduPilot default 0.75).
     """
 
-    period: float = 17.0
-    damping: float = 0.75
+    period: float = param(17.0, unit="s", gt=0, doc="period T")
+    damping: float = param(0.75, gt=0, doc="damping ratio ζ")
 
     name: ClassVar[str] = "l1"
     rate_native: ClassVar[bool] = True
     kernel: ClassVar[Any] = l1_loiter_kernel
+    #: ``kernel(lp, cp, x, y, chi, speed, ideal, state) -> (chi, rate, state)``: with the
+    #: anti-indecision latch, ``state`` = the last ν (0.0 after a reset)
+    stateful_kernel: ClassVar[Any] = l1_loiter_latched_kernel
     circle_only: ClassVar[bool] = True
-    positive_fields: ClassVar[tuple[str, ...]] = ("period", "damping")
+    gain_field: ClassVar[str] = "period"
+    gain_bounds: ClassVar[tuple[float, float]] = (1.0, 300.0)
+
+    def near_orbit_rate(self, speed: float) -> float:
+        """Slowest-mode decay rate of ë + 4πζ/T ė + (2π/T)² e = 0 [1/s]."""
+        return second_order_rate(self.period, self.damping)
+
+    @classmethod
+    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
+        damping = params.get("damping", 0.75)
+        return second_order_rate(1.0, damping) / float(rate)
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         return np.array([float(self.period), float(self.damping), float(self.direction)])
