@@ -73,7 +73,7 @@ def packed_inputs(spec, idx):
 def kernel_run(law, veh, s0, dt, t_final=T_F, threads=None):
     from glass_guidance.sim import simulate_packed
 
-    return simulate_packed(law.kernel, law.rate_native, type(veh), law.params(),
+    return simulate_packed(type(law), type(veh), law.params(),
                            law.curve.params(), veh.params(), s0, TUBE, t_final, dt,
                            speed=V, threads=threads).metrics["tube_entry_time_s"].to_numpy()
 

@@ -181,13 +181,19 @@ def test_arcsine_infeasible_is_a_status():
 def test_centre_trap_is_reported():
     """Inside a Lamé curve, close to the centre (d < |r'|), the GLASS branch can point inward:
     the constraint (hence ė = −V tanh(k e)) still holds, but r(γ) falls as fast as d and the
-    vehicle reaches the centre, where γ is undefined. The run stops with that status."""
+    vehicle heads for the centre, where γ is undefined. Within two steps of it the step cannot
+    resolve γ̇ = V sin λ / d: the run stops with the status that says so, and every metric
+    refers to the stop time."""
     law = Glass(curve=Lame(a=300.0, b=150.0, n=4.0), k=0.04, direction=-1)
-    res = simulate(law, Kinematic(speed=15.0), [45.0, -25.0], t_final=40.0, tube=0.05)
+    res = simulate(law, Kinematic(speed=15.0), [45.0, -25.0], t_final=40.0, tube=0.05, dt=0.01)
     m = res.metrics.iloc[0]
-    assert m["status"] == "reached-centre"
+    assert m["status"] == "step-too-coarse"
     assert m["end_time_s"] < 40.0
+    assert m["min_range_m"] < 2 * 15.0 * 0.01
+    # the stop time is the time of the last integrated state: path = V t exactly (kinematic)
+    assert m["path_length_m"] == pytest.approx(15.0 * m["end_time_s"], rel=1e-12)
     ts = res.run(0)
+    assert ts["t"][-1] == pytest.approx(m["end_time_s"])
     exact = error_trajectory(ts["t"], ts["e"][0], 0.04, 15.0)
     np.testing.assert_allclose(ts["e"][:-50], exact[:-50], atol=1e-3)
 
@@ -273,3 +279,61 @@ def test_one_run_and_a_batch_share_one_compiled_integrator():
     after_one = set(run_batch.signatures)
     simulate(law, veh, [[300.0, 0.0], [0.0, 350.0]], t_final=1.0, tube=0.5, record=True)
     assert set(run_batch.signatures) == after_one
+
+
+def test_statuses_are_decided_from_what_they_name():
+    """A fast vehicle far from the centre is not "reached-centre"; a diverging integration is
+    "diverged", not "ok"."""
+    from glass_guidance.sim.layout import STATUSES
+
+    law = Glass(curve=CIRCLE, k=0.02)
+    fast = simulate(law, Kinematic(speed=20000.0), [[900.0, 0.0]], t_final=1.0, tube=0.05,
+                    dt=0.02)
+    m = fast.metrics.iloc[0]
+    assert m["status"] in STATUSES and m["status"] != "reached-centre"
+    assert m["status"] == "ok" or m["min_range_m"] < 2 * 20000.0 * 0.02
+    # an RK4 step far past the course loop's stability bound is refused, naming run.dt
+    with pytest.raises(ValueError, match=r"run\.dt: .* dt <= 0\.00278 s"):
+        simulate(law, CourseLoop(speed=20.0, k_chi=1000.0, omega_max=float("inf")),
+                 [[450.0, -250.0]], t_final=20.0, tube=0.05, dt=0.01, record=False)
+    # the default step of the same vehicle is stable and the run converges
+    ok = simulate(law, CourseLoop(speed=20.0, k_chi=1000.0, omega_max=float("inf")),
+                  [[450.0, -250.0]], t_final=60.0, tube=0.05, record=False)
+    assert ok.metrics["status"].iloc[0] == "ok"
+    assert np.isfinite(ok.metrics["tube_entry_time_s"].iloc[0])
+
+
+def test_a_diverging_state_is_not_ok():
+    """A run whose ground speed grows without bound stops as "diverged" at the time it
+    crossed the bound (100 V + 100 m/s), with every metric at that time."""
+    from dataclasses import dataclass
+    from typing import Any, ClassVar
+
+    import numba as nb
+
+    @nb.njit
+    def pose(vp, s):
+        return s[0], s[1], s[2], s[3]
+
+    @nb.njit
+    def rhs(vp, t, s, u, sdot, aux):
+        sdot[0] = s[3] * math.cos(u[0])
+        sdot[1] = s[3] * math.sin(u[0])
+        sdot[2] = u[1]
+        sdot[3] = s[3]  # the speed grows as e^t
+        return u[1], 0.0
+
+    @dataclass(frozen=True)
+    class Runaway(Kinematic):
+        pose_kernel: ClassVar[Any] = pose
+        rhs_kernel: ClassVar[Any] = rhs
+        state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi", "v")
+
+        def initial_state(self, position, course, course_command):
+            return np.array([position[0], position[1], course, self.speed])
+
+    res = simulate(Glass(curve=CIRCLE, k=0.02), Runaway(speed=20.0), [[450.0, -250.0]],
+                   t_final=20.0, tube=0.05, record=False, dt=0.01)
+    m = res.metrics.iloc[0]
+    assert m["status"] == "diverged"
+    assert m["end_time_s"] == pytest.approx(math.log((100 * 20.0 + 100.0) / 20.0), abs=0.02)

@@ -18,14 +18,18 @@ STARTS = np.array([[450.0, -250.0], [50.0, -25.0], [-300.0, 120.0]])
 
 
 @pytest.mark.parametrize("veh", [CourseLoop(), Kinematic()])
-def test_zero_wind_is_bit_identical_to_the_old_packed_vector(veh):
+def test_packed_vectors_of_the_wrong_width_are_rejected(veh):
     s0 = initial_states(LAW, veh, STARTS, None)
     vp = veh.params()
-    old = vp[:-2]  # the packed vector before wind existed
-    args = (LAW.kernel, False, type(veh), LAW.params(), LAW.curve.params())
-    a = simulate_packed(*args, vp, s0, 0.5, 20.0, 0.01).metrics
-    b = simulate_packed(*args, old, s0, 0.5, 20.0, 0.01).metrics
-    pd.testing.assert_frame_equal(a, b)
+    args = (type(LAW), type(veh), LAW.params(), LAW.curve.params())
+    simulate_packed(*args, vp, s0, 0.5, 1.0, 0.01)  # the declared width runs
+    with pytest.raises(ValueError, match="vehicle parameters"):
+        simulate_packed(*args, vp[:-2], s0, 0.5, 1.0, 0.01)
+    with pytest.raises(ValueError, match="law parameters"):
+        simulate_packed(type(LAW), type(veh), LAW.params()[:2], LAW.curve.params(), vp, s0,
+                        0.5, 1.0, 0.01)
+    with pytest.raises(ValueError, match="initial states"):
+        simulate_packed(*args, vp, s0[:, :-1], 0.5, 1.0, 0.01)
 
 
 @pytest.mark.parametrize("cls", [CourseLoop, Kinematic])
@@ -73,7 +77,7 @@ def test_sweep_over_wind_field():
 # ----------------------------------------------------------------------------- position noise
 def _packed(veh, starts, **kw):
     s0 = initial_states(LAW, veh, starts, None)
-    return simulate_packed(LAW.kernel, False, type(veh), LAW.params(), LAW.curve.params(),
+    return simulate_packed(type(LAW), type(veh), LAW.params(), LAW.curve.params(),
                            veh.params(), s0, 0.5, 20.0, 0.01, **kw)
 
 

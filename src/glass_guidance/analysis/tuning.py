@@ -139,7 +139,7 @@ def evaluate_gains(
             keys.append((float(g), j))
     frames = []
     if lps:
-        res = simulate_packed(law.kernel, law.rate_native, Kinematic, np.array(lps),
+        res = simulate_packed(type(law), Kinematic, np.array(lps),
                               law.curve.params(), veh.params(), np.array(s0s), tube, t_final,
                               dt, record=False, speed=speed)
         m = res.metrics.copy()

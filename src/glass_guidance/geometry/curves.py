@@ -38,6 +38,8 @@ class Curve:
                             doc="rotation of the curve's axes, CCW")
 
     name: ClassVar[str] = "curve"
+    #: names of the entries of :meth:`params` (the kernels' ``cp``), in order
+    packed_layout: ClassVar[tuple[str, ...]] = ("kind", "cx", "cy", "rotation", "a", "b", "n")
 
     def __post_init__(self) -> None:
         check_params(self)

@@ -354,7 +354,12 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
             f"{veh.position_dim} coordinates, got {len(pos)}")  # type: ignore[attr-defined]
     scn = Scenario(source=source, **parts)  # type: ignore[arg-type]
     # cross-field checks that need the built objects
-    law, _ = scn.build()
+    law, vehicle = scn.build()
+    if scn.run.dt is not None and not vehicle.external:
+        try:
+            vehicle.check_step(scn.run.dt)
+        except ValueError as exc:
+            raise ScenarioError(f"{source}: {exc}") from None
     x, y = pos[0], pos[1]
     cx, cy = law.curve.center
     if x == cx and y == cy:

@@ -94,6 +94,7 @@ class Arcsine(GuidanceLaw):
     name: ClassVar[str] = "arcsine"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = arcsine_kernel
+    packed_layout: ClassVar[tuple[str, ...]] = ("k_D", "s")
     circle_only: ClassVar[bool] = True
     gain_field: ClassVar[str] = "k"
     gain_sign: ClassVar[int] = -1

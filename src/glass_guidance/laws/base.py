@@ -110,6 +110,8 @@ class GuidanceLaw:
     name: ClassVar[str] = "law"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = None
+    #: names of the entries of :meth:`params` (the kernel's ``lp``), in order
+    packed_layout: ClassVar[tuple[str, ...]] = ()
     #: the law is defined on circles only
     circle_only: ClassVar[bool] = False
     #: primary gain (a parameter field), its admissible sign and search range of |gain|

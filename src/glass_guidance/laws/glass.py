@@ -92,6 +92,7 @@ class Glass(GuidanceLaw):
     name: ClassVar[str] = "glass"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = glass_kernel
+    packed_layout: ClassVar[tuple[str, ...]] = ("k_G", "s", "sign")
     gain_field: ClassVar[str] = "k"
     gain_bounds: ClassVar[tuple[float, float]] = (1e-3, 1.0)
     closed_form_model: ClassVar[str | None] = (

@@ -199,6 +199,7 @@ class L1Loiter(GuidanceLaw):
     name: ClassVar[str] = "l1"
     rate_native: ClassVar[bool] = True
     kernel: ClassVar[Any] = l1_loiter_kernel
+    packed_layout: ClassVar[tuple[str, ...]] = ("period", "damping", "s")
     #: ``kernel(lp, cp, x, y, chi, speed, ideal, state) -> (chi, rate, state)``: with the
     #: anti-indecision latch, ``state`` = the last ν (0.0 after a reset)
     stateful_kernel: ClassVar[Any] = l1_loiter_latched_kernel

@@ -79,6 +79,7 @@ class Lyapunov(GuidanceLaw):
     name: ClassVar[str] = "lyapunov"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = lyapunov_kernel
+    packed_layout: ClassVar[tuple[str, ...]] = ("c", "s")
     circle_only: ClassVar[bool] = True
     gain_field: ClassVar[str] = "c"
     gain_bounds: ClassVar[tuple[float, float]] = (0.05, 50.0)

@@ -64,6 +64,7 @@ class Nelson(GuidanceLaw):
     name: ClassVar[str] = "nelson"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = nelson_kernel
+    packed_layout: ClassVar[tuple[str, ...]] = ("k", "s")
     circle_only: ClassVar[bool] = True
     gain_field: ClassVar[str] = "k"
     gain_bounds: ClassVar[tuple[float, float]] = (1e-4, 1.0)

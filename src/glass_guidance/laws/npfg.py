@@ -132,6 +132,7 @@ class Npfg(GuidanceLaw):
     name: ClassVar[str] = "npfg"
     rate_native: ClassVar[bool] = True
     kernel: ClassVar[Any] = npfg_kernel
+    packed_layout: ClassVar[tuple[str, ...]] = ("period", "damping", "s")
     circle_only: ClassVar[bool] = True
     gain_field: ClassVar[str] = "period"
     gain_bounds: ClassVar[tuple[float, float]] = (1.0, 300.0)

@@ -21,23 +21,44 @@ import numpy as np
 from glass_guidance.geometry.kernels import polar_state
 from glass_guidance.sim.borrow import borrowed
 from glass_guidance.sim.events import tube_step
+from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES, STATUSES
 from glass_guidance.sim.noise import position_noise
 from glass_guidance.vehicles.base import U_LEN
 
-# metric columns (see glass_guidance.sim.result.METRIC_NAMES)
-M_FIRST, M_LAST_EXIT, M_SETTLE, M_PEAK, M_SATFRAC, M_PATH, M_EFFORT = range(7)
-M_E0, M_EF, M_ESS, M_STATUS, M_TEND, M_MINR, M_MAXR = range(7, 14)
-N_METRICS = 14
+# indices generated from the names in glass_guidance.sim.layout
+_M = {name: i for i, name in enumerate(METRIC_NAMES)}
+M_FIRST = _M["tube_entry_time_s"]
+M_LAST_EXIT = _M["tube_last_exit_time_s"]
+M_SETTLE = _M["tube_settle_time_s"]
+M_PEAK = _M["peak_turn_rate_rad_s"]
+M_SATFRAC = _M["saturated_fraction"]
+M_PATH = _M["path_length_m"]
+M_EFFORT = _M["turn_effort_rad2_s"]
+M_E0 = _M["initial_error_m"]
+M_EF = _M["final_error_m"]
+M_ESS = _M["steady_state_error_m"]
+M_STATUS = _M["status_code"]
+M_TEND = _M["end_time_s"]
+M_MINR = _M["min_range_m"]
+M_MAXR = _M["max_range_m"]
+N_METRICS = len(METRIC_NAMES)
 
-STATUS_OK = 0
-STATUS_INFEASIBLE = 1
-STATUS_CENTRE = 2
-STATUS_NONFINITE = 3
-STATUS_LOST = 4
+STATUS_OK = STATUSES.index("ok")
+STATUS_INFEASIBLE = STATUSES.index("infeasible")
+STATUS_CENTRE = STATUSES.index("reached-centre")
+STATUS_NONFINITE = STATUSES.index("non-finite")
+STATUS_LOST = STATUSES.index("lost-control")
+STATUS_COARSE = STATUSES.index("step-too-coarse")
+STATUS_DIVERGED = STATUSES.index("diverged")
 
-# recorded channels before the state and aux blocks
-R_X, R_Y, R_CHI, R_CHI_D, R_RATE, R_OMEGA, R_E, R_D, R_GAMMA = range(9)
-N_BASE_CHANNELS = 9
+_R = {name: i for i, name in enumerate(BASE_CHANNELS)}
+R_X, R_Y, R_CHI, R_CHI_D = _R["x"], _R["y"], _R["chi"], _R["chi_d"]
+R_RATE, R_OMEGA, R_E, R_D, R_GAMMA = (_R["chi_d_rate"], _R["turn_rate"], _R["e"], _R["d"],
+                                      _R["gamma"])
+N_BASE_CHANNELS = len(BASE_CHANNELS)
+
+#: a run has reached the centre when its range falls below this fraction of the curve's range
+CENTRE_FRACTION = 1e-6
 
 
 @nb.njit(inline="always")
@@ -124,7 +145,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
     def _stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
         # a step end: the derivative, the geometry and ė (for the events and metrics)
         x, y, chi_d, rate = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny)
-        d, g, e, r1 = _geometry(cp, x, y, u)
+        d, g, e, r1 = _geometry(cp, x, y, u)  # r(γ) = d − e
         w, sat = rhs(vp, t, s, u, sdot, aux)
         px = x - cp[1]
         py = y - cp[2]
@@ -140,8 +161,16 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
     @nb.njit
     def run_one(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
                 rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, aux_ss,
-                noise_std, noise_seed, work, u, aux):
+                noise_std, noise_seed, v_max, work, u, aux):
         """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
+
+        The run stops early with the status that names the cause: the law undefined
+        (``infeasible``), a NaN/inf state or error (``non-finite``), the vehicle lost
+        (``lost-control``), the range below :data:`CENTRE_FRACTION` of the curve's range
+        (``reached-centre``), within two steps of the centre where the step cannot resolve
+        γ̇ = V sin λ / d (``step-too-coarse``), or the ground speed above ``v_max`` [m/s]
+        (``diverged``: an unstable integration). Every metric then refers to the stop time
+        ``end_time_s``.
 
         ``noise_std`` > 0 [m] adds white Gaussian noise to the position the law sees, drawn per
         step from ``noise_seed`` (:func:`glass_guidance.sim.noise.position_noise`) and held over the
@@ -228,6 +257,13 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                 if do_rec:
                     _record(rec, 0, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
             else:
+                t = i * dt  # the metrics of an early stop refer to this step
+                if do_rec and i % rec_every == 0:  # also the sample an early stop describes
+                    _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+                if d < minr:
+                    minr = d
+                if d > maxr:
+                    maxr = d
                 if not (math.isfinite(chi_d) and math.isfinite(rate)):
                     status = STATUS_INFEASIBLE
                     break
@@ -241,14 +277,21 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                 if not finite or not math.isfinite(e):
                     status = STATUS_NONFINITE
                     break
-                # the LOS angle is undefined at the centre and γ̇ = V sin λ / d is unresolvable
-                # once the vehicle is within two steps of it: stop the run with an explicit status
-                if d < 2.0 * dt * math.sqrt(k1[0] * k1[0] + k1[1] * k1[1]) or d < 1e-9:
+                gspeed = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
+                if gspeed > v_max:
+                    status = STATUS_DIVERGED
+                    break
+                # the LOS angle is undefined at the centre, and γ̇ = V sin λ / d is unresolvable
+                # once the vehicle is within two steps of it: stop with the status that says which
+                if d <= CENTRE_FRACTION * (d - e):
                     status = STATUS_CENTRE
                     break
+                if d < 2.0 * dt * gspeed:
+                    status = STATUS_COARSE
+                    break
                 inside, first, last_exit, settle = tube_step(inside, first, last_exit, settle,
-                                                             t, dt, e_old, ed_old, e, ed, eps)
-                t = i * dt
+                                                             (i - 1) * dt, dt, e_old, ed_old, e,
+                                                             ed, eps)
                 aw = abs(w)
                 if aw > peak:
                     peak = aw
@@ -259,10 +302,6 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                     ss_n += 1.0
                     for m in range(naux):
                         aux_ss[m] += abs(aux[m])
-                if d < minr:
-                    minr = d
-                if d > maxr:
-                    maxr = d
                 for m in range(naux):
                     a = aux[m]
                     if a > aux_max[m]:
@@ -270,8 +309,6 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                     if a < aux_min[m]:
                         aux_min[m] = a
                     aux_mean[m] += a
-                if do_rec and i % rec_every == 0:
-                    _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
             if i >= n_steps or status != STATUS_OK:
                 break
             # the three inner stages in one loop (one copy of the inlined law and vehicle):
@@ -323,7 +360,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
     @nb.njit(nogil=True)
     def run_batch(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
                   rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, aux_ss,
-                  n_done, noise_std, noise_seed):
+                  n_done, noise_std, noise_seed, v_max):
         """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
 
         ``noise_std`` [m] (float64) and ``noise_seed`` (uint64) are per-run arrays. The scratch
@@ -339,7 +376,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
             n_done[j] = run_one(ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
                                 eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
                                 aux_max[j], aux_min[j], aux_mean[j], aux_ss[j], noise_std[j],
-                                noise_seed[j], work, u, aux)
+                                noise_seed[j], v_max[j], work, u, aux)
 
     return run_batch
 
@@ -357,7 +394,7 @@ def call_run_batch(*args, threads: int | None = None) -> None:
 
     law, pose, rhs, ideal, rate_native, uses_geometry, stage_rate = args[:7]
     (lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max,
-     aux_min, aux_mean, aux_ss, n_done, noise_std, noise_seed) = args[7:]
+     aux_min, aux_mean, aux_ss, n_done, noise_std, noise_seed, v_max) = args[7:]
     # ``law_object.kernel`` is a bound method (a Dispatcher is a descriptor): key the compiled
     # integrator on the dispatcher itself, or every new law object would recompile it
     law, pose, rhs = (getattr(f, "__func__", f) for f in (law, pose, rhs))
@@ -375,7 +412,7 @@ def call_run_batch(*args, threads: int | None = None) -> None:
         run_batch(ideal, rate_native, lp[a:b], cp[a:b], vp[a:b], s0[a:b], eps[a:b], n_steps, dt,
                   rec_every, do_rec, rec[a:b] if do_rec else rec, t_ss, naux, met[a:b],
                   aux_max[a:b], aux_min[a:b], aux_mean[a:b], aux_ss[a:b], n_done[a:b],
-                  noise_std[a:b], noise_seed[a:b])
+                  noise_std[a:b], noise_seed[a:b], v_max[a:b])
 
     with ThreadPoolExecutor(threads) as pool:
         list(pool.map(part, range(threads)))

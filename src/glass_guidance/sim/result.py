@@ -11,28 +11,12 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from glass_guidance.core.angles import wrap_angle
-from glass_guidance.sim import kernel as _k
+from glass_guidance.sim.layout import METRIC_NAMES, STATUSES
 
 __all__ = ["SimResult", "SimInfo", "AuxStat", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES",
            "SUMMARY_METRICS"]
 
 #: Metric columns, in the order of the kernel's metric array; SI units.
-METRIC_NAMES = (
-    "tube_entry_time_s",        # first time |e| <= ε (NaN: never)
-    "tube_last_exit_time_s",    # last time |e| rose above ε after an entry (NaN: never left)
-    "tube_settle_time_s",       # start of the final stay inside the tube (NaN: outside at end)
-    "peak_turn_rate_rad_s",     # max |χ̇| over the samples
-    "saturated_fraction",       # fraction of samples at the turn-rate limit
-    "path_length_m",            # ∫|v| dt
-    "turn_effort_rad2_s",       # ∫χ̇² dt
-    "initial_error_m",
-    "final_error_m",
-    "steady_state_error_m",     # mean |e| over the last ``steady_window`` seconds
-    "status_code",
-    "end_time_s",
-    "min_range_m",
-    "max_range_m",
-)
 
 #: the metrics a run summary (``summary.json``, a sweep row) reports, SI units
 SUMMARY_METRICS = (
@@ -41,15 +25,8 @@ SUMMARY_METRICS = (
     "path_length_m", "turn_effort_rad2_s", "min_range_m", "max_range_m", "end_time_s",
 )
 
-STATUS_NAMES = {
-    _k.STATUS_OK: "ok",
-    _k.STATUS_INFEASIBLE: "infeasible",
-    _k.STATUS_CENTRE: "reached-centre",
-    _k.STATUS_NONFINITE: "non-finite",
-    _k.STATUS_LOST: "lost-control",
-}
-
-BASE_CHANNELS = ("x", "y", "chi", "chi_d", "chi_d_rate", "turn_rate", "e", "d", "gamma")
+#: status code -> name
+STATUS_NAMES = dict(enumerate(STATUSES))
 
 
 class AuxStat(NamedTuple):
@@ -72,8 +49,8 @@ class SimInfo:
         RK4 step [s] actually used (``t_final`` divided into whole steps).
     t_final : float
         Simulated time [s].
-    speed : float
-        Nominal ground speed V [m/s] (for the curvature channel; NaN if unknown).
+    speed : ndarray
+        Nominal ground speed V [m/s] of each run (for the curvature channel; NaN if unknown).
     steady_window : float
         Length [s] of the final window of ``steady_state_error_m``.
     tube : float
@@ -86,7 +63,7 @@ class SimInfo:
 
     dt: float
     t_final: float
-    speed: float = math.nan
+    speed: NDArray[np.float64] = field(default_factory=lambda: np.array([math.nan]))
     steady_window: float = 20.0
     tube: float = math.nan
     law: dict[str, Any] = field(default_factory=dict)
@@ -155,7 +132,8 @@ class SimResult:
         block = self.records[i, :n]
         df = pd.DataFrame(block, columns=list(self.channels))
         df.insert(0, "t", self.time[:n])
-        speed = self.info.speed
+        speeds = np.atleast_1d(np.asarray(self.info.speed, dtype=float))
+        speed = float(speeds[i] if speeds.size > 1 else speeds[0])
         df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
         with np.errstate(invalid="ignore", divide="ignore"):
             df["curvature"] = df["turn_rate"].to_numpy() / speed

@@ -9,17 +9,12 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
+from glass_guidance.geometry.curves import Curve
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.sim import kernel as _k
 from glass_guidance.sim.compose import vehicle_rhs
-from glass_guidance.sim.result import (
-    BASE_CHANNELS,
-    METRIC_NAMES,
-    STATUS_NAMES,
-    AuxStat,
-    SimInfo,
-    SimResult,
-)
+from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES
+from glass_guidance.sim.result import STATUS_NAMES, AuxStat, SimInfo, SimResult
 from glass_guidance.vehicles.base import Vehicle
 
 __all__ = ["simulate", "simulate_packed", "initial_states", "aux_metric_columns", "MAX_STEPS",
@@ -97,9 +92,18 @@ def aux_metric_columns(vehicle_type: type[Vehicle], aux_stats: dict[str, AuxStat
     return out
 
 
+def _check_layout(what: str, arr: NDArray[np.float64], layout: tuple[str, ...], owner: str
+                  ) -> None:
+    """Packed rows must have exactly the declared layout's width."""
+    if not layout:
+        raise ValueError(f"{owner} declares no packed {what} layout")
+    if arr.ndim != 2 or arr.shape[1] != len(layout):
+        raise ValueError(f"{what}: {owner} packs {len(layout)} values per run "
+                         f"({', '.join(layout)}), got shape {arr.shape}")
+
+
 def simulate_packed(
-    law_kernel: Any,
-    rate_native: bool,
+    law_type: type[GuidanceLaw],
     vehicle_type: type[Vehicle],
     lp: ArrayLike,
     cp: ArrayLike,
@@ -111,7 +115,7 @@ def simulate_packed(
     record: bool = False,
     record_dt: float | None = None,
     steady_window: float = 20.0,
-    speed: float = math.nan,
+    speed: ArrayLike = math.nan,
     info: SimInfo | None = None,
     noise_std: ArrayLike | None = None,
     noise_seed: ArrayLike | None = None,
@@ -119,8 +123,13 @@ def simulate_packed(
 ) -> SimResult:
     """Low-level batch simulation on packed parameter rows (one row per run).
 
-    All runs share one law kernel and one vehicle type but may differ in every parameter: this
-    is what sweeps use. See :func:`simulate` for the meaning of the arguments.
+    All runs share one law class and one vehicle class but may differ in every parameter: this
+    is what sweeps use. See :func:`simulate` for the meaning of the arguments. Every packed array
+    is checked against its declared layout (``law_type.packed_layout``,
+    ``Curve.packed_layout``, ``vehicle_type.packed_layout``, ``vehicle_type.state_names``)
+    before the compiled code sees it. ``speed`` [m/s] is each run's nominal speed (scalar or
+    per run): it scales the recorded curvature χ̇/V and bounds the ground speed (a run faster
+    than 100 V + 100 m/s stops as ``diverged``).
 
     ``noise_std`` [m] (scalar or per run, default 0 = off) adds white Gaussian noise to the
     position the law sees (not to the error or the events), drawn per integration step from the
@@ -129,9 +138,19 @@ def simulate_packed(
     """
     s0 = _kernel_array(np.atleast_2d(np.asarray(s0, dtype=float)))
     n = s0.shape[0]
+    if n == 0:
+        raise ValueError("initial states: no runs (0 rows)")
     lp = _as_rows(lp, n, "law parameters")
     cp = _as_rows(cp, n, "curve parameters")
     vp = _as_rows(vp, n, "vehicle parameters")
+    _check_layout("law parameters", lp, law_type.packed_layout, law_type.__name__)
+    _check_layout("curve parameters", cp, Curve.packed_layout, "a curve")
+    _check_layout("vehicle parameters", vp, vehicle_type.packed_layout, vehicle_type.__name__)
+    _check_layout("initial states", s0, vehicle_type.state_names, vehicle_type.__name__)
+    rate_native = bool(law_type.rate_native)
+    speeds = np.broadcast_to(np.asarray(speed, dtype=float), (n,)).copy()
+    v_max = _kernel_array(np.where(np.isfinite(speeds) & (speeds > 0), 100.0 * speeds + 100.0,
+                                   np.inf))
     eps = _kernel_array(np.broadcast_to(np.asarray(tube, dtype=float), (n,)))
     if not (math.isfinite(t_final) and t_final > 0):
         raise ValueError(f"t_final must be a finite number > 0, got {t_final!r}")
@@ -171,11 +190,11 @@ def simulate_packed(
     done = np.zeros(n, dtype=np.int64)
     ideal = bool(vehicle_type.ideal_course and not rate_native)
     stage_rate = bool(rate_native) or vehicle_type.reads_command_rate(vp)
-    _k.call_run_batch(law_kernel, vehicle_type.pose_kernel, vehicle_rhs(vehicle_type), ideal,
+    _k.call_run_batch(law_type.kernel, vehicle_type.pose_kernel, vehicle_rhs(vehicle_type), ideal,
                  1.0 if rate_native else 0.0, bool(vehicle_type.uses_geometry), stage_rate,
                  lp, cp, vp, s0, eps, n_steps, h, rec_every,
                  record, rec, float(steady_window), naux, met, amax, amin, amean, ass, done,
-                 nstd, nseed, threads=threads)
+                 nstd, nseed, v_max, threads=threads)
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
     metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
     channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
@@ -187,7 +206,7 @@ def simulate_packed(
     meta = info if info is not None else SimInfo(dt=h, t_final=float(t_final))
     meta.dt = h
     meta.t_final = float(t_final)
-    meta.speed = float(speed)
+    meta.speed = speeds
     meta.steady_window = float(steady_window)
     return SimResult(
         metrics=metrics,
@@ -249,11 +268,13 @@ def simulate(
     SimResult
     """
     pos = np.atleast_2d(np.asarray(positions, dtype=float))
+    if dt is not None:
+        vehicle.check_step(float(dt))
     s0 = initial_states(law, vehicle, pos, courses)
     info = SimInfo(dt=math.nan, t_final=float(t_final), tube=float(tube), law=law.describe(),
                    vehicle=vehicle.describe())
     return simulate_packed(
-        law.kernel, law.rate_native, type(vehicle), law.params(), law.curve.params(),
+        type(law), type(vehicle), law.params(), law.curve.params(),
         vehicle.params(), s0, tube, t_final, vehicle.default_dt() if dt is None else dt,
         record=record, record_dt=record_dt, steady_window=steady_window,
         speed=float(vehicle.speed), info=info, noise_std=noise_std, noise_seed=noise_seed,

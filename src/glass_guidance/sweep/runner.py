@@ -72,8 +72,7 @@ def input_columns(spec: SweepSpec, values: list[dict[str, Any]]) -> dict[str, ND
 
 @dataclass
 class _Batch:
-    law_kernel: Any
-    rate_native: bool
+    law_type: type
     vehicle_type: type
     t_final: float
     dt: float
@@ -170,7 +169,7 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
                 run.steady_window, run.record_dt)
         b = batches.get(bkey)
         if b is None:
-            b = batches[bkey] = _Batch(law.kernel, law.rate_native, type(vehicle), run.t_final,
+            b = batches[bkey] = _Batch(type(law), type(vehicle), run.t_final,
                                        dt, run.steady_window, run.record_dt,
                                        *[[] for _ in range(10)])
         lp, cp, vp = law.params(), law.curve.params(), vehicle.params()
@@ -193,11 +192,11 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
         noise = np.asarray(b.noise)
         if np.any(noise > 0):
             kw.update(noise_std=noise, noise_seed=np.asarray(b.seed, dtype=np.uint64))
-        res = simulate_packed(b.law_kernel, b.rate_native, b.vehicle_type, np.vstack(b.lp),
+        res = simulate_packed(b.law_type, b.vehicle_type, np.vstack(b.lp),
                               np.vstack(b.cp), np.vstack(b.vp), np.vstack(b.s0),
                               np.asarray(b.tube), b.t_final, b.dt, record=keep_timeseries,
                               record_dt=b.record_dt, steady_window=b.steady_window,
-                              speed=b.speed[0], **kw)
+                              speed=np.asarray(b.speed), **kw)
         m = res.metrics
         for name in SUMMARY_METRICS:
             met[name][rows] = m[name].to_numpy()

@@ -66,6 +66,9 @@ class AuxMetric:
     unit: str = ""
 
 
+#: |h λ| limit of classical RK4 on the negative real axis (its stability interval, 2.785...)
+RK4_STABILITY = 2.78
+
 #: vehicle models by name (``[vehicle] model = ...``); a vehicle registers with its decorator
 VEHICLES: Registry[Vehicle] = Registry("vehicle model")
 
@@ -91,6 +94,8 @@ class Vehicle:
     controller_kernel: ClassVar[Any] = None
     plant_kernel: ClassVar[Any] = None
     state_names: ClassVar[tuple[str, ...]] = ()
+    #: names of the entries of :meth:`params` (the kernels' ``vp``), in order
+    packed_layout: ClassVar[tuple[str, ...]] = ()
     aux_names: ClassVar[tuple[str, ...]] = ()
     #: per-run metrics derived from the auxiliary outputs (columns of ``SimResult.metrics``)
     aux_metrics: ClassVar[tuple[AuxMetric, ...]] = ()
@@ -130,6 +135,33 @@ class Vehicle:
     def turn_rate_limit(self) -> float:
         """Course-rate limit ω_max [rad/s] (``inf`` if none)."""
         return float("inf")
+
+    def stiffness_bound(self) -> float:
+        """Upper bound [1/s] on |λ| over the eigenvalues λ of the right-hand side's Jacobian.
+
+        The Jacobian ∂ṡ/∂s of ``rhs`` with the guidance input ``u`` held (the vehicle's own
+        loops); closing the loop through a law adds the law's own, slow, rate. The default step
+        must respect it: ``default_dt() * stiffness_bound()`` at most 2.6 (the smallest radius
+        of RK4's stability region in the left half-plane). Every compiled vehicle declares it
+        (:func:`glass_guidance.analysis.vehicle_check.check_vehicle` verifies it); the default
+        raises ``NotImplementedError``.
+        """
+        raise NotImplementedError(f"{self.name}: no stiffness bound declared")
+
+    def check_step(self, dt: float) -> None:
+        """Reject an RK4 step ``dt`` [s] past the stability bound of this vehicle's dynamics.
+
+        Raises ``ValueError`` naming ``run.dt`` and the largest stable step when
+        ``dt * stiffness_bound()`` exceeds :data:`RK4_STABILITY` (the stability interval of
+        classical RK4 on the negative real axis): such a run would oscillate or blow up while
+        looking finished.
+        """
+        stiff = self.stiffness_bound()
+        if stiff > 0.0 and dt * stiff > RK4_STABILITY:
+            raise ValueError(
+                f"run.dt: step {dt:g} s is beyond the stability bound of the {self.name} "
+                f"vehicle (its fastest rate {stiff:g} 1/s needs dt <= {RK4_STABILITY / stiff:.3g} "
+                "s for RK4)")
 
     def summary_labels(self) -> dict[str, Any]:
         """Settings in effect that a run summary repeats at its top level (default none)."""

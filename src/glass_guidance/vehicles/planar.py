@@ -132,6 +132,7 @@ class Kinematic(Vehicle):
     pose_kernel: ClassVar[Any] = kinematic_pose
     rhs_kernel: ClassVar[Any] = kinematic_rhs
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi")
+    packed_layout: ClassVar[tuple[str, ...]] = ("speed", "w_x", "w_y")
     uses_geometry: ClassVar[bool] = False
     ideal_course: ClassVar[bool] = True
 
@@ -143,6 +144,10 @@ class Kinematic(Vehicle):
 
     def initial_state(self, position, course, course_command):  # noqa: D102
         return np.array([position[0], position[1], course], dtype=float)
+
+    def stiffness_bound(self) -> float:
+        """0: with the command held the course has no dynamics (χ = χ_d, or χ̇ = ω_cmd)."""
+        return 0.0
 
 
 @VEHICLES.register
@@ -178,6 +183,8 @@ class CourseLoop(Vehicle):
     pose_kernel: ClassVar[Any] = course_loop_pose
     rhs_kernel: ClassVar[Any] = course_loop_rhs
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "chi", "chi_f")
+    packed_layout: ClassVar[tuple[str, ...]] = ("speed", "k_chi", "omega_max", "tau_filter",
+                                                "feedforward", "w_x", "w_y")
     uses_geometry: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
@@ -201,3 +208,9 @@ class CourseLoop(Vehicle):
 
     def turn_rate_limit(self) -> float:  # noqa: D102
         return float(self.omega_max)
+
+    def stiffness_bound(self) -> float:
+        """max(k_χ, 1/τ) [1/s]: the course loop's and the command filter's poles (the
+        Jacobian is triangular in (χ, χ_f); saturation only lowers the χ̇ row)."""
+        tau = float(self.tau_filter)
+        return max(float(self.k_chi), 1.0 / tau if tau > 0.0 else 0.0)
