@@ -110,6 +110,10 @@ class GuidanceLaw:
     name: ClassVar[str] = "law"
     rate_native: ClassVar[bool] = False
     kernel: ClassVar[Any] = None
+    #: optional kernel with one scalar of memory, ``(lp, cp, x, y, chi, speed, ideal, state)
+    #: -> (chi_d, rate, new_state)``; the state starts at 0.0 and is committed once per control
+    #: cycle (a simulator step end), e.g. ArduPilot L1's anti-indecision latch
+    stateful_kernel: ClassVar[Any] = None
     #: names of the entries of :meth:`params` (the kernel's ``lp``), in order
     packed_layout: ClassVar[tuple[str, ...]] = ()
     #: the law is defined on circles only

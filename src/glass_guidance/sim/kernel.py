@@ -95,9 +95,24 @@ def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
         rec[j, N_BASE_CHANNELS + ns + m] = aux[m]
 
 
+def _law_with_state(law: Any, stateful: bool) -> Any:
+    """The law kernel with the stateful signature ``(..., ideal, state) -> (chi_d, rate,
+    new_state)``; a stateless kernel passes the state through unchanged."""
+    if stateful:
+        @nb.njit(inline="always")
+        def law_s(lp, cp, x, y, chi, speed, ideal, state):
+            return law(lp, cp, x, y, chi, speed, ideal, state)
+    else:
+        @nb.njit(inline="always")
+        def law_s(lp, cp, x, y, chi, speed, ideal, state):
+            chi_d, rate = law(lp, cp, x, y, chi, speed, ideal)
+            return chi_d, rate, state
+    return law_s
+
+
 @functools.cache
-def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate: bool = True
-                 ) -> Any:
+def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate: bool = True,
+                 stateful: bool = False) -> Any:
     """The compiled batch integrator ``run_batch`` for one law kernel and one vehicle.
 
     ``law``, ``pose`` and ``rhs`` are the law's and the vehicle's compiled kernels; with
@@ -114,26 +129,28 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
     (borrowed-view) calls. As arguments (first-class
     functions) all of them stayed calls, each passing a dozen arrays, which measured 1.6x slower
     per stage. Built once per combination and process (``functools.cache``); Numba compiles it
-    on first use.
+    on first use. With ``stateful`` the law kernel is the law's ``stateful_kernel``: one
+    scalar of memory per run, starting at 0.0, read at every stage and committed at step ends.
     """
     geo = _geometry if uses_geometry else _no_geometry
+    law_s = _law_with_state(law, stateful)
 
     @nb.njit(inline="always")
-    def _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny):
+    def _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny, ls):
         # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
-        # law sees [m] (e and the events use the truth)
+        # law sees [m] (e and the events use the truth); ls: the law's memory
         x, y, chi, spd = pose(vp, s)
-        chi_d, rate = law(lp, cp, x + nx, y + ny, chi, spd, ideal)
+        chi_d, rate, ls_new = law_s(lp, cp, x + nx, y + ny, chi, spd, ideal, ls)
         u[0] = chi_d
         u[1] = rate
         u[2] = rate_native
-        return x, y, chi_d, rate
+        return x, y, chi_d, rate, ls_new
 
     @nb.njit(inline="always")
-    def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
+    def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
         # an inner Runge–Kutta stage: the derivative only (the geometry only for vehicles that
-        # read it in u); returns (turn rate, command, its rate)
-        x, y, chi_d, rate = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny)
+        # read it in u); returns (turn rate, command, its rate); the law's memory is not advanced
+        x, y, chi_d, rate, _ = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny, ls)
         if not stage_rate:  # a compile-time constant: the unread rate becomes dead code
             rate = 0.0
             u[1] = 0.0
@@ -142,9 +159,10 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
         return w, chi_d, rate
 
     @nb.njit(inline="always")
-    def _stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny):
-        # a step end: the derivative, the geometry and ė (for the events and metrics)
-        x, y, chi_d, rate = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny)
+    def _stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
+        # a step end: the derivative, the geometry and ė (for the events and metrics), and the
+        # law's memory after this control cycle
+        x, y, chi_d, rate, ls_new = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny, ls)
         d, g, e, r1 = _geometry(cp, x, y, u)  # r(γ) = d − e
         w, sat = rhs(vp, t, s, u, sdot, aux)
         px = x - cp[1]
@@ -156,7 +174,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
             ddot = math.nan
             gdot = math.nan
         edot = ddot - r1 * gdot
-        return e, edot, d, g, w, sat, chi_d, rate
+        return e, edot, d, g, w, sat, chi_d, rate, ls_new
 
     @nb.njit
     def run_one(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
@@ -208,6 +226,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
             nx, ny = position_noise(noise_seed, 0, noise_std)
 
         status = STATUS_OK
+        ls = 0.0  # the law's memory (stateful laws)
         e = 0.0
         ed = 0.0
         inside = False
@@ -231,8 +250,8 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
             # metrics; one call site, so the law and vehicle are inlined once here
             e_old = e
             ed_old = ed
-            e, ed, d, g, w, sat, chi_d, rate = _stage(ideal, rate_native, lp, cp, vp, i * dt, s,
-                                                     u, k1, aux, nx, ny)
+            e, ed, d, g, w, sat, chi_d, rate, ls = _stage(ideal, rate_native, lp, cp, vp, i * dt,
+                                                         s, u, k1, aux, nx, ny, ls)
             if i == 0:
                 if not math.isfinite(chi_d) or not math.isfinite(rate):
                     status = STATUS_INFEASIBLE
@@ -323,7 +342,7 @@ def batch_kernel(law: Any, pose: Any, rhs: Any, uses_geometry: bool, stage_rate:
                 for m in range(ns):
                     tmp[m] = s[m] + c * dt * kq[m]
                 wq, cq, rq = _inner_stage(ideal, rate_native, lp, cp, vp, t + c * dt, tmp, u, kn,
-                                          aux, nx, ny)
+                                          aux, nx, ny, ls)
                 wt = 1.0 if q == 2 else 2.0
                 sp_sum += wt * math.sqrt(kn[0] * kn[0] + kn[1] * kn[1])
                 w2_sum += wt * wq * wq
@@ -386,24 +405,25 @@ def call_run_batch(*args, threads: int | None = None) -> None:
     threads (GIL released).
 
     ``args`` are the kernels ``(law, pose, rhs)``, ``ideal``, ``rate_native``, the
-    ``uses_geometry`` and ``stage_rate`` flags of :func:`batch_kernel`, then ``run_batch``'s
-    arguments. Runs are independent, so the split never changes a result.
+    ``uses_geometry``, ``stage_rate`` and ``stateful`` flags of :func:`batch_kernel`, then
+    ``run_batch``'s arguments. Runs are independent, so the split never changes a result.
     """
     import os
     from concurrent.futures import ThreadPoolExecutor
 
-    law, pose, rhs, ideal, rate_native, uses_geometry, stage_rate = args[:7]
+    law, pose, rhs, ideal, rate_native, uses_geometry, stage_rate, stateful = args[:8]
     (lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max,
-     aux_min, aux_mean, aux_ss, n_done, noise_std, noise_seed, v_max) = args[7:]
+     aux_min, aux_mean, aux_ss, n_done, noise_std, noise_seed, v_max) = args[8:]
     # ``law_object.kernel`` is a bound method (a Dispatcher is a descriptor): key the compiled
     # integrator on the dispatcher itself, or every new law object would recompile it
     law, pose, rhs = (getattr(f, "__func__", f) for f in (law, pose, rhs))
-    run_batch = batch_kernel(law, pose, rhs, bool(uses_geometry), bool(stage_rate))
+    run_batch = batch_kernel(law, pose, rhs, bool(uses_geometry), bool(stage_rate),
+                             bool(stateful))
     n = s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))
     if threads == 1:
-        run_batch(ideal, rate_native, *args[7:])
+        run_batch(ideal, rate_native, *args[8:])
         return
     bounds = np.linspace(0, n, threads + 1).astype(np.int64)
 

@@ -190,8 +190,11 @@ def simulate_packed(
     done = np.zeros(n, dtype=np.int64)
     ideal = bool(vehicle_type.ideal_course and not rate_native)
     stage_rate = bool(rate_native) or vehicle_type.reads_command_rate(vp)
-    _k.call_run_batch(law_type.kernel, vehicle_type.pose_kernel, vehicle_rhs(vehicle_type), ideal,
+    stateful = law_type.stateful_kernel is not None
+    kernel = law_type.stateful_kernel if stateful else law_type.kernel
+    _k.call_run_batch(kernel, vehicle_type.pose_kernel, vehicle_rhs(vehicle_type), ideal,
                  1.0 if rate_native else 0.0, bool(vehicle_type.uses_geometry), stage_rate,
+                 stateful,
                  lp, cp, vp, s0, eps, n_steps, h, rec_every,
                  record, rec, float(steady_window), naux, met, amax, amin, amean, ass, done,
                  nstd, nseed, v_max, threads=threads)
