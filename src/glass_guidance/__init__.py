@@ -1,6 +1,7 @@
 """glass-guidance: GLASS standoff-inspection guidance (library, simulators, reproduction)."""
 
 from glass_guidance.analysis.law_check import check_law
+from glass_guidance.analysis.trajectory import TrajectoryMetrics, evaluate_trajectory
 from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.geometry import Circle, Curve, Ellipse, Lame
 from glass_guidance.io.scenario import load_scenario
@@ -14,9 +15,10 @@ from glass_guidance.laws import (
     Npfg,
     matched_arcsine_gain,
 )
+from glass_guidance.online import Guidance, Setpoint
 from glass_guidance.run import run_scenario, write_run
 from glass_guidance.sim import SimResult, simulate
-from glass_guidance.vehicles import OS4, CourseLoop, Kinematic, Vehicle
+from glass_guidance.vehicles import OS4, CourseLoop, Kinematic, RotorPy, Vehicle
 
 __version__ = "0.1.0"
 
@@ -25,6 +27,8 @@ __all__ = [
     "Curve", "Circle", "Ellipse", "Lame",
     "GuidanceLaw", "Glass", "Arcsine", "matched_arcsine_gain", "Lyapunov", "Nelson", "L1Loiter",
     "Npfg", "check_law",
-    "Vehicle", "Kinematic", "CourseLoop", "OS4",
+    "Vehicle", "Kinematic", "CourseLoop", "OS4", "RotorPy",
+    "Guidance", "Setpoint",
     "simulate", "SimResult", "load_scenario", "run_scenario", "write_run",
+    "evaluate_trajectory", "TrajectoryMetrics",
 ]
