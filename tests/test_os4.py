@@ -10,10 +10,13 @@ from scipy.integrate import solve_ivp
 
 from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.glass import Glass
+from glass_guidance.sim.compose import vehicle_rhs
 from glass_guidance.vehicles import OS4
-from glass_guidance.vehicles.os4_control import AUX_NAMES, C_ROTOR, N_PARAMS, os4_rhs
+from glass_guidance.vehicles.os4_control import AUX_NAMES, N_PARAMS
+from glass_guidance.vehicles.os4_controller import OS4Controller, guidance_input
 from glass_guidance.vehicles.os4_model import (
     N_STATE,
+    P_ROTOR,
     S_P,
     S_PHI,
     S_Q,
@@ -136,23 +139,147 @@ def test_torque_free_body_conserves_angular_momentum():
 def test_cascade_hover_on_station():
     """Paper cascade at rest on the orbit at z_d: thrust = weight, pitch toward the course."""
     v = OS4(mode="paper")
-    vp = v.params()
     s = np.zeros(N_STATE)
     s[S_Z] = v.target_altitude
     s[0] = 20.0
     s[8] = s[12] = s[13] = math.pi / 2  # psi, chi, chi_f tangent (CCW) at gamma = 0
-    u = np.array([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 20.0])
+    cmd = OS4Controller(v).command(s, guidance_input(math.pi / 2, 0.0, 0.0, 0.0, 20.0))
+    assert cmd.thrust == pytest.approx(v.mass * v.gravity)
+    assert cmd.setpoints["altitude_error"] == 0.0
+    # the velocity loop asks for acceleration along the course (+y; at rest, V0 = 2 m/s):
+    # pitch command theta_d = k_v V0 / g, no roll
+    assert cmd.setpoints["theta_cmd"] == pytest.approx(2.5 * 2.0 / 9.81)
+    assert cmd.setpoints["phi_cmd"] == pytest.approx(0.0, abs=1e-12)
+    # the rotor commands carry that thrust and a nose-down pitch moment (U3 > 0: rotor 3 faster)
+    q = np.square(cmd.rotor_speeds)
+    assert v.thrust_factor * q.sum() == pytest.approx(cmd.thrust, rel=1e-12)
+    assert cmd.moments[1] > 0 and q[2] > q[0]
+    # the plant driven by that command: no vertical acceleration, the body starts pitching
     sdot = np.zeros(N_STATE)
     aux = np.zeros(len(AUX_NAMES))
-    os4_rhs(vp, 0.0, s, u, sdot, aux)
-    assert aux[AUX_NAMES.index("U1")] == pytest.approx(v.mass * v.gravity)
-    assert aux[AUX_NAMES.index("altitude_error")] == 0.0
+    OS4.plant_kernel(v.params(), 0.0, s, cmd.actuator, sdot, aux)
     assert sdot[S_VZ] == pytest.approx(0.0, abs=1e-12)
-    # the velocity loop asks for acceleration along the course (+y; at rest, V0 = 2 m/s):
-    # pitch command theta_d = k_v V0 / g, no roll, and the body starts pitching
-    assert aux[AUX_NAMES.index("theta_cmd")] == pytest.approx(2.5 * 2.0 / 9.81)
-    assert aux[AUX_NAMES.index("phi_cmd")] == pytest.approx(0.0, abs=1e-12)
     assert sdot[S_Q] > 0 and sdot[S_P] == pytest.approx(0.0, abs=1e-9)
+
+
+def _random_states(rng, n):
+    s = np.zeros((n, N_STATE))
+    s[:, 0:3] = rng.uniform([-40, -40, 0], [40, 40, 15], (n, 3))
+    s[:, 3:6] = rng.uniform(-3, 3, (n, 3))
+    s[:, 6:8] = rng.uniform(-0.6, 0.6, (n, 2))
+    s[:, 8] = rng.uniform(-math.pi, math.pi, n)
+    s[:, 9:12] = rng.uniform(-1, 1, (n, 3))
+    s[:, 12:14] = rng.uniform(-math.pi, math.pi, (n, 2))
+    s[:, 14] = rng.uniform(-1, 1, n)
+    return s
+
+
+@pytest.mark.parametrize("kw", [{"mode": "paper"}, {}, {"mode": "paper", "rotor_limits":
+                                                        "saturated"}], ids=["paper", "improved",
+                                                                            "paper-saturated"])
+def test_composed_rhs_is_controller_then_plant(kw):
+    """The simulator's rhs is the controller's command fed to the plant, nothing else: each
+    writes only its own states and aux block, and the sum reproduces the composition."""
+    v = OS4(**kw)
+    vp = v.params()
+    rhs = vehicle_rhs(OS4)
+    rng = np.random.default_rng(7)
+    for s in _random_states(rng, 20):
+        d = math.hypot(s[0], s[1])
+        g = math.atan2(s[1], s[0])
+        u = guidance_input(g + 1.7, 0.05, d - 20.0, g, d, 0.0)
+        sd = np.full(N_STATE, np.nan)
+        aux = np.full(len(AUX_NAMES), np.nan)
+        w, flag = rhs(vp, 0.0, s, u, sd, aux)
+        cmd = OS4Controller(v).command(s, u)
+        sd_p = np.full(N_STATE, np.nan)
+        aux_p = np.full(len(AUX_NAMES), np.nan)
+        lost = OS4.plant_kernel(vp, 0.0, s, cmd.actuator, sd_p, aux_p)
+        assert lost == 0.0
+        assert np.all(np.isnan(sd_p[12:])) and np.all(np.isfinite(sd_p[:12]))
+        np.testing.assert_array_equal(sd[:12], sd_p[:12])
+        np.testing.assert_array_equal(sd[12:], cmd.state_rates)
+        n_plant = 9
+        np.testing.assert_array_equal(aux[:n_plant], aux_p[:n_plant])
+        assert np.all(np.isnan(aux_p[n_plant:]))
+        np.testing.assert_array_equal(aux[n_plant:], list(cmd.setpoints.values()))
+        assert (w, flag) == (cmd.turn_rate, 1.0 if cmd.rate_limited else 0.0)
+
+
+def test_plant_rotor_limit_model():
+    """Commands outside [Ω_min, Ω_max] are clipped; 'saturated' applies the clipped rotors'
+    wrench, 'ideal-commands' the commanded U1..U4; the gyro term sees the clipped speeds."""
+    s = np.zeros(N_STATE)
+    s[S_P], s[S_Q] = 0.4, -0.3
+    act = (2.9, 0.01, -0.02, 1e-3, 650.0, 420.0, -30.0, 500.0)
+    realised = np.array([600.0, 420.0, 0.0, 500.0])
+    for limits in ("saturated", "ideal-commands"):
+        v = OS4(mode="paper", rotor_limits=limits)
+        vp = v.params()
+        assert vp[P_ROTOR] == (1.0 if limits == "saturated" else 0.0)
+        sd = np.zeros(N_STATE)
+        aux = np.zeros(len(AUX_NAMES))
+        OS4.plant_kernel(vp, 0.0, s, act, sd, aux)
+        np.testing.assert_array_equal(aux[1:5], realised)
+        wrench = rotor_forces(vp, *realised) if limits == "saturated" else act[:4]
+        np.testing.assert_allclose(aux[5:9], wrench, rtol=1e-15)
+        ref = np.zeros(N_STATE)
+        plant_rhs(vp, s, *wrench, residual_speed(*realised), ref)
+        np.testing.assert_array_equal(sd[:12], ref[:12])
+    # turned over: the plant says the flight is lost
+    s[S_PHI] = 0.5 * math.pi
+    assert OS4.plant_kernel(vp, 0.0, s, act, sd, aux) == -1.0
+
+
+def _step_by_step(vehicle, law, start, t_final, dt):
+    """Fly ``law`` with the controller and the plant called from Python (classical RK4)."""
+    from glass_guidance.geometry.kernels import polar_state
+    from glass_guidance.sim.simulate import initial_states
+    from glass_guidance.vehicles.os4 import os4_pose
+
+    ctrl = OS4Controller(vehicle)
+    vp = vehicle.params()
+    lp, cp = law.params(), law.curve.params()
+    kernel = type(law).kernel
+
+    def deriv(s):
+        x, y, chi, spd = os4_pose(vp, s)
+        chi_d, rate = kernel(lp, cp, x, y, chi, spd, False)
+        d, g, e, _, r1, _ = polar_state(cp, x, y)
+        cmd = ctrl.command(s, guidance_input(chi_d, rate, e, g, d, r1))
+        sd = np.zeros(N_STATE)
+        OS4.plant_kernel(vp, 0.0, s, cmd.actuator, sd, np.zeros(len(AUX_NAMES)))
+        sd[12:] = cmd.state_rates
+        return sd
+
+    s = initial_states(law, vehicle, [start])[0]
+    out = [s.copy()]
+    for _ in range(int(round(t_final / dt))):
+        k1 = deriv(s)
+        k2 = deriv(s + 0.5 * dt * k1)
+        k3 = deriv(s + 0.5 * dt * k2)
+        k4 = deriv(s + 1.0 * dt * k3)
+        s = s + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out.append(s.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("mode", ["paper", "improved"])
+def test_controller_and_plant_from_python_reproduce_simulate(mode):
+    """The controller is usable on its own: a Python loop that calls it and the plant kernel
+    at each Runge–Kutta stage flies the same trajectory as the compiled simulator."""
+    from glass_guidance.sim.simulate import simulate
+
+    veh = OS4(mode=mode)
+    law = Glass(Circle(radius=20.0), k=0.08)
+    dt, t_final = 0.05, 8.0
+    ours = _step_by_step(veh, law, (40.0, 0.0, 2.0), t_final, dt)
+    res = simulate(law, veh, [(40.0, 0.0, 2.0)], t_final=t_final, tube=0.5, dt=dt)
+    ts = res.run(0)
+    ref = np.column_stack([ts[f"state_{n}"] for n in OS4.state_names])
+    assert ref.shape == ours.shape
+    assert np.ptp(ref[:, 0]) > 5.0  # it did fly somewhere
+    np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize(
@@ -176,6 +303,57 @@ def test_impossible_vehicles_rejected(field, value, match):
     assert "\n" not in str(info.value)
 
 
+def test_parameters_are_declared_once():
+    """Every field is a param() declaration; single-field checks come from it."""
+    from dataclasses import fields
+
+    from glass_guidance.core.plugin import param_fields
+
+    decl = {pf.name: pf for pf in param_fields(OS4)}
+    assert set(decl) == {f.name for f in fields(OS4)}
+    assert [n for n, pf in decl.items() if not pf.info.scenario] == ["initial_altitude"]
+    for name, pf in decl.items():
+        for bad in ([pf.info.gt] if pf.info.gt is not None else []) + \
+                ([pf.info.ge - 1.0] if pf.info.ge is not None else []) + \
+                ([pf.info.lt] if pf.info.lt is not None else []):
+            with pytest.raises(ValueError, match=name):
+                OS4(**{name: bad})
+        if pf.type in (float, float | None):
+            with pytest.raises(ValueError, match=name):
+                OS4(**{name: math.nan})
+    with pytest.raises(ValueError, match="omega_min"):
+        OS4(omega_min=600.0)
+    with pytest.raises(ValueError, match="v_min"):
+        OS4(v_min=5.0)
+
+
+def test_aux_metrics_read_the_named_channels():
+    """The declared metrics are the statistics of the channels they name (checked against the
+    recorded series, sampled at every step)."""
+    from glass_guidance.sim.simulate import simulate
+
+    law = Glass(Circle(radius=20.0), k=0.08)
+    res = simulate(law, OS4(mode="paper"), [(40.0, 0.0, 2.0)], t_final=20.0, tube=0.5,
+                   dt=0.05, steady_window=5.0)
+    m = res.metrics.iloc[0]
+    ts = res.run(0)
+    rotors = np.column_stack([ts[f"omega_{k}"] for k in range(1, 5)])
+    assert m["peak_tilt_deg"] == pytest.approx(np.degrees(ts["tilt"].max()), rel=1e-12)
+    assert m["peak_tilt_command_deg"] == pytest.approx(np.degrees(ts["tilt_cmd"].max()),
+                                                       rel=1e-12)
+    assert m["rotor_speed_max_rad_s"] == rotors.max() == 600.0  # clipped in the climb
+    assert m["rotor_speed_min_rad_s"] == rotors.min()
+    assert m["rotor_command_speed_max_rad_s"] == ts["omega_cmd_max"].max() > 600.0
+    assert m["rotor_command_speed_min_rad_s"] == ts["omega_cmd_min"].min()
+    assert m["rotor_saturated_fraction"] == pytest.approx(ts["rotor_saturated"].mean())
+    assert 0.0 < m["rotor_saturated_fraction"] < 0.1
+    last = ts["t"] >= 15.0 - 1e-9
+    assert m["altitude_error_m"] == pytest.approx(np.abs(ts["altitude_error"][last]).mean(),
+                                                  rel=1e-12)
+    assert OS4(mode="paper").summary_labels() == {
+        "os4_mode": "paper", "rotor_limits": "ideal-commands", "phase_lock": True}
+
+
 def test_heavy_vehicle_rejected():
     with pytest.raises(ValueError, match="cannot lift"):
         OS4(mass=0.45)
@@ -185,8 +363,8 @@ def test_mode_defaults():
     assert OS4().resolved_rotor_limits == "saturated"
     assert OS4(mode="paper").resolved_rotor_limits == "ideal-commands"
     assert OS4(mode="paper").attitude_gains() == (12.0, 6.0, 12.0, 6.0)
-    assert OS4(mode="paper", rotor_limits="saturated").params()[C_ROTOR] == 1.0
-    assert OS4(mode="paper").params()[C_ROTOR] == 0.0
+    assert OS4(mode="paper", rotor_limits="saturated").params()[P_ROTOR] == 1.0
+    assert OS4(mode="paper").params()[P_ROTOR] == 0.0
     s0 = OS4().initial_state([40.0, 0.0, 2.0], 1.0, 1.2)
     assert s0[2] == 2.0 and s0[8] == 1.0 and s0[12] == 1.0 and s0[13] == 1.2
     assert OS4(initial_altitude=5.0).initial_state([1.0, 2.0], 0.0, 0.0)[2] == 5.0
@@ -323,7 +501,7 @@ def test_run_scenario_summary_has_os4_metrics(tmp_path):
     import json
 
     from glass_guidance.io.scenario import parse_scenario
-    from glass_guidance.scenario_run import run_scenario, write_run
+    from glass_guidance.run import run_scenario, write_run
 
     res = run_scenario(parse_scenario(_scenario({"mode": "paper"})))
     write_run(res, tmp_path, figure=False)

@@ -30,7 +30,7 @@ def test_turned_over_vehicle_is_not_ok():
     m = res.metrics.iloc[0]
     assert m["status"] == "lost-control"
     assert m["end_time_s"] < 60.0
-    assert veh.extra_summary(res, 0)["peak_tilt_deg"] < 90.0 + 1e-9  # stopped as it turned over
+    assert m["peak_tilt_deg"] < 90.0 + 1e-9  # stopped as it turned over
     res = simulate(Glass(curve=Circle(radius=20.0), k=0.08), OS4(), [40.0, 0.0], t_final=20.0,
                    tube=0.5)
     assert res.metrics["status"].iloc[0] == "ok"

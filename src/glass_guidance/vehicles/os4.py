@@ -1,28 +1,33 @@
 """The OS4 6-DOF quadrotor as a :class:`~glass_guidance.vehicles.base.Vehicle`.
 
-Plant: :mod:`glass_guidance.vehicles.os4_model` (equations, rotor numbering and the yaw-torque /
-gyroscopic sign convention). Autopilot cascade (paper and improved modes):
-:mod:`glass_guidance.vehicles.os4_control`. Both run inside one compiled ``rhs`` so the generic
-simulator flies the quadrotor like any other vehicle; the law only supplies the course command.
+Two compiled kernels, apart as in flight software: the controller (the course-to-attitude
+cascade, paper and improved modes, :mod:`glass_guidance.vehicles.os4_control`, with a Python
+face :class:`~glass_guidance.vehicles.os4_controller.OS4Controller`) maps the guidance input and
+the state to rotor commands; the plant (rotor limits + rigid body,
+:mod:`glass_guidance.vehicles.os4_model`, with the rotor numbering and the yaw-torque /
+gyroscopic sign convention) integrates them. The simulator composes the two
+(:mod:`glass_guidance.sim.compose`); the law only supplies the course command.
 
 Defaults are the GLASS paper's values (m = 0.24 kg, I = diag(2.3, 2.3, 4.0)·1e-3 kg m², l = 0.20 m,
 b = 3e-6 N s², d = 1e-7 N m s², J_r = 2e-5 kg m², Ω ∈ [0, 600] rad/s, z_d = 10 m) and the
-authors' cascade gains (baselines.md §6).
+authors' cascade gains.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.vehicles.base import Vehicle
-from glass_guidance.vehicles.os4_control import AUX_NAMES, N_PARAMS, os4_rhs
+from glass_guidance.core.plugin import check_params, param
+from glass_guidance.vehicles.base import VEHICLES, AuxMetric, Vehicle
+from glass_guidance.vehicles.os4_control import AUX_NAMES, N_PARAMS, PARAM_NAMES, os4_controller
 from glass_guidance.vehicles.os4_model import (
+    N_PLANT_PARAMS,
     N_STATE,
     S_CHI,
     S_CHIF,
@@ -33,12 +38,15 @@ from glass_guidance.vehicles.os4_model import (
     S_Y,
     S_Z,
     STATE_NAMES,
+    os4_plant,
 )
 
 __all__ = ["OS4", "os4_pose", "MODES", "ROTOR_LIMITS"]
 
 MODES = ("paper", "improved")
 ROTOR_LIMITS = ("ideal-commands", "saturated")
+_DEG = 180.0 / math.pi
+_ROTORS = ("omega_1", "omega_2", "omega_3", "omega_4")
 
 
 @nb.njit(cache=True)
@@ -47,17 +55,7 @@ def os4_pose(vp, s):
     return s[S_X], s[S_Y], math.atan2(s[S_VY], s[S_VX]), math.hypot(s[S_VX], s[S_VY])
 
 
-def _finite(name: str, value: float, positive: bool = False, nonneg: bool = False) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if positive and v <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    if nonneg and v < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
-    return v
-
-
+@VEHICLES.register
 @dataclass(frozen=True)
 class OS4(Vehicle):
     """OS4 quadrotor with the GLASS course-to-attitude cascade.
@@ -72,7 +70,7 @@ class OS4(Vehicle):
         [omega_min, omega_max]; ``"ideal-commands"``: the commanded U1..U4 act on the body (the
         authors' script). ``None``: ideal-commands in paper mode, saturated in improved mode.
     phase_lock : bool or None
-        Phase-locked tangential speed schedule (errata item 6); ``None`` means on.
+        Phase-locked tangential speed schedule (the authors' script); ``None`` means on.
     speed : float
         Nominal tangential speed V0 [m/s].
     target_altitude : float
@@ -100,84 +98,92 @@ class OS4(Vehicle):
     yaw_accel_max : float
         Yaw angular-acceleration command limit [rad/s²] (improved mode).
     initial_altitude : float
-        z0 [m] used when a start position has only (x, y).
+        z0 [m] used when a start position has only (x, y) (Python API; scenario files give
+        ``[initial] position = [x, y, z]``).
+
+    Every field is declared once with its unit and range (:func:`~glass_guidance.core.plugin.
+    param`); the scenario schema is derived from these declarations.
     """
 
-    speed: float = 2.0
-    mode: str = "improved"
-    rotor_limits: str | None = None
-    phase_lock: bool | None = None
-    target_altitude: float = 10.0
-    mass: float = 0.24
-    ixx: float = 2.3e-3
-    iyy: float = 2.3e-3
-    izz: float = 4.0e-3
-    arm: float = 0.20
-    thrust_factor: float = 3.0e-6
-    drag_factor: float = 1.0e-7
-    rotor_inertia: float = 2.0e-5
-    gravity: float = 9.81
-    omega_min: float = 0.0
-    omega_max: float = 600.0
-    k_chi: float = 3.0
-    omega_course_max: float = 0.8
-    tau_filter: float = 0.6
-    k_v: float = 2.5
-    a_max: float = 8.0
-    k_rad: float = 0.8
-    phi_max_deg: float = 40.0
-    theta_max_deg: float = 40.0
-    k_gamma: float = 0.6
-    v_min: float = 0.5
-    v_max: float = 4.0
-    k_z: float = 2.0
-    k_vz: float = 4.0
-    kp_phi: float | None = None
-    kd_phi: float | None = None
-    kp_theta: float | None = None
-    kd_theta: float | None = None
-    kp_psi: float = 20.0
-    kd_psi: float = 10.0
-    az_max: float = 3.0
-    yaw_accel_max: float = 2.0
-    initial_altitude: float = 2.0
+    speed: float = param(2.0, unit="m/s", gt=0, doc="nominal tangential speed V0")
+    mode: str = param("improved", choices=MODES,
+                      doc="cascade: the authors' (paper) or with feed-forward (improved)")
+    rotor_limits: str | None = param(
+        None, choices=ROTOR_LIMITS,
+        doc="what the body feels: saturated rotors or the commanded U1..U4 (None: by mode)")
+    phase_lock: bool | None = param(None, doc="phase-locked tangential speed (None: on)")
+    target_altitude: float = param(10.0, unit="m", doc="altitude z_d (z up)")
+    mass: float = param(0.24, unit="kg", gt=0, doc="mass m")
+    ixx: float = param(2.3e-3, unit="kg m^2", gt=0, doc="roll inertia I_x")
+    iyy: float = param(2.3e-3, unit="kg m^2", gt=0, doc="pitch inertia I_y")
+    izz: float = param(4.0e-3, unit="kg m^2", gt=0, doc="yaw inertia I_z")
+    arm: float = param(0.20, unit="m", gt=0, doc="arm length l")
+    thrust_factor: float = param(3.0e-6, unit="N s^2", gt=0, doc="thrust factor b")
+    drag_factor: float = param(1.0e-7, unit="N m s^2", gt=0, doc="drag factor d")
+    rotor_inertia: float = param(2.0e-5, unit="kg m^2", ge=0, doc="rotor inertia J_r")
+    gravity: float = param(9.81, unit="m/s^2", gt=0, doc="gravity g")
+    omega_min: float = param(0.0, unit="rad/s", ge=0, doc="lowest rotor speed")
+    omega_max: float = param(600.0, unit="rad/s", gt=0, doc="highest rotor speed")
+    k_chi: float = param(3.0, unit="1/s", gt=0, doc="course-loop gain k_χ")
+    omega_course_max: float = param(0.8, unit="rad/s", gt=0, doc="course-rate limit")
+    tau_filter: float = param(0.6, unit="s", gt=0, doc="course-command filter time constant τ")
+    k_v: float = param(2.5, unit="1/s", gt=0, doc="velocity-loop gain")
+    a_max: float = param(8.0, unit="m/s^2", gt=0, doc="horizontal acceleration limit")
+    k_rad: float = param(0.8, unit="1/s", ge=0, doc="radial-correction gain")
+    phi_max_deg: float = param(40.0, unit="deg", gt=0, lt=90, doc="roll command limit")
+    theta_max_deg: float = param(40.0, unit="deg", gt=0, lt=90, doc="pitch command limit")
+    k_gamma: float = param(0.6, unit="1/s", ge=0, doc="phase-lock gain k_γ")
+    v_min: float = param(0.5, unit="m/s", ge=0, doc="lowest phase-locked speed")
+    v_max: float = param(4.0, unit="m/s", gt=0, doc="highest phase-locked speed")
+    k_z: float = param(2.0, unit="1/s^2", ge=0, doc="altitude gain")
+    k_vz: float = param(4.0, unit="1/s", ge=0, doc="climb-rate gain")
+    kp_phi: float | None = param(None, unit="1/s^2", ge=0,
+                                 doc="roll P gain (None: 12 paper, 48 improved)")
+    kd_phi: float | None = param(None, unit="1/s", ge=0,
+                                 doc="roll D gain (None: 6 paper, 12 improved)")
+    kp_theta: float | None = param(None, unit="1/s^2", ge=0,
+                                   doc="pitch P gain (None: 12 paper, 48 improved)")
+    kd_theta: float | None = param(None, unit="1/s", ge=0,
+                                   doc="pitch D gain (None: 6 paper, 12 improved)")
+    kp_psi: float = param(20.0, unit="1/s^2", ge=0, doc="yaw P gain")
+    kd_psi: float = param(10.0, unit="1/s", ge=0, doc="yaw D gain")
+    az_max: float = param(3.0, unit="m/s^2", gt=0,
+                          doc="vertical acceleration limit (improved mode)")
+    yaw_accel_max: float = param(2.0, unit="rad/s^2", gt=0,
+                                 doc="yaw acceleration limit (improved mode)")
+    initial_altitude: float = param(2.0, unit="m", scenario=False,
+                                    doc="start altitude when a start has only (x, y)")
 
     name: ClassVar[str] = "os4"
+    position_dim: ClassVar[int] = 3
     pose_kernel: ClassVar[Any] = os4_pose
-    rhs_kernel: ClassVar[Any] = os4_rhs
+    controller_kernel: ClassVar[Any] = os4_controller
+    plant_kernel: ClassVar[Any] = os4_plant
     state_names: ClassVar[tuple[str, ...]] = STATE_NAMES
+    packed_layout: ClassVar[tuple[str, ...]] = PARAM_NAMES
     aux_names: ClassVar[tuple[str, ...]] = AUX_NAMES
+    aux_metrics: ClassVar[tuple[AuxMetric, ...]] = (
+        AuxMetric("altitude_error_m", ("altitude_error",), "steady_abs_mean", unit="m"),
+        AuxMetric("peak_tilt_deg", ("tilt",), "max", scale=_DEG, unit="deg"),
+        AuxMetric("peak_tilt_command_deg", ("tilt_cmd",), "max", scale=_DEG, unit="deg"),
+        AuxMetric("rotor_speed_min_rad_s", _ROTORS, "min", unit="rad/s"),
+        AuxMetric("rotor_speed_max_rad_s", _ROTORS, "max", unit="rad/s"),
+        AuxMetric("rotor_command_speed_min_rad_s", ("omega_cmd_min",), "min", unit="rad/s"),
+        AuxMetric("rotor_command_speed_max_rad_s", ("omega_cmd_max",), "max", unit="rad/s"),
+        AuxMetric("rotor_saturated_fraction", ("rotor_saturated",), "mean"),
+    )
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise ValueError(f"vehicle.mode must be one of {MODES}, got {self.mode!r}")
-        if self.rotor_limits is not None and self.rotor_limits not in ROTOR_LIMITS:
-            raise ValueError(
-                f"vehicle.rotor_limits must be one of {ROTOR_LIMITS}, got {self.rotor_limits!r}")
-        for name in ("speed", "mass", "ixx", "iyy", "izz", "arm", "thrust_factor",
-                     "drag_factor", "gravity", "omega_max", "k_chi", "omega_course_max",
-                     "tau_filter", "k_v", "a_max", "phi_max_deg", "theta_max_deg", "v_max",
-                     "az_max", "yaw_accel_max"):
-            _finite(f"vehicle.{name}", getattr(self, name), positive=True)
-        for name in ("rotor_inertia", "omega_min", "k_rad", "k_gamma", "v_min", "k_z", "k_vz",
-                     "kp_psi", "kd_psi"):
-            _finite(f"vehicle.{name}", getattr(self, name), nonneg=True)
-        for name in ("kp_phi", "kd_phi", "kp_theta", "kd_theta"):
-            if getattr(self, name) is not None:
-                _finite(f"vehicle.{name}", getattr(self, name), nonneg=True)
-        _finite("vehicle.target_altitude", self.target_altitude)
-        _finite("vehicle.initial_altitude", self.initial_altitude)
+        check_params(self)
         if self.omega_min >= self.omega_max:
-            raise ValueError(f"vehicle.omega_min must be < omega_max, got {self.omega_min!r}")
+            raise ValueError(f"omega_min must be < omega_max, got {self.omega_min!r}")
         if self.v_min > self.v_max:
-            raise ValueError(f"vehicle.v_min must be <= v_max, got {self.v_min!r}")
-        if max(self.phi_max_deg, self.theta_max_deg) >= 90.0:
-            raise ValueError("vehicle.phi_max_deg and theta_max_deg must be < 90")
+            raise ValueError(f"v_min must be <= v_max, got {self.v_min!r}")
         t_max = 4.0 * self.thrust_factor * self.omega_max ** 2
         weight = self.mass * self.gravity
         if t_max <= weight:
             raise ValueError(
-                f"vehicle.omega_max: maximum thrust 4 b omega_max^2 = {t_max:.4g} N cannot lift "
+                f"omega_max: maximum thrust 4 b omega_max^2 = {t_max:.4g} N cannot lift "
                 f"the weight m g = {weight:.4g} N")
 
     @property
@@ -202,21 +208,22 @@ class OS4(Vehicle):
         """Rotor speed √(m g / 4b) [rad/s] in hover."""
         return math.sqrt(self.mass * self.gravity / (4.0 * self.thrust_factor))
 
-    def params(self) -> NDArray[np.float64]:  # noqa: D102
+    def params(self) -> NDArray[np.float64]:
+        """Packed parameters: the plant block (``os4_model.P_*``), then the controller block
+        (``os4_control.C_*``), with every ``None`` resolved by mode."""
         kpp, kdp, kpt, kdt = self.attitude_gains()
-        vals = [self.mass, self.ixx, self.iyy, self.izz, self.arm, self.thrust_factor,
-                self.drag_factor, self.rotor_inertia, self.gravity, self.omega_min,
-                self.omega_max,
-                self.target_altitude, self.k_chi, self.omega_course_max, self.tau_filter,
-                self.speed, self.k_v, self.a_max, self.k_rad, math.radians(self.phi_max_deg),
-                math.radians(self.theta_max_deg), 1.0 if self.resolved_phase_lock else 0.0,
-                self.k_gamma, self.v_min, self.v_max, self.k_z, self.k_vz, kpp, kdp, kpt, kdt,
-                self.kp_psi, self.kd_psi,
-                1.0 if self.mode == "improved" else 0.0,
-                1.0 if self.resolved_rotor_limits == "saturated" else 0.0,
-                self.az_max, self.yaw_accel_max]
-        out = np.array(vals, dtype=float)
-        assert out.size == N_PARAMS
+        plant = [self.mass, self.ixx, self.iyy, self.izz, self.arm, self.thrust_factor,
+                 self.drag_factor, self.rotor_inertia, self.gravity, self.omega_min,
+                 self.omega_max, 1.0 if self.resolved_rotor_limits == "saturated" else 0.0]
+        control = [self.target_altitude, self.k_chi, self.omega_course_max, self.tau_filter,
+                   self.speed, self.k_v, self.a_max, self.k_rad,
+                   math.radians(self.phi_max_deg), math.radians(self.theta_max_deg),
+                   1.0 if self.resolved_phase_lock else 0.0, self.k_gamma, self.v_min,
+                   self.v_max, self.k_z, self.k_vz, kpp, kdp, kpt, kdt, self.kp_psi,
+                   self.kd_psi, 1.0 if self.mode == "improved" else 0.0, self.az_max,
+                   self.yaw_accel_max]
+        out = np.array(plant + control, dtype=float)
+        assert len(plant) == N_PLANT_PARAMS and out.size == N_PARAMS
         return out
 
     def initial_state(self, position, course, course_command):  # noqa: D102
@@ -233,65 +240,40 @@ class OS4(Vehicle):
         s[S_CHIF] = course_command
         return s
 
+    def _fastest_loop_rate(self) -> float:
+        """ω_fast [1/s]: the largest pole magnitude any single loop of the cascade can have
+        (max(√k_p, k_d) of each second-order loop, k_v, k_χ, 1/τ)."""
+        kpp, kdp, kpt, kdt = self.attitude_gains()
+        return max(math.sqrt(max(kpp, kpt, self.kp_psi, self.k_z)), kdp, kdt, self.kd_psi,
+                   self.k_vz, self.k_v, self.k_chi, 1.0 / self.tau_filter)
+
     def default_dt(self) -> float:
         """RK4 step [s]: min(0.05, 0.5/ω_fast), ω_fast the fastest loop rate of the cascade.
 
         0.05 s with the paper's gains (halving it changes the steady error by ~1e-10 m,
         ``benchmarks/bench_os4.py``); smaller when the gains are raised.
         """
-        kpp, kdp, kpt, kdt = self.attitude_gains()
-        fast = max(math.sqrt(max(kpp, kpt, self.kp_psi, self.k_z)), kdp, kdt, self.kd_psi,
-                   self.k_vz, self.k_v, self.k_chi, 1.0 / self.tau_filter)
-        return min(0.05, 0.5 / fast)
+        return min(0.05, 0.5 / self._fastest_loop_rate())
+
+    def stiffness_bound(self) -> float:
+        """2 ω_fast [1/s]: each loop's own poles are at most ω_fast; the cascade's couplings
+        (velocity → attitude → velocity, course → yaw) move the largest by less than a factor 2
+        (measured with the guidance input held: 7.24 1/s in paper mode, 8.55 1/s in improved
+        mode, against ω_fast = 10 and 12 1/s). The model inversion cancels the Euler-coupling
+        and (improved mode) gyroscopic terms."""
+        return 2.0 * self._fastest_loop_rate()
 
     def turn_rate_limit(self) -> float:  # noqa: D102
         return float(self.omega_course_max)
 
-    def extra_summary(self, result: Any, i: int) -> dict[str, Any]:
-        """OS4 metrics of run ``i`` of a SimResult (SI units; NaN where undefined).
-
-        ``altitude_error_m`` is the mean |z − z_d| over the result's steady window (from the
-        recorded series; NaN when not recorded). ``peak_tilt_deg`` is the largest |φ| or |θ|
-        flown, ``peak_tilt_command_deg`` the largest commanded. Rotor speeds are the realised
-        (clipped) speeds; ``rotor_command_speed_*`` the speeds the allocation asked for (signed
-        √ of Ω², so below 0 or above ``omega_max`` means a limit was hit).
-        ``rotor_saturated_fraction`` is the fraction of samples at which the requested speeds
-        left [omega_min, omega_max].
-        """
-        return os4_summary(result, i, self)
+    def summary_labels(self) -> dict[str, Any]:
+        """The mode, rotor-limit and phase-lock settings in effect (for run summaries)."""
+        return {"os4_mode": self.mode, "rotor_limits": self.resolved_rotor_limits,
+                "phase_lock": self.resolved_phase_lock}
 
     def describe(self) -> dict[str, Any]:  # noqa: D102
-        d: dict[str, Any] = {"model": self.name}
-        for f in fields(self):
-            d[f.name] = getattr(self, f.name)
+        d = super().describe()
         d["rotor_limits"] = self.resolved_rotor_limits
         d["phase_lock"] = self.resolved_phase_lock
         d["kp_phi"], d["kd_phi"], d["kp_theta"], d["kd_theta"] = self.attitude_gains()
         return d
-
-
-def os4_summary(result: Any, i: int, vehicle: OS4) -> dict[str, Any]:
-    """Named OS4 metrics of run ``i`` (see :meth:`OS4.extra_summary`)."""
-    st = result.aux_stats
-    w_max = max(float(st[f"omega_{k}"][0][i]) for k in range(1, 5))
-    w_min = min(float(st[f"omega_{k}"][1][i]) for k in range(1, 5))
-    alt = math.nan
-    if result.records is not None:
-        ts = result.run(i).to_pandas()
-        window = float(result.info.get("steady_window", 20.0))
-        last = ts[ts["t"] >= ts["t"].iloc[-1] - window - 1e-9]
-        alt = float(np.mean(np.abs(last["altitude_error"])))
-    return {
-        "steady_state_error_m": float(result.metrics["steady_state_error_m"].iloc[i]),
-        "altitude_error_m": alt,
-        "peak_tilt_deg": math.degrees(float(st["tilt"][0][i])),
-        "peak_tilt_command_deg": math.degrees(float(st["tilt_cmd"][0][i])),
-        "rotor_speed_min_rad_s": w_min,
-        "rotor_speed_max_rad_s": w_max,
-        "rotor_command_speed_min_rad_s": float(st["omega_cmd_min"][1][i]),
-        "rotor_command_speed_max_rad_s": float(st["omega_cmd_max"][0][i]),
-        "rotor_saturated_fraction": float(st["rotor_saturated"][2][i]),
-        "os4_mode": vehicle.mode,
-        "rotor_limits": vehicle.resolved_rotor_limits,
-        "phase_lock": vehicle.resolved_phase_lock,
-    }

@@ -1,34 +1,37 @@
-"""OS4 autopilot cascade: course command -> velocity -> acceleration -> attitude -> rotors.
+"""OS4 autopilot cascade (the controller): course command -> velocity -> attitude -> rotors.
 
-The cascade is vehicle-level control: it takes the guidance input ``u`` (course command
-``u[0]`` and its rate ``u[1]``, standoff error ``u[3]``, LOS angle ``u[4]``, range ``u[5]``) and
-never calls the law. Two modes share the plant (:mod:`glass_guidance.vehicles.os4_model`):
+The controller maps the guidance input ``u`` (:mod:`glass_guidance.vehicles.base`: course
+command ``u[0]`` and its rate ``u[1]``, standoff error ``u[3]``, LOS angle ``u[4]``, range
+``u[5]``, r'(γ) ``u[6]``) and the vehicle state to an actuator command for the plant
+(:mod:`glass_guidance.vehicles.os4_model`): commanded thrust and moments U1..U4 and commanded
+rotor speeds Ω1..Ω4. It never calls the law and never integrates the rigid body; it owns the
+state entries ``chi``, ``chi_f`` and ``xi`` (it writes their derivatives) and reads the plant's
+entries. :func:`os4_controller` is the compiled kernel, :class:`~glass_guidance.vehicles.
+os4_controller.OS4Controller` its Python face, :mod:`glass_guidance.sim.compose` joins it with
+the plant. Two modes:
 
-``paper`` (mode 0) — the GLASS authors' script (baselines.md §6.1, errata item 6):
+``paper`` (mode 0) — the GLASS authors' published script:
   filtered command χ̇_f = wrap(χ_d − χ_f)/τ; χ̇ = sat(k_χ wrap(χ_f − χ), ω_max);
   v_ref = V_t t̂(χ) − k_rad e r̂(γ) with the phase-locked schedule
   V_t = sat(V0 − s k_γ r wrap(ξ), V_min, V_max), ξ̇ = γ̇ − s V0/r (so wrap(ξ) = wrap(γ − γ_ref),
   γ_ref = γ0 + s (V0/r) t); a = k_v (v_ref − v), |a| ≤ a_max; small-angle tilt inversion
   θ_d = (a_x cψ + a_y sψ)/g, φ_d = (a_x sψ − a_y cψ)/g, clipped; ψ_d = χ;
-  U1 = max(m (g + k_z (z_d − z) − k_vz ż), 0); attitude PD with model inversion (Ω̂ = 0).
+  U1 = max(m (g + k_z (z_d − z) − k_vz ż), 0); attitude PD with model inversion (Ω̂ = 0);
+  the unconstrained allocation's rotor speeds are the command (the plant clips them).
 
 ``improved`` (mode 1) — the same structure with the steady-state biases removed:
   rate feed-forward in the filter and the course loop (χ̇_f = χ̇_d + wrap(χ_d − χ_f)/τ,
   χ̇ = sat(χ̇_f + k_χ wrap(χ_f − χ), ω_max)); acceleration feed-forward a_ff = dv_ref/dt
-  (centripetal V_t χ̇ n̂(χ), speed-schedule and radial-correction terms, with ė = r̂·v, exact for
-  circles); vertical acceleration a_z = sat(k_z (z_d − z) − k_vz ż, a_z,max); the horizontal
+  (centripetal V_t χ̇ n̂(χ), speed-schedule and radial-correction terms, with ė = ḋ − r'(γ) γ̇);
+  vertical acceleration a_z = sat(k_z (z_d − z) − k_vz ż, a_z,max); the horizontal
   acceleration is limited so the thrust tilt stays within the tilt limit; exact thrust/tilt
   inversion U1 = m |a + g ẑ|, φ_d = asin(m (a_x sψ − a_y cψ)/U1),
   θ_d = atan((a_x cψ + a_y sψ)/(g + a_z));
   yaw PD with χ̇ feed-forward and a yaw-acceleration limit; gyroscopic compensation with the
-  allocated rotor speeds; a prioritising mixer (roll/pitch, then thrust, then yaw) that keeps
-  every rotor inside [Ω_min, Ω_max].
+  allocated rotor speeds; a prioritising mixer (roll/pitch, then thrust, then yaw) whose rotor
+  speeds, every one inside [Ω_min, Ω_max], are the command.
 
 The direction s is read from the command: for GLASS sin(χ_d − γ) has the sign of s.
-
-Rotor limits: ``rotor_limits = 0`` ("ideal-commands") applies the commanded U1..U4 to the body,
-as the authors' script does; ``1`` ("saturated") applies the forces of the saturated rotor
-speeds. The gyroscopic term always uses the (saturated) rotor speeds.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ from glass_guidance.vehicles.base import (
     U_RATE_NATIVE,
 )
 from glass_guidance.vehicles.os4_model import (
+    N_PLANT_AUX,
     N_PLANT_PARAMS,
     P_B,
     P_D,
@@ -60,6 +64,8 @@ from glass_guidance.vehicles.os4_model import (
     P_M,
     P_WMAX,
     P_WMIN,
+    PLANT_AUX_NAMES,
+    PLANT_PARAM_NAMES,
     S_CHI,
     S_CHIF,
     S_P,
@@ -74,37 +80,41 @@ from glass_guidance.vehicles.os4_model import (
     S_XI,
     S_Z,
     allocate,
-    plant_rhs,
+    clip,
     residual_speed,
-    rotor_forces,
 )
 
-# control parameter indices (after the plant block)
+__all__ = ["os4_controller", "AUX_NAMES", "CONTROL_AUX_NAMES", "CONTROL_PARAM_NAMES",
+           "PARAM_NAMES", "N_PARAMS"]
+
+#: the controller's block of the packed parameters (after the plant's), every ``None`` of
+#: :class:`~glass_guidance.vehicles.os4.OS4` resolved; angles in radians, flags 1.0/0.0
+CONTROL_PARAM_NAMES = ("target_altitude", "k_chi", "omega_course_max", "tau_filter", "speed",
+                       "k_v", "a_max", "k_rad", "phi_max", "theta_max", "phase_lock", "k_gamma",
+                       "v_min", "v_max", "k_z", "k_vz", "kp_phi", "kd_phi", "kp_theta",
+                       "kd_theta", "kp_psi", "kd_psi", "improved", "az_max", "yaw_accel_max")
 (C_ZD, C_KCHI, C_OMAX, C_TAU, C_V0, C_KV, C_AMAX, C_KRAD, C_PHIMAX, C_THMAX, C_PL, C_KGAM,
  C_VMIN, C_VMAX, C_KZ, C_KVZ, C_KPPHI, C_KDPHI, C_KPTH, C_KDTH, C_KPPSI, C_KDPSI, C_MODE,
- C_ROTOR, C_AZMAX, C_YAWACC) = range(N_PLANT_PARAMS, N_PLANT_PARAMS + 26)
-N_PARAMS = N_PLANT_PARAMS + 26
+ C_AZMAX, C_YAWACC) = range(N_PLANT_PARAMS, N_PLANT_PARAMS + 25)
+#: names of every packed OS4 parameter, in order (plant block, then controller block)
+PARAM_NAMES = PLANT_PARAM_NAMES + CONTROL_PARAM_NAMES
+N_PARAMS = len(PARAM_NAMES)
 
-AUX_NAMES = ("phi_cmd", "theta_cmd", "psi_cmd", "tilt", "tilt_cmd", "omega_1", "omega_2",
-             "omega_3", "omega_4", "omega_cmd_min", "omega_cmd_max", "rotor_saturated",
-             "altitude_error", "U1", "U2", "U3", "U4")
-(A_PHID, A_THD, A_PSID, A_TILT, A_TILTC, A_W1, A_W2, A_W3, A_W4, A_WCMIN, A_WCMAX, A_RSAT,
- A_ZERR, A_U1, A_U2, A_U3, A_U4) = range(len(AUX_NAMES))
+#: auxiliary outputs of the controller (after the plant's block): roll/pitch/yaw commands [rad],
+#: largest commanded |roll| or |pitch| [rad], smallest/largest rotor speed the unconstrained
+#: allocation asked for [rad/s] (signed √Ω²), 1.0 when that left [Ω_min, Ω_max], z − z_d [m]
+CONTROL_AUX_NAMES = ("phi_cmd", "theta_cmd", "psi_cmd", "tilt_cmd", "omega_cmd_min",
+                     "omega_cmd_max", "rotor_saturated", "altitude_error")
+(A_PHID, A_THD, A_PSID, A_TILTC, A_WCMIN, A_WCMAX, A_RSAT, A_ZERR) = range(
+    N_PLANT_AUX, N_PLANT_AUX + len(CONTROL_AUX_NAMES))
+#: the OS4's auxiliary outputs: the plant's block, then the controller's
+AUX_NAMES = PLANT_AUX_NAMES + CONTROL_AUX_NAMES
 
 
 @nb.njit(cache=True)
 def _ssqrt(q):
     """Signed square root: the 'rotor speed' of a requested Ω² (negative if Ω² < 0)."""
     return math.sqrt(q) if q >= 0.0 else -math.sqrt(-q)
-
-
-@nb.njit(cache=True)
-def _clip(v, lo, hi):
-    if v < lo:
-        return lo
-    if v > hi:
-        return hi
-    return v
 
 
 @nb.njit(cache=True)
@@ -124,18 +134,41 @@ def _priority_mix(vp, u1, u2, u3, u4):
         b2 *= half / bm
         b3 *= half / bm
         bm = half
-    a = _clip(a, lo + bm, hi - bm)
+    a = clip(a, lo + bm, hi - bm)
     c_lo = max(a + abs(b3) - hi, lo - a + abs(b2))
     c_hi = min(a - abs(b3) - lo, hi - a - abs(b2))
-    c = _clip(c, c_lo, c_hi)
+    c = clip(c, c_lo, c_hi)
     return (max(a - b3 - c, lo), max(a - b2 + c, lo), max(a + b3 - c, lo), max(a + b2 + c, lo))
 
 
 @nb.njit(cache=True)
-def os4_rhs(vp, t, s, u, sdot, aux):
-    """Vehicle ``rhs`` kernel of the OS4 quadrotor (plant + cascade); see the module docstring.
+def os4_controller(vp, t, s, u, sdot, aux):
+    """Controller kernel of the OS4 (the cascade of the module docstring).
 
-    Returns the virtual course rate χ̇ [rad/s] and 1.0 when its limit ω_max is active.
+    Parameters
+    ----------
+    vp : ndarray
+        Packed OS4 parameters (:meth:`OS4.params`: plant block, then the ``C_*`` block).
+    t : float
+        Time [s] (unused: the cascade is time-invariant).
+    s : ndarray
+        Vehicle state (layout in :mod:`glass_guidance.vehicles.os4_model`); only read.
+    u : ndarray
+        Guidance input (:data:`~glass_guidance.vehicles.base.U_LEN` entries).
+    sdot : ndarray
+        Output: the derivatives of the controller's states ``chi``, ``chi_f``, ``xi``.
+    aux : ndarray
+        Output: the controller's block of the auxiliary outputs (:data:`CONTROL_AUX_NAMES`).
+
+    Returns
+    -------
+    turn_rate : float
+        Virtual course rate χ̇ [rad/s].
+    flag : float
+        1.0 when its limit ω_max is active, else 0.0.
+    act : tuple of 8 floats
+        Actuator command ``(U1, U2, U3, U4, Omega_1..Omega_4)`` [N, N, N, N m, rad/s]
+        (:mod:`glass_guidance.vehicles.os4_model`).
     """
     m = vp[P_M]
     g = vp[P_G]
@@ -191,7 +224,7 @@ def os4_rhs(vp, t, s, u, sdot, aux):
     vtdot = 0.0
     if vp[C_PL] > 0.5:
         vraw = v0 - sdir * vp[C_KGAM] * rr * wrap_angle(s[S_XI])
-        vt = _clip(vraw, vp[C_VMIN], vp[C_VMAX])
+        vt = clip(vraw, vp[C_VMIN], vp[C_VMAX])
         if vp[C_VMIN] < vraw < vp[C_VMAX]:
             vtdot = -sdir * vp[C_KGAM] * rr * xidot
 
@@ -225,7 +258,7 @@ def os4_rhs(vp, t, s, u, sdot, aux):
             ax *= hmax / h
             ay *= hmax / h
         u1 = m * math.sqrt(ax * ax + ay * ay + gz * gz)
-        phi_d = math.asin(_clip(m * (ax * spsi - ay * cpsi) / u1, -1.0, 1.0))
+        phi_d = math.asin(clip(m * (ax * spsi - ay * cpsi) / u1, -1.0, 1.0))
         th_d = math.atan2(ax * cpsi + ay * spsi, gz)
     else:
         th_d = saturate((ax * cpsi + ay * spsi) / g, vp[C_THMAX])
@@ -253,21 +286,13 @@ def os4_rhs(vp, t, s, u, sdot, aux):
         u3 -= jr / arm * p * om_hat
         q1, q2, q3, q4 = allocate(vp, u1, u2, u3, u4)
         m1, m2, m3, m4 = _priority_mix(vp, u1, u2, u3, u4)
+        act = (u1, u2, u3, u4, math.sqrt(m1), math.sqrt(m2), math.sqrt(m3), math.sqrt(m4))
     else:
-        m1 = _clip(q1, wmin2, wmax2)
-        m2 = _clip(q2, wmin2, wmax2)
-        m3 = _clip(q3, wmin2, wmax2)
-        m4 = _clip(q4, wmin2, wmax2)
+        # paper mode: the unconstrained allocation is the command (the plant clips it)
+        act = (u1, u2, u3, u4, _ssqrt(q1), _ssqrt(q2), _ssqrt(q3), _ssqrt(q4))
     qmin = min(min(q1, q2), min(q3, q4))
     qmax = max(max(q1, q2), max(q3, q4))
     rsat = 1.0 if (qmin < wmin2 or qmax > wmax2) else 0.0
-    w1 = math.sqrt(m1)
-    w2 = math.sqrt(m2)
-    w3 = math.sqrt(m3)
-    w4 = math.sqrt(m4)
-    if vp[C_ROTOR] > 0.5:
-        u1, u2, u3, u4 = rotor_forces(vp, w1, w2, w3, w4)
-    plant_rhs(vp, s, u1, u2, u3, u4, residual_speed(w1, w2, w3, w4), sdot)
     sdot[S_CHI] = chi_dot
     sdot[S_CHIF] = fdot
     sdot[S_XI] = xidot
@@ -275,20 +300,9 @@ def os4_rhs(vp, t, s, u, sdot, aux):
     aux[A_PHID] = phi_d
     aux[A_THD] = th_d
     aux[A_PSID] = psi_d
-    aux[A_TILT] = max(abs(phi), abs(th))
     aux[A_TILTC] = max(abs(phi_d), abs(th_d))
-    aux[A_W1] = w1
-    aux[A_W2] = w2
-    aux[A_W3] = w3
-    aux[A_W4] = w4
     aux[A_WCMIN] = _ssqrt(qmin)
     aux[A_WCMAX] = _ssqrt(qmax)
     aux[A_RSAT] = rsat
     aux[A_ZERR] = -zerr
-    aux[A_U1] = u1
-    aux[A_U2] = u2
-    aux[A_U3] = u3
-    aux[A_U4] = u4
-    if abs(phi) >= 0.5 * math.pi or abs(th) >= 0.5 * math.pi:
-        return chi_dot, -1.0  # turned over: tell the simulator the flight is lost
-    return chi_dot, csat
+    return chi_dot, csat, act

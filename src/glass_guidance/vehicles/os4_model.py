@@ -1,13 +1,31 @@
-"""OS4 quadrotor plant (Bouabdallah 2004 form, as in baselines.md §6): compiled kernels.
+"""OS4 quadrotor plant (Bouabdallah 2004 form): compiled kernels.
+
+The plant is everything physical: the rotor limit model and the rigid body. It is driven by the
+actuator command of a controller (:mod:`glass_guidance.vehicles.os4_control`) and never reads the
+guidance input; :mod:`glass_guidance.sim.compose` joins the two into the vehicle's right-hand side.
 
 State layout (15 entries, SI units, radians, z up)::
 
     s = [x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, chi, chi_f, xi]
 
-``p, q, r`` are the Euler-angle rates φ̇, θ̇, ψ̇, used in place of body rates as in Bouabdallah's
-model. ``chi`` (virtual course), ``chi_f`` (filtered course command) and ``xi`` (integrated phase
-error of the phase-locked speed schedule) belong to the autopilot cascade
-(:mod:`glass_guidance.vehicles.os4_control`).
+Entries 0..11 belong to the plant (written by :func:`os4_plant`). ``p, q, r`` are the
+Euler-angle rates φ̇, θ̇, ψ̇, used in place of body rates as in Bouabdallah's model. Entries
+12..14 belong to the controller (written by the controller kernel): ``chi`` (virtual course),
+``chi_f`` (filtered course command) and ``xi`` (integrated phase error of the phase-locked speed
+schedule).
+
+Actuator command (what a controller hands the plant, a tuple of 8 floats)::
+
+    act = (U1, U2, U3, U4, Omega_1, Omega_2, Omega_3, Omega_4)
+
+``U1..U4`` are the commanded thrust [N], roll/pitch moment factors [N] (multiplied by l in the
+dynamics) and yaw torque [N m]; ``Omega_i`` the commanded rotor speeds [rad/s], which may lie
+outside [Ω_min, Ω_max] (a negative value is the signed square root of a negative Ω²).
+
+Rotor limit model (:data:`P_ROTOR`): the realised rotor speeds are the commands clipped to
+[Ω_min, Ω_max]. With ``rotor_limits = 1`` ("saturated") the body feels the forces of the
+realised speeds; with ``0`` ("ideal-commands", the GLASS authors' script) it feels the commanded
+U1..U4 exactly. The gyroscopic term always uses the realised speeds.
 
 Equations of motion::
 
@@ -30,7 +48,7 @@ h = J_r Ω_r ẑ_body with
 
 and the gyroscopic torque −ω × h = (−J_r q Ω_r, +J_r p Ω_r, 0) gives the ∓ signs above. (The
 GLASS authors' script, like many reproductions, pairs the same U4 with Ω_r = Ω2 + Ω4 − Ω1 − Ω3,
-which is inconsistent; baselines.md §6 and the EPFL thesis simulator use the convention here.)
+which is inconsistent; Bouabdallah's EPFL thesis simulator uses the convention here.)
 """
 
 from __future__ import annotations
@@ -41,17 +59,44 @@ import numba as nb
 import numpy as np
 
 # --- packed physical parameters (first block of the OS4 parameter vector) -------------------
-P_M, P_IX, P_IY, P_IZ, P_L, P_B, P_D, P_JR, P_G, P_WMIN, P_WMAX = range(11)
-N_PLANT_PARAMS = 11
+#: mass, inertias, arm, thrust and drag factors, rotor inertia, gravity, rotor speed range, and
+#: the rotor limit model (1.0: the body feels the saturated rotors; 0.0: the commanded U1..U4)
+PLANT_PARAM_NAMES = ("mass", "ixx", "iyy", "izz", "arm", "thrust_factor", "drag_factor",
+                     "rotor_inertia", "gravity", "omega_min", "omega_max", "rotor_saturated")
+P_M, P_IX, P_IY, P_IZ, P_L, P_B, P_D, P_JR, P_G, P_WMIN, P_WMAX, P_ROTOR = range(12)
+N_PLANT_PARAMS = len(PLANT_PARAM_NAMES)
 
 # --- state indices -------------------------------------------------------------------------
 S_X, S_Y, S_Z, S_VX, S_VY, S_VZ, S_PHI, S_TH, S_PSI, S_P, S_Q, S_R, S_CHI, S_CHIF, S_XI = range(15)
 N_STATE = 15
 STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
                "chi", "chi_f", "xi")
+#: number of leading state entries that belong to the plant (the rest are the controller's)
+N_PLANT_STATE = 12
 
-__all__ = ["plant_rhs", "rotor_forces", "allocate", "residual_speed", "rotor_plant_rhs",
-           "STATE_NAMES", "N_STATE"]
+# --- actuator command (the plant's input) --------------------------------------------------
+ACT_U1, ACT_U2, ACT_U3, ACT_U4, ACT_W1, ACT_W2, ACT_W3, ACT_W4 = range(8)
+N_ACT = 8
+
+# --- auxiliary outputs written by the plant (the first block of the OS4's aux vector) -------
+#: largest |roll| or |pitch| [rad], realised rotor speeds [rad/s], applied U1..U4
+PLANT_AUX_NAMES = ("tilt", "omega_1", "omega_2", "omega_3", "omega_4", "U1", "U2", "U3", "U4")
+A_TILT, A_W1, A_W2, A_W3, A_W4, A_U1, A_U2, A_U3, A_U4 = range(9)
+N_PLANT_AUX = 9
+
+__all__ = ["os4_plant", "plant_rhs", "rotor_forces", "allocate", "residual_speed",
+           "rotor_plant_rhs", "clip", "STATE_NAMES", "N_STATE", "N_PLANT_STATE", "N_ACT",
+           "PLANT_AUX_NAMES", "PLANT_PARAM_NAMES"]
+
+
+@nb.njit(cache=True)
+def clip(v, lo, hi):
+    """``v`` clipped to [lo, hi] (NaN stays NaN)."""
+    if v < lo:
+        return lo
+    if v > hi:
+        return hi
+    return v
 
 
 @nb.njit(cache=True)
@@ -145,6 +190,56 @@ def rotor_plant_rhs(vp, s, w1, w2, w3, w4, sdot):
     """Rigid-body derivatives driven directly by rotor speeds ``w1..w4`` [rad/s] (no control)."""
     u1, u2, u3, u4 = rotor_forces(vp, w1, w2, w3, w4)
     plant_rhs(vp, s, u1, u2, u3, u4, residual_speed(w1, w2, w3, w4), sdot)
+
+
+@nb.njit(cache=True)
+def os4_plant(vp, t, s, act, sdot, aux):
+    """Plant kernel of the OS4: rotor limit model + rigid body, driven by an actuator command.
+
+    Parameters
+    ----------
+    vp : ndarray
+        Packed parameters (plant block first, see ``P_*``).
+    t : float
+        Time [s] (unused: the plant is time-invariant).
+    s : ndarray
+        State vector (layout in the module docstring).
+    act : tuple of 8 floats
+        Actuator command ``(U1, U2, U3, U4, Omega_1..Omega_4)`` (module docstring).
+    sdot : ndarray
+        Output; the plant's entries 0..11 are written.
+    aux : ndarray
+        Output; the plant's block (:data:`PLANT_AUX_NAMES`) is written.
+
+    Returns
+    -------
+    float
+        −1.0 when the body has turned over (|φ| or |θ| ≥ π/2: the flight is lost), else 0.0.
+    """
+    u1, u2, u3, u4, c1, c2, c3, c4 = act
+    wmin = vp[P_WMIN]
+    wmax = vp[P_WMAX]
+    w1 = clip(c1, wmin, wmax)
+    w2 = clip(c2, wmin, wmax)
+    w3 = clip(c3, wmin, wmax)
+    w4 = clip(c4, wmin, wmax)
+    if vp[P_ROTOR] > 0.5:
+        u1, u2, u3, u4 = rotor_forces(vp, w1, w2, w3, w4)
+    plant_rhs(vp, s, u1, u2, u3, u4, residual_speed(w1, w2, w3, w4), sdot)
+    phi = s[S_PHI]
+    th = s[S_TH]
+    aux[A_TILT] = max(abs(phi), abs(th))
+    aux[A_W1] = w1
+    aux[A_W2] = w2
+    aux[A_W3] = w3
+    aux[A_W4] = w4
+    aux[A_U1] = u1
+    aux[A_U2] = u2
+    aux[A_U3] = u3
+    aux[A_U4] = u4
+    if abs(phi) >= 0.5 * math.pi or abs(th) >= 0.5 * math.pi:
+        return -1.0
+    return 0.0
 
 
 def hover_speed(vp: np.ndarray) -> float:
