@@ -269,12 +269,11 @@ def test_one_run_and_a_batch_share_one_compiled_integrator():
     # a single run's parameters are broadcast (read-only) views; the simulator hands the kernel
     # writeable arrays so that one run and a batch do not compile the integrator twice (the
     # compiled integrator is shared by the session: compare its signatures before and after)
-    from glass_guidance.sim.kernel import batch_kernel
-    from glass_guidance.vehicles.planar import course_loop_pose, course_loop_rhs
+    from glass_guidance.sim.integrator import batch_kernel, integrator_key
 
     law = Glass(Circle(radius=200.0), k=0.02)
     veh = CourseLoop(speed=20.0, tau_filter=0.1)
-    run_batch = batch_kernel(type(law).kernel, course_loop_pose, course_loop_rhs, False, False)
+    run_batch = batch_kernel(integrator_key(type(law).kernel, CourseLoop, stage_rate=False))
     simulate(law, veh, [300.0, 0.0], t_final=1.0, tube=0.5, record=False)
     after_one = set(run_batch.signatures)
     simulate(law, veh, [[300.0, 0.0], [0.0, 350.0]], t_final=1.0, tube=0.5, record=True)

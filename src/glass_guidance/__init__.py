@@ -1,5 +1,9 @@
 """glass-guidance: GLASS standoff-inspection guidance (library, simulators, reproduction)."""
 
+# first: every compiled function of the package is cached per source tree (never stale)
+from glass_guidance.core import jit_cache as _jit_cache  # noqa: F401  (installs the locator)
+
+# isort: split
 from glass_guidance.analysis.law_check import check_law
 from glass_guidance.analysis.trajectory import TrajectoryMetrics, evaluate_trajectory
 from glass_guidance.core.angles import saturate, wrap_angle

@@ -23,7 +23,20 @@ from typing import Any
 
 import numba as nb
 
-__all__ = ["composed_rhs", "vehicle_rhs"]
+__all__ = ["composed_rhs", "vehicle_rhs", "COMPOSE_SOURCE"]
+
+
+#: the composition, as source (one text for the in-memory closure here and for the cached
+#: integrators of :mod:`glass_guidance.sim.integrator`); binds ``CTRL`` and ``PLANT``
+COMPOSE_SOURCE = """
+@nb.njit(cache=False)
+def rhs(vp, t, s, u, sdot, aux):
+    turn_rate, flag, act = CTRL(vp, t, s, u, sdot, aux)
+    lost = PLANT(vp, t, s, act, sdot, aux)
+    if lost < 0.0:
+        return turn_rate, lost
+    return turn_rate, flag
+"""
 
 
 @functools.cache
@@ -31,20 +44,12 @@ def composed_rhs(controller: Any, plant: Any) -> Any:
     """The compiled ``rhs(vp, t, s, u, sdot, aux) -> (turn_rate, flag)`` of controller + plant.
 
     ``flag`` is the controller's (1.0: a rate limit is active), or the plant's −1.0 when the
-    vehicle is lost. The two kernels enter the closure as compile-time constants, so the
-    integrator that calls this ``rhs`` compiles them in; built once per pair and process
-    (``functools.cache``), so the integrator's own cache (keyed on the ``rhs``) holds.
+    vehicle is lost. The two kernels are compile-time constants of the result, so whatever
+    calls it compiles them in; built once per pair and process (``functools.cache``).
     """
-
-    @nb.njit
-    def rhs(vp, t, s, u, sdot, aux):
-        turn_rate, flag, act = controller(vp, t, s, u, sdot, aux)
-        lost = plant(vp, t, s, act, sdot, aux)
-        if lost < 0.0:
-            return turn_rate, lost
-        return turn_rate, flag
-
-    return rhs
+    namespace: dict[str, Any] = {"nb": nb, "CTRL": controller, "PLANT": plant}
+    exec(compile(COMPOSE_SOURCE, "<glass_guidance composed rhs>", "exec"), namespace)  # noqa: S102
+    return namespace["rhs"]
 
 
 def vehicle_rhs(vehicle_type: type) -> Any:

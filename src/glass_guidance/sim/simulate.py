@@ -11,8 +11,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.geometry.curves import Curve
 from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.sim import integrator as _integrator
 from glass_guidance.sim import kernel as _k
-from glass_guidance.sim.compose import vehicle_rhs
 from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES
 from glass_guidance.sim.result import STATUS_NAMES, AuxStat, SimInfo, SimResult
 from glass_guidance.vehicles.base import Vehicle
@@ -191,13 +191,12 @@ def simulate_packed(
     ideal = bool(vehicle_type.ideal_course and not rate_native)
     stage_rate = bool(rate_native) or vehicle_type.reads_command_rate(vp)
     stateful = law_type.stateful_kernel is not None
-    kernel = law_type.stateful_kernel if stateful else law_type.kernel
-    _k.call_run_batch(kernel, vehicle_type.pose_kernel, vehicle_rhs(vehicle_type), ideal,
-                 1.0 if rate_native else 0.0, bool(vehicle_type.uses_geometry), stage_rate,
-                 stateful,
-                 lp, cp, vp, s0, eps, n_steps, h, rec_every,
-                 record, rec, float(steady_window), naux, met, amax, amin, amean, ass, done,
-                 nstd, nseed, v_max, threads=threads)
+    key = _integrator.integrator_key(law_type.stateful_kernel if stateful else law_type.kernel,
+                                     vehicle_type, stage_rate=stage_rate, stateful=stateful)
+    _integrator.call_run_batch(key, ideal, 1.0 if rate_native else 0.0, lp, cp, vp, s0, eps,
+                               n_steps, h, rec_every, record, rec, float(steady_window), naux,
+                               met, amax, amin, amean, ass, done, nstd, nseed, v_max,
+                               threads=threads)
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
     metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
     channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \

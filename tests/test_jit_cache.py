@@ -1,0 +1,59 @@
+"""The compile cache: a second process reuses the compiled integrator, an edited kernel never
+runs stale (the cache is keyed on the package's sources)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import glass_guidance
+
+SCRIPT = """
+import json
+from glass_guidance import Circle, CourseLoop, Glass, simulate
+r = simulate(Glass(curve=Circle(radius=200.0), k=0.02), CourseLoop(speed=20.0),
+             [450.0, -250.0], t_final=40.0, tube=0.5, record=False)
+print(json.dumps({"t": float(r.metrics["tube_entry_time_s"][0]),
+                  "rmin": float(r.metrics["min_range_m"][0])}))
+"""
+
+
+def _run(pkg_root: Path, cache: Path) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(pkg_root), "GLASS_GUIDANCE_CACHE_DIR": str(cache)}
+    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, check=True,
+                         capture_output=True, text=True, cwd=pkg_root).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _entries(cache: Path) -> set[str]:
+    return {str(p.relative_to(cache)) for p in cache.rglob("*") if p.is_file()}
+
+
+@pytest.mark.slow
+def test_second_process_reuses_and_an_edit_invalidates(tmp_path):
+    pkg = tmp_path / "pkg"
+    shutil.copytree(Path(glass_guidance.__file__).parent, pkg / "glass_guidance",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    cache = tmp_path / "cache"
+    first = _run(pkg, cache)
+    files = _entries(cache)
+    assert any(f.endswith(".nbi") for f in files) and any("integrators" in f for f in files)
+    again = _run(pkg, cache)
+    assert again == first
+    assert _entries(cache) == files, "the second process compiled again instead of loading"
+    # edit a leaf kernel that the integrator calls through another one (curve → law → loop):
+    # the circle's radius read from its packed parameters becomes 1 % larger
+    kernels = pkg / "glass_guidance" / "geometry" / "kernels.py"
+    text = kernels.read_text()
+    assert text.count("return cp[4], 0.0, 0.0") == 1
+    kernels.write_text(text.replace("return cp[4], 0.0, 0.0", "return 1.01 * cp[4], 0.0, 0.0"))
+    edited = _run(pkg, cache)
+    assert edited["rmin"] != pytest.approx(first["rmin"], abs=0.5)
+    assert edited["rmin"] == pytest.approx(first["rmin"] * 1.01, rel=2e-3)
+
