@@ -100,9 +100,13 @@ INFRASTRUCTURE = ("core", "io", "sim", "sweep", "run", "cli", "compare", "plots"
 
 
 def test_infrastructure_never_names_a_concrete_plugin_class():
+    from glass_guidance.sim.external import FLIGHT_MODULES
+
     classes = {cls.__name__ for reg in (LAWS, VEHICLES, CURVES) for _, cls in reg.items()}
     offenders = []
     for name, path in _modules().items():
+        if name in FLIGHT_MODULES:
+            continue  # an external vehicle's own flight module (part of that plug-in)
         if name.split(".")[1:2] and name.split(".")[1] in INFRASTRUCTURE:
             for node in ast.walk(ast.parse(path.read_text())):
                 if isinstance(node, ast.Name) and node.id in classes:
@@ -227,3 +231,20 @@ def test_schema_defaults_are_the_dataclass_defaults():
                 if f.name in ("curve", "direction") or f.default is dataclasses.MISSING:
                     continue
                 assert getattr(obj, f.name) == f.default, (name, f.name)
+
+
+def test_top_level_names_load_on_first_use():
+    import subprocess
+    import sys
+
+    assert set(glass_guidance.__all__) == set(glass_guidance._EXPORTS)
+    for name in glass_guidance.__all__:
+        assert getattr(glass_guidance, name) is not None, name
+    # importing the package loads none of the heavy libraries (they load where used; numba
+    # itself loads a little of scipy)
+    heavy = ("pandas", "scipy.interpolate", "matplotlib", "pyarrow", "pydantic")
+    code = (f"import sys, glass_guidance; print(sorted(m for m in {heavy!r} "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"

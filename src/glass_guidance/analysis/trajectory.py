@@ -30,13 +30,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numba as nb
 import numpy as np
-import pandas as pd
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import CubicSpline
 
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry.curves import Curve
@@ -44,6 +42,19 @@ from glass_guidance.geometry.kernels import polar_state
 from glass_guidance.sim import kernel as _k
 from glass_guidance.sim.events import tube_step
 from glass_guidance.sim.result import STATUS_NAMES, SUMMARY_METRICS
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+def _frame(cols: dict[str, Any]) -> pd.DataFrame:
+    import pandas as pd  # imported where used: `import glass_guidance` stays light
+
+    return pd.DataFrame(cols)
+
+
+def _empty_frame() -> pd.DataFrame:
+    return _frame({})
 
 __all__ = ["TrajectoryMetrics", "evaluate_trajectory", "SATURATION_RTOL"]
 
@@ -82,7 +93,7 @@ class TrajectoryMetrics:
     status: str
     altitude_min_m: float = math.nan
     altitude_max_m: float = math.nan
-    series: pd.DataFrame = field(default_factory=pd.DataFrame, repr=False, compare=False)
+    series: pd.DataFrame = field(default_factory=_empty_frame, repr=False, compare=False)
 
     def as_dict(self) -> dict[str, Any]:
         """Named metrics as plain floats (``None`` for NaN), ordered like ``SUMMARY_METRICS``,
@@ -268,6 +279,8 @@ def evaluate_trajectory(
 
     x = np.ascontiguousarray(pos[:, 0])
     y = np.ascontiguousarray(pos[:, 1])
+    from scipy.interpolate import CubicSpline  # imported where used
+
     spline = CubicSpline(t, pos[:, :2], axis=0) if vel is None else None
     v = spline(t, 1) if spline is not None else vel[:, :2]
     vx = np.ascontiguousarray(v[:, 0])
@@ -322,7 +335,7 @@ def evaluate_trajectory(
         saturated_fraction=sat, path_length_m=path, turn_effort_rad2_s=effort,
         min_range_m=float(d.min()), max_range_m=float(d.max()), end_time_s=float(t[-1]),
         status=STATUS_NAMES[status], altitude_min_m=z_min, altitude_max_m=z_max,
-        series=pd.DataFrame(cols),
+        series=_frame(cols),
     )
 
 

@@ -15,7 +15,7 @@ __all__ = ["wrap_angle", "saturate", "TWO_PI"]
 TWO_PI = 2.0 * math.pi
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def wrap_angle(angle):  # pragma: no cover - compiled
     """Wrap an angle to the half-open interval [-pi, pi).
 
@@ -40,7 +40,7 @@ def wrap_angle(angle):  # pragma: no cover - compiled
     return w
 
 
-@nb.vectorize(["float64(float64, float64)"], cache=True)
+@nb.vectorize(cache=True)
 def saturate(value, limit):  # pragma: no cover - compiled
     """Clip ``value`` to the symmetric band [-limit, limit].
 

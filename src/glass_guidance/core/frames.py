@@ -57,49 +57,49 @@ def enu_from_ned(north, east, down):
     return east, north, -down
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def course_ne_from_enu(chi):  # pragma: no cover - compiled
     """Course from North, clockwise-positive [rad, in [-π, π)] of an ENU/CCW course ``chi``."""
     return wrap_angle(0.5 * math.pi - chi)
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def course_enu_from_ne(chi_ne):  # pragma: no cover - compiled
     """ENU course (CCW from East) [rad, in [-π, π)] of a course measured CW from North."""
     return wrap_angle(0.5 * math.pi - chi_ne)
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def rate_ne_from_enu(w):  # pragma: no cover - compiled
     """Clockwise-positive turn rate [rad/s] of a CCW-positive one: ``-w``."""
     return -w
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def rate_enu_from_ne(w_ne):  # pragma: no cover - compiled
     """CCW-positive turn rate [rad/s] of a clockwise-positive one: ``-w_ne``."""
     return -w_ne
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def lat_accel_right_from_left(a_left):  # pragma: no cover - compiled
     """Lateral acceleration positive to the right [m/s²] from one positive to the left."""
     return -a_left
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def lat_accel_left_from_right(a_right):  # pragma: no cover - compiled
     """Lateral acceleration positive to the left (ENU, CCW turn) [m/s²] from right-positive."""
     return -a_right
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def loiter_direction_ne_from_s(s):  # pragma: no cover - compiled
     """ArduPilot/PX4 ``loiter_direction`` (+1 clockwise) of the library direction s (+1 CCW)."""
     return -s
 
 
-@nb.vectorize(["float64(float64)"], cache=True)
+@nb.vectorize(cache=True)
 def s_from_loiter_direction_ne(direction):  # pragma: no cover - compiled
     """Library direction s (+1 CCW) of an ArduPilot/PX4 ``loiter_direction`` (+1 clockwise)."""
     return -direction

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.sim.layout import METRIC_NAMES, STATUSES
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SimResult", "SimInfo", "AuxStat", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES",
            "SUMMARY_METRICS"]
@@ -130,6 +132,8 @@ class SimResult:
             raise ValueError("time series were not recorded (simulate(..., record=True))")
         n = int(np.searchsorted(self.time, self.metrics["end_time_s"].iloc[i], side="right"))
         block = self.records[i, :n]
+        import pandas as pd
+
         df = pd.DataFrame(block, columns=list(self.channels))
         df.insert(0, "t", self.time[:n])
         speeds = np.atleast_1d(np.asarray(self.info.speed, dtype=float))
@@ -146,4 +150,6 @@ class SimResult:
             df = self.run(i).to_pandas()
             df.insert(0, "run", i)
             frames.append(df)
+        import pandas as pd
+
         return pd.concat(frames, ignore_index=True)

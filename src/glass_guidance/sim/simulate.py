@@ -6,7 +6,6 @@ import math
 from typing import Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.geometry.curves import Curve
@@ -197,6 +196,8 @@ def simulate_packed(
                                n_steps, h, rec_every, record, rec, float(steady_window), naux,
                                met, amax, amin, amean, ass, done, nstd, nseed, v_max,
                                threads=threads)
+    import pandas as pd  # imported where used: `import glass_guidance` stays light
+
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
     metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
     channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
