@@ -24,8 +24,10 @@ Runge–Kutta stages check the rate only where the vehicle reads it, so the NaN 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numba as nb
@@ -34,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.core.plugin import Registry, check_params, param_fields
+from glass_guidance.core.specialise import specialise
 from glass_guidance.geometry.curves import CURVES, Curve
 from glass_guidance.geometry.kernels import polar_rates
 
@@ -54,19 +57,24 @@ def look_angle_command(s, lam, dlam, g, d, chi, speed, ideal):
     return wrap_angle(chi_d), gdot + s * dlam * ddot
 
 
-@nb.njit(cache=False)
-def evaluate_kernel(kernel, lp, cp, x, y, chi, speed, ideal):
-    """Evaluate a scalar law kernel over flat arrays (compiled loop, one code path).
+_EVALUATE = Path(__file__).with_name("evaluate_template.py")
 
-    Not cached on disk: functions taking a kernel argument are keyed by that kernel's identity,
-    and such cache entries go stale (and fail to re-save) when a kernel's source changes.
+
+@functools.cache
+def _evaluator(kernel: Any) -> Any:
+    return specialise(_EVALUATE, {"LAW": kernel})["evaluate"]
+
+
+def evaluate_kernel(kernel: Any, lp: NDArray[np.float64], cp: NDArray[np.float64],
+                    x: NDArray[np.float64], y: NDArray[np.float64], chi: NDArray[np.float64],
+                    speed: NDArray[np.float64], ideal: bool
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Evaluate a scalar law kernel over flat arrays (one compiled loop, cached per machine).
+
+    Returns the commanded course χ_d [rad] and its rate [rad/s] at every point; ``ideal``
+    evaluates the rate along the commanded course itself.
     """
-    n = x.size
-    chi_d = np.empty(n)
-    rate = np.empty(n)
-    for i in range(n):
-        chi_d[i], rate[i] = kernel(lp, cp, x[i], y[i], chi[i], speed[i], ideal)
-    return chi_d, rate
+    return _evaluator(getattr(kernel, "__func__", kernel))(lp, cp, x, y, chi, speed, ideal)
 
 
 @dataclass(frozen=True)

@@ -21,26 +21,20 @@ or a user's local function) get the same loop executed in memory, compiled once 
 from __future__ import annotations
 
 import functools
-import hashlib
-import importlib
-import importlib.util
 import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from glass_guidance.core import jit_cache
+from glass_guidance.core.specialise import bound_source, specialise
 from glass_guidance.sim.compose import COMPOSE_SOURCE
 
 __all__ = ["IntegratorKey", "integrator_key", "batch_kernel", "call_run_batch",
            "integrator_source"]
 
 _TEMPLATE = Path(__file__).with_name("integrator_template.py")
-_BEGIN = "# >>> bindings"
-_END = "# <<< bindings"
 
 
 @dataclass(frozen=True)
@@ -77,36 +71,21 @@ class IntegratorKey:
     stateful: bool = False
 
 
-def _template_body() -> str:
-    text = _TEMPLATE.read_text()
-    return text[text.index(_END) + len(_END):]
+def _kernels(key: IntegratorKey) -> dict[str, Any]:
+    kernels = {"LAW": key.law, "POSE": key.pose}
+    if key.rhs is None:
+        kernels.update(CTRL=key.controller, PLANT=key.plant)
+    else:
+        kernels["RHS"] = key.rhs
+    return kernels
 
 
-def _importable(fn: Any) -> tuple[str, str] | None:
-    """``(module, name)`` of a compiled kernel importable by name, else None."""
-    py = getattr(fn, "py_func", None)
-    if py is None:
-        return None
-    mod, name = py.__module__, py.__qualname__
-    if "<" in name or "." in name or mod == "__main__":
-        return None
-    try:
-        found = getattr(importlib.import_module(mod), name, None)
-    except ImportError:
-        return None
-    return (mod, name) if found is fn else None
-
-
-def _bindings(key: IntegratorKey, cache: bool, names: dict[str, tuple[str, str]] | None) -> str:
-    """The bindings block: the kernels (imported by name, or left to the namespace), the law's
-    stateful signature, the composed right-hand side and the flags."""
-    lines = []
-    if names is not None:
-        for var, (mod, name) in names.items():
-            lines.append(f"from {mod} import {name} as {var}")
-    lines += ["import numba as nb", "from glass_guidance.sim.kernel import _geometry, _no_geometry",
-              f"CACHE = {cache}", f"STAGE_RATE = {key.stage_rate}",
-              f"GEO = {'_geometry' if key.uses_geometry else '_no_geometry'}"]
+def _header(key: IntegratorKey) -> str:
+    """The bindings after the kernels: the law's stateful signature, the composed right-hand
+    side and the flags."""
+    lines = ["import numba as nb", "from glass_guidance.sim.kernel import _geometry, _no_geometry",
+             f"STAGE_RATE = {key.stage_rate}",
+             f"GEO = {'_geometry' if key.uses_geometry else '_no_geometry'}"]
     if key.stateful:
         lines.append("LAW_S = LAW")
     else:
@@ -116,70 +95,19 @@ def _bindings(key: IntegratorKey, cache: bool, names: dict[str, tuple[str, str]]
                   "    chi_d, rate = LAW(lp, cp, x, y, chi, speed, ideal)",
                   "    return chi_d, rate, state", ""]
     if key.rhs is None:
-        lines += ["", COMPOSE_SOURCE.replace("cache=False", f"cache={cache}"), "RHS = rhs"]
+        lines += ["", COMPOSE_SOURCE.replace("cache=False", "cache=CACHE"), "RHS = rhs"]
     return "\n".join(lines) + "\n"
 
 
 def integrator_source(key: IntegratorKey, cache: bool = True) -> str:
-    """The template bound to ``key`` (kernels imported by name): the text of one integrator."""
-    return _bindings(key, cache, _names(key)) + _template_body()
-
-
-def _names(key: IntegratorKey) -> dict[str, tuple[str, str]] | None:
-    kernels = {"LAW": key.law, "POSE": key.pose}
-    if key.rhs is None:
-        kernels.update(CTRL=key.controller, PLANT=key.plant)
-    else:
-        kernels["RHS"] = key.rhs
-    names = {var: _importable(fn) for var, fn in kernels.items()}
-    if any(v is None for v in names.values()):
-        return None
-    return names  # type: ignore[return-value]
-
-
-def _load_cached(key: IntegratorKey) -> Any | None:
-    """The integrator module from the compile cache (written on first use), or None."""
-    root = jit_cache.cache_dir()
-    names = _names(key)
-    if root is None or names is None:
-        return None
-    text = integrator_source(key, cache=True)
-    digest = hashlib.sha256(text.encode()).hexdigest()[:24]
-    folder = root / "integrators"
-    path = folder / f"integrator_{digest}.py"
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        if not path.exists():
-            tmp = folder / f".{path.name}.{os.getpid()}.tmp"
-            tmp.write_text(text)
-            os.replace(tmp, path)  # atomic: concurrent processes write the same text
-    except OSError:
-        return None
-    name = f"glass_guidance_integrator_{digest}"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
-    sys.modules[name] = module
-    spec.loader.exec_module(module)  # type: ignore[union-attr]
-    return module
-
-
-def _in_memory(key: IntegratorKey) -> Any:
-    """The integrator executed in memory (kernels bound as objects, compiled per process)."""
-    namespace: dict[str, Any] = {"LAW": key.law, "POSE": key.pose, "RHS": key.rhs,
-                                 "CTRL": key.controller, "PLANT": key.plant,
-                                 "__name__": "glass_guidance_integrator_local"}
-    code = _bindings(key, False, None) + _template_body()
-    exec(compile(code, "<glass_guidance integrator>", "exec"), namespace)  # noqa: S102
-    return namespace["run_batch"]
+    """The template bound to ``key``: the text of one integrator."""
+    return bound_source(_TEMPLATE, _kernels(key), _header(key), cache)
 
 
 @functools.cache
 def batch_kernel(key: IntegratorKey) -> Any:
     """The compiled batch integrator ``run_batch`` for ``key`` (built once per process)."""
-    module = _load_cached(key)
-    return module.run_batch if module is not None else _in_memory(key)
+    return specialise(_TEMPLATE, _kernels(key), _header(key))["run_batch"]
 
 
 def _plain(fn: Any) -> Any:

@@ -1,0 +1,96 @@
+"""Templates of compiled code specialised on named kernels, cached once per machine.
+
+Numba inlines a kernel into a loop only when the kernel is a compile-time constant of that
+loop (a global or a closure variable), and it cannot cache closures across processes. A
+*template* is a module whose bindings block (between ``# >>> bindings`` and ``# <<< bindings``)
+names the kernels it is specialised on. :func:`specialise` binds it: when every kernel is
+importable by name and the compile cache is available (:mod:`glass_guidance.core.jit_cache`),
+the bound template is written into the cache as a module and its functions compile with
+``cache=True`` (the next process loads them); otherwise the same text runs in memory with the
+kernels bound as objects (a test's or a user's local kernels), compiled once per process.
+The module's own bindings serve as placeholders, so a template is valid Python as it stands.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from glass_guidance.core import jit_cache
+
+__all__ = ["specialise", "importable_name", "bound_source"]
+
+_END = "# <<< bindings"
+
+
+def importable_name(fn: Any) -> tuple[str, str] | None:
+    """``(module, name)`` of a compiled kernel importable by name, else None."""
+    fn = getattr(fn, "__func__", fn)
+    py = getattr(fn, "py_func", None)
+    if py is None:
+        return None
+    mod, name = py.__module__, py.__qualname__
+    if "<" in name or "." in name or mod == "__main__":
+        return None
+    try:
+        found = getattr(importlib.import_module(mod), name, None)
+    except ImportError:
+        return None
+    return (mod, name) if found is fn else None
+
+
+def _body(template: Path) -> str:
+    text = template.read_text()
+    return text[text.index(_END) + len(_END):]
+
+
+def bound_source(template: Path, kernels: dict[str, Any], header: str, cache: bool) -> str:
+    """The template's text with its bindings: ``kernels`` imported by name (``cache``) or left
+    to the namespace, then ``CACHE`` and the caller's ``header`` lines."""
+    lines = []
+    if cache:
+        for var, fn in kernels.items():
+            mod, name = importable_name(fn)  # type: ignore[misc]
+            lines.append(f"from {mod} import {name} as {var}")
+    lines.append(f"CACHE = {cache}")
+    return "\n".join(lines) + "\n" + header + "\n" + _body(template)
+
+
+def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dict[str, Any]:
+    """The namespace of ``template`` bound to ``kernels`` (``{binding name: dispatcher}``).
+
+    ``header`` is Python text placed after the bindings (flags, small adapters). Cached as a
+    module under the compile cache when possible (see the module docstring).
+    """
+    root = jit_cache.cache_dir()
+    if root is not None and all(importable_name(fn) is not None for fn in kernels.values()):
+        text = bound_source(template, kernels, header, cache=True)
+        digest = hashlib.sha256(text.encode()).hexdigest()[:24]
+        folder = root / "specialised"
+        path = folder / f"{template.stem}_{digest}.py"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            if not path.exists():
+                tmp = folder / f".{path.name}.{os.getpid()}.tmp"
+                tmp.write_text(text)
+                os.replace(tmp, path)  # atomic: concurrent processes write the same text
+        except OSError:
+            pass
+        else:
+            name = f"glass_guidance_specialised_{template.stem}_{digest}"
+            if name not in sys.modules:
+                spec = importlib.util.spec_from_file_location(name, path)
+                module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+                sys.modules[name] = module
+                spec.loader.exec_module(module)  # type: ignore[union-attr]
+            return vars(sys.modules[name])
+    namespace: dict[str, Any] = {**{k: getattr(v, "__func__", v) for k, v in kernels.items()},
+                                 "__name__": f"glass_guidance_local_{template.stem}"}
+    code = bound_source(template, kernels, header, cache=False)
+    exec(compile(code, f"<glass_guidance {template.stem}>", "exec"), namespace)  # noqa: S102
+    return namespace
