@@ -139,10 +139,13 @@ class Vehicle:
     def stiffness_bound(self) -> float:
         """Upper bound [1/s] on |λ| over the eigenvalues λ of the right-hand side's Jacobian.
 
-        The Jacobian ∂ṡ/∂s of ``rhs`` with the guidance input ``u`` held (the vehicle's own
-        loops); closing the loop through a law adds the law's own, slow, rate. The default step
-        must respect it: ``default_dt() * stiffness_bound()`` at most 2.6 (the smallest radius
-        of RK4's stability region in the left half-plane). Every compiled vehicle declares it
+        The Jacobian ∂ṡ/∂s of ``rhs`` with the law's command ``u[0:3]`` held and the geometry
+        ``u[3:7]`` recomputed from the position (the vehicle's own loops, its use of the
+        standoff error included); closing the loop through a law adds the law's own, slow,
+        rate. The default step must respect it: ``default_dt() * stiffness_bound()`` at most
+        2.6 (the smallest radius of RK4's stability region in the left half-plane; the
+        interval 2.785 on the negative real axis does not cover the complex, lightly damped
+        modes of attitude loops). Every compiled vehicle declares it
         (:func:`glass_guidance.analysis.vehicle_check.check_vehicle` verifies it); the default
         raises ``NotImplementedError``.
         """
