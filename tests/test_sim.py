@@ -292,7 +292,7 @@ def test_statuses_are_decided_from_what_they_name():
     assert m["status"] in STATUSES and m["status"] != "reached-centre"
     assert m["status"] == "ok" or m["min_range_m"] < 2 * 20000.0 * 0.02
     # an RK4 step far past the course loop's stability bound is refused, naming run.dt
-    with pytest.raises(ValueError, match=r"run\.dt: .* dt <= 0\.00278 s"):
+    with pytest.raises(ValueError, match=r"run\.dt: .* dt <= 0\.00262 s"):
         simulate(law, CourseLoop(speed=20.0, k_chi=1000.0, omega_max=float("inf")),
                  [[450.0, -250.0]], t_final=20.0, tube=0.05, dt=0.01, record=False)
     # the default step of the same vehicle is stable and the run converges

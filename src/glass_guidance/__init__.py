@@ -31,6 +31,7 @@ _EXPORTS = {
     "L1Loiter": "glass_guidance.laws",
     "Npfg": "glass_guidance.laws",
     "check_law": "glass_guidance.analysis.law_check",
+    "check_vehicle": "glass_guidance.analysis.vehicle_check",
     "Vehicle": "glass_guidance.vehicles",
     "Kinematic": "glass_guidance.vehicles",
     "CourseLoop": "glass_guidance.vehicles",
@@ -52,7 +53,7 @@ __all__ = [
     "Arcsine", "matched_arcsine_gain", "Lyapunov", "Nelson", "L1Loiter", "Npfg", "check_law",
     "Vehicle", "Kinematic", "CourseLoop", "OS4", "RotorPy", "Guidance", "Setpoint", "simulate",
     "SimResult", "load_scenario", "run_scenario", "write_run", "evaluate_trajectory",
-    "TrajectoryMetrics",
+    "TrajectoryMetrics", "check_vehicle",
 ]
 
 
@@ -71,6 +72,7 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from glass_guidance.analysis.law_check import check_law
     from glass_guidance.analysis.trajectory import TrajectoryMetrics, evaluate_trajectory
+    from glass_guidance.analysis.vehicle_check import check_vehicle
     from glass_guidance.core.angles import saturate, wrap_angle
     from glass_guidance.geometry import Circle, Curve, Ellipse, Lame
     from glass_guidance.io.scenario import load_scenario

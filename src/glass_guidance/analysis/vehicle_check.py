@@ -76,6 +76,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.vehicles.base import (
+    RK4_STABILITY,
     U_CHI_D,
     U_D,
     U_E,
@@ -91,10 +92,8 @@ from glass_guidance.vehicles.base import (
 __all__ = ["check_vehicle", "VehicleCheckReport", "VehicleCheck", "CHECK_NAMES",
            "RK4_LHP_RADIUS"]
 
-#: Smallest |h λ| on the boundary of the classical RK4 stability region in the closed left
-#: half-plane (reached at arg λ ≈ 122.7°; 2.785 on the negative real axis, 2.828 on the
-#: imaginary axis): a step with h·|λ| below it damps every decaying mode λ.
-RK4_LHP_RADIUS = 2.6155
+#: the RK4 stability radius of the left half-plane (one constant, declared with the vehicles)
+RK4_LHP_RADIUS = RK4_STABILITY
 
 #: the checks, in the order they are reported
 CHECK_NAMES = ("state_layout", "initial_state", "initial_pose", "rhs_finite", "rate_flag",

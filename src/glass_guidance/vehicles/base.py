@@ -66,8 +66,10 @@ class AuxMetric:
     unit: str = ""
 
 
-#: |h λ| limit of classical RK4 on the negative real axis (its stability interval, 2.785...)
-RK4_STABILITY = 2.78
+#: |h λ| within which classical RK4 is stable for every eigenvalue λ of the left half-plane
+#: (the smallest radius of its stability region there, reached near 123°; 2.785 holds only on
+#: the negative real axis)
+RK4_STABILITY = 2.6155
 
 #: vehicle models by name (``[vehicle] model = ...``); a vehicle registers with its decorator
 VEHICLES: Registry[Vehicle] = Registry("vehicle model")

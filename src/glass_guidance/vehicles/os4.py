@@ -242,10 +242,14 @@ class OS4(Vehicle):
 
     def _fastest_loop_rate(self) -> float:
         """ω_fast [1/s]: the largest pole magnitude any single loop of the cascade can have
-        (max(√k_p, k_d) of each second-order loop, k_v, k_χ, 1/τ)."""
+        (max(√k_p, k_d) of each second-order loop, k_v, k_χ, 1/τ) and the velocity-attitude
+        cascade's (k_p (k_v + k_rad))^(1/3) (the last coefficient of its cubic
+        s³ + k_d s² + k_p s + k_p (k_v + k_rad); the radial correction adds k_rad to the
+        velocity gain)."""
         kpp, kdp, kpt, kdt = self.attitude_gains()
         return max(math.sqrt(max(kpp, kpt, self.kp_psi, self.k_z)), kdp, kdt, self.kd_psi,
-                   self.k_vz, self.k_v, self.k_chi, 1.0 / self.tau_filter)
+                   self.k_vz, self.k_v, self.k_chi, 1.0 / self.tau_filter,
+                   (max(kpp, kpt) * (self.k_v + self.k_rad)) ** (1.0 / 3.0))
 
     def default_dt(self) -> float:
         """RK4 step [s]: min(0.05, 0.5/ω_fast), ω_fast the fastest loop rate of the cascade.

@@ -203,8 +203,9 @@ class CourseLoop(Vehicle):
     def initial_state(self, position, course, course_command):  # noqa: D102
         return np.array([position[0], position[1], course, course_command], dtype=float)
 
-    def default_dt(self) -> float:  # noqa: D102
-        return min(0.01, 0.5 / float(self.k_chi))
+    def default_dt(self) -> float:
+        """min(0.01, 0.5 / stiffness) [s]: the loop's and the filter's fastest pole."""
+        return min(0.01, 0.5 / self.stiffness_bound())
 
     def turn_rate_limit(self) -> float:  # noqa: D102
         return float(self.omega_max)
