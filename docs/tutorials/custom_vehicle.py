@@ -97,9 +97,15 @@ def vehicle_line_count() -> int:
 
 def main() -> None:
     # --8<-- [start:use]
-    from glass_guidance import Circle, CourseLoop, Glass, simulate
+    from glass_guidance import Circle, CourseLoop, Glass, check_vehicle, simulate
     from glass_guidance.io.scenario import parse_scenario
     from glass_guidance.run import run_scenario
+
+    # 0. the checker every vehicle of the package passes (state layout, initial state and pose,
+    #    finite rhs on random states and inputs, rate flag, turn-rate limit, a trimmed GLASS
+    #    orbit both ways, the declared stiffness bound against finite-difference Jacobians)
+    report = check_vehicle(SpeedCourseLoop(), strict=True)
+    print(f"check_vehicle: ok={report.ok}")
 
     # 1. through a scenario: the [vehicle] section is generated from the param() fields
     scenario = parse_scenario({
