@@ -24,6 +24,7 @@ Runge–Kutta stages check the rate only where the vehicle reads it, so the NaN 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -40,7 +41,8 @@ from glass_guidance.core.specialise import specialise
 from glass_guidance.geometry.curves import CURVES, Curve
 from glass_guidance.geometry.kernels import polar_rates
 
-__all__ = ["GuidanceLaw", "LawCommand", "LAWS", "evaluate_kernel", "look_angle_command"]
+__all__ = ["GuidanceLaw", "LoiterLaw", "LawCommand", "LAWS", "evaluate_kernel",
+           "look_angle_command"]
 
 
 @nb.njit(cache=True)
@@ -234,6 +236,34 @@ def second_order_rate(period: float, damping: float) -> float:
     omega = 2.0 * math.pi / float(period)
     z = float(damping)
     return omega * (z if z <= 1.0 else z - math.sqrt(z * z - 1.0))
+
+
+@dataclass(frozen=True)
+class LoiterLaw(GuidanceLaw):
+    """Base of the autopilot loiter laws tuned by a period T [s] and a damping ratio ζ.
+
+    Subclasses declare the fields ``period`` and ``damping``. Near the orbit their error obeys
+    ë + 4πζ/T ė + (2π/T)² e = 0; the primary gain is the period.
+    """
+
+    rate_native: ClassVar[bool] = True
+    circle_only: ClassVar[bool] = True
+    packed_layout: ClassVar[tuple[str, ...]] = ("period", "damping", "s")
+    gain_field: ClassVar[str] = "period"
+    gain_bounds: ClassVar[tuple[float, float]] = (1.0, 300.0)
+
+    def near_orbit_rate(self, speed: float) -> float:
+        """Slowest-mode decay rate of ë + 4πζ/T ė + (2π/T)² e = 0 [1/s]."""
+        return second_order_rate(self.period, self.damping)  # type: ignore[attr-defined]
+
+    @classmethod
+    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
+        default = {f.name: f.default for f in dataclasses.fields(cls)}["damping"]
+        return second_order_rate(1.0, params.get("damping", default)) / float(rate)
+
+    def params(self) -> NDArray[np.float64]:  # noqa: D102
+        return np.array([float(self.period), float(self.damping),  # type: ignore[attr-defined]
+                         float(self.direction)])
 
 
 #: guidance laws by name (``[guidance] law = ...``); a law registers with its decorator

@@ -39,8 +39,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numba as nb
-import numpy as np
-from numpy.typing import NDArray
 
 from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.core.frames import (
@@ -50,7 +48,7 @@ from glass_guidance.core.frames import (
     ne_from_enu,
 )
 from glass_guidance.core.plugin import param
-from glass_guidance.laws.base import LAWS, GuidanceLaw, second_order_rate
+from glass_guidance.laws.base import LAWS, LoiterLaw
 
 __all__ = ["L1Loiter", "l1_loiter_kernel", "l1_loiter_accel_ne", "l1_loiter_accel_latched_ne",
            "l1_loiter_latched_kernel", "l1_prevent_indecision", "NU_LATCH", "BEARING_LATCH"]
@@ -178,7 +176,7 @@ def l1_loiter_latched_kernel(lp, cp, x, y, chi, speed, ideal, last_nu):
 
 @LAWS.register
 @dataclass(frozen=True)
-class L1Loiter(GuidanceLaw):
+class L1Loiter(LoiterLaw):
     """ArduPilot L1 loiter (rate-native: produces ω_cmd = a_lat/V; circles only).
 
     Parameters
@@ -197,25 +195,8 @@ class L1Loiter(GuidanceLaw):
     damping: float = param(0.75, gt=0, doc="damping ratio ζ")
 
     name: ClassVar[str] = "l1"
-    rate_native: ClassVar[bool] = True
     kernel: ClassVar[Any] = l1_loiter_kernel
-    packed_layout: ClassVar[tuple[str, ...]] = ("period", "damping", "s")
     #: ``kernel(lp, cp, x, y, chi, speed, ideal, state) -> (chi, rate, state)``: with the
     #: anti-indecision latch, ``state`` = the last ν (0.0 after a reset)
     stateful_kernel: ClassVar[Any] = l1_loiter_latched_kernel
-    circle_only: ClassVar[bool] = True
-    gain_field: ClassVar[str] = "period"
-    gain_bounds: ClassVar[tuple[float, float]] = (1.0, 300.0)
-
-    def near_orbit_rate(self, speed: float) -> float:
-        """Slowest-mode decay rate of ë + 4πζ/T ė + (2π/T)² e = 0 [1/s]."""
-        return second_order_rate(self.period, self.damping)
-
-    @classmethod
-    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
-        damping = params.get("damping", 0.75)
-        return second_order_rate(1.0, damping) / float(rate)
-
-    def params(self) -> NDArray[np.float64]:  # noqa: D102
-        return np.array([float(self.period), float(self.damping), float(self.direction)])
 

@@ -30,8 +30,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numba as nb
-import numpy as np
-from numpy.typing import NDArray
 
 from glass_guidance.core.frames import (
     course_enu_from_ne,
@@ -40,7 +38,7 @@ from glass_guidance.core.frames import (
     ne_from_enu,
 )
 from glass_guidance.core.plugin import param
-from glass_guidance.laws.base import LAWS, GuidanceLaw, second_order_rate
+from glass_guidance.laws.base import LAWS, LoiterLaw
 
 __all__ = ["Npfg", "npfg_kernel", "npfg_loiter_ne"]
 
@@ -111,7 +109,7 @@ def npfg_kernel(lp, cp, x, y, chi, speed, ideal):
 
 @LAWS.register
 @dataclass(frozen=True)
-class Npfg(GuidanceLaw):
+class Npfg(LoiterLaw):
     """PX4 NPFG loiter, no wind (rate-native: ω_cmd = a_lat/V; circles only).
 
     Parameters
@@ -130,22 +128,5 @@ class Npfg(GuidanceLaw):
     damping: float = param(0.7071, gt=0, doc="damping ratio ζ")
 
     name: ClassVar[str] = "npfg"
-    rate_native: ClassVar[bool] = True
     kernel: ClassVar[Any] = npfg_kernel
-    packed_layout: ClassVar[tuple[str, ...]] = ("period", "damping", "s")
-    circle_only: ClassVar[bool] = True
-    gain_field: ClassVar[str] = "period"
-    gain_bounds: ClassVar[tuple[float, float]] = (1.0, 300.0)
-
-    def near_orbit_rate(self, speed: float) -> float:
-        """Slowest-mode decay rate of ë + 4πζ/T ė + (2π/T)² e = 0 [1/s]."""
-        return second_order_rate(self.period, self.damping)
-
-    @classmethod
-    def gain_for_rate(cls, rate, curve, speed, params):  # noqa: D102
-        damping = params.get("damping", 0.7071)
-        return second_order_rate(1.0, damping) / float(rate)
-
-    def params(self) -> NDArray[np.float64]:  # noqa: D102
-        return np.array([float(self.period), float(self.damping), float(self.direction)])
 
