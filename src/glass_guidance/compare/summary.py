@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from glass_guidance.plots.labels import plain
+
 __all__ = ["summary_table", "summary_markdown"]
 
 
@@ -77,8 +79,8 @@ def summary_markdown(result: Any, figures: bool = True) -> str:
                      "initial heading does not matter for it; rate-native laws (l1, npfg) start "
                      "from the given heading and turn at their (unbounded) ω_cmd. Use the "
                      "course-loop vehicle for a like-for-like heading comparison.")
-    vdesc = ", ".join(f"{k} = {v}" for k, v in veh.items())
-    lines += ["", f"Vehicle: {vdesc}. Curve: {info['curve']}. Direction: {info['direction']}. "
+    lines += ["", f"Vehicle: {plain(veh)}. Curve: {plain(info['curve'])}. "
+              f"Direction: {info['direction']}. "
               f"Tube ε = {info['tube_m']:g} m, horizon {info['t_final_s']:g} s.", ""]
     lines += ["| law | gain | ρ [1/s] | entered tube | tube time median [s] | p95 [s] | "
               "peak turn rate median [rad/s] | p95 [rad/s] | saturated (median) | "

@@ -11,15 +11,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.ticker import MultipleLocator
 
 from glass_guidance.geometry.curves import Curve
+from glass_guidance.plots.series import (
+    common_unwrap_deg,
+    decade_floor,
+    log_limits,
+    sign_split,
+    unwrapped_deg,
+)
 from glass_guidance.sim.result import RunTimeSeries, SimResult
 
-__all__ = ["four_panel", "scenario_figure", "collect_runs", "PANEL_TITLES"]
+__all__ = ["four_panel", "scenario_figure", "collect_runs", "figure_legend", "PANEL_TITLES",
+           "ERROR_SCALES"]
 
 #: Titles of the four panels, in order (paper's sub-captions).
 PANEL_TITLES = (
@@ -67,33 +78,79 @@ def _labels(labels: Sequence[str] | None, n: int) -> list[str]:
     return labels
 
 
-def _linthresh(tube: float | None, e_abs_max: float) -> float:
-    return tube if tube is not None and tube > 0 else max(e_abs_max * 1e-3, 1e-6)
+ERROR_SCALES = ("log", "linear")
+
+#: line style of the two error branches on a log |e| axis
+OUTSIDE_STYLE = "-"
+INSIDE_STYLE = "--"
 
 
-def _symlog(ax: Axes, axis: str, lin: float, lo_val: float, hi_val: float) -> None:
-    """Symmetric-log scale, linear in ±``lin``; ticks at 0 and decades inside the data range."""
-    (ax.set_yscale if axis == "y" else ax.set_xscale)("symlog", linthresh=lin)
-    p0 = math.ceil(math.log10(lin) - 1e-9)
-    ticks = [0.0]
-    for sign, extent in ((1.0, hi_val), (-1.0, -lo_val)):
-        if extent > lin:
-            ticks += [sign * 10.0 ** p for p in range(p0, math.floor(math.log10(extent)) + 1)]
-    (ax.set_yticks if axis == "y" else ax.set_xticks)(sorted(ticks))
-    ax.minorticks_off()
+def _sign_handles(seen: set[str]) -> list[tuple[Line2D, str]]:
+    """Legend proxies of the error branches actually drawn."""
+    out = []
+    if "outside" in seen:
+        out.append((Line2D([], [], color="0.25", ls=OUTSIDE_STYLE, lw=1.3),
+                    "|e|, e > 0 (outside the curve)"))
+    if "inside" in seen:
+        out.append((Line2D([], [], color="0.25", ls=INSIDE_STYLE, lw=1.3),
+                    "|e|, e < 0 (inside the curve)"))
+    return out
 
 
-def _error_scale(ax: Axes, scale: str, tube: float | None, lo: float, hi: float) -> None:
-    if scale == "symlog":
-        _symlog(ax, "y", _linthresh(tube, max(abs(lo), abs(hi))), lo, hi)
-    elif scale != "linear":
-        raise ValueError(f"error_scale must be 'linear' or 'symlog', got {scale!r}")
-
-
-def _draw_curve(ax: Axes, curve: Curve) -> None:
+def _draw_curve(ax: Axes, curve: Curve) -> list[tuple[Line2D, str]]:
     pts = curve.points(721)
-    ax.plot(pts[:, 0], pts[:, 1], "k--", lw=1.2, label="standoff curve", zorder=5)
-    ax.plot(*curve.center, "k+", ms=8)
+    (ln,) = ax.plot(pts[:, 0], pts[:, 1], "k--", lw=1.2, zorder=5)
+    (cen,) = ax.plot(*curve.center, "k+", ms=9, mew=1.5, ls="none")
+    return [(ln, "standoff curve"), (cen, "curve centre")]
+
+
+def _limit_lines(ax: Axes, value: float, label: str, symmetric: bool = True,
+                 style: str = ":") -> tuple[Line2D, str]:
+    for sgn in ((1.0, -1.0) if symmetric else (1.0,)):
+        ln = ax.axhline(sgn * value, color="0.4", ls=style, lw=1.1)
+    return ln, label
+
+
+def figure_legend(fig: Figure, entries: Sequence[tuple[Any, str]], ncol: int | None = None
+                  ) -> None:
+    """One legend for the whole figure, outside every axes (below them), duplicates dropped.
+
+    A legend inside an axes can cover data (the curve, its centre, the start points); placed
+    outside, it never does.
+    """
+    seen: dict[str, Any] = {}
+    for handle, label in entries:
+        seen.setdefault(label, handle)
+    if not seen:
+        return
+    n = len(seen)
+    fig.legend(list(seen.values()), list(seen), loc="outside lower center",
+               ncol=ncol or min(n, 5), fontsize="small", frameon=False)
+
+
+def _draw_error(ax: Axes, t: np.ndarray, e: np.ndarray, color: str, scale: str,
+                seen: set[str]) -> None:
+    if scale == "linear":
+        ax.plot(t, e, color=color, lw=1.3)
+        return
+    tt, out, ins, _ = sign_split(t, e)
+    if np.isfinite(out).any():
+        ax.plot(tt, out, color=color, lw=1.3, ls=OUTSIDE_STYLE)
+        seen.add("outside")
+    if np.isfinite(ins).any():
+        ax.plot(tt, ins, color=color, lw=1.3, ls=INSIDE_STYLE)
+        seen.add("inside")
+
+
+def _draw_curvature(ax: Axes, e: np.ndarray, kappa: np.ndarray, color: str, scale: str) -> None:
+    if scale == "linear":
+        ax.plot(e, kappa, color=color, lw=1.3)
+        return
+    _, out, ins, (kap,) = sign_split(np.arange(e.size, dtype=float), e, kappa)
+    if np.isfinite(out).any():
+        ax.plot(out, kap, color=color, lw=1.3, ls=OUTSIDE_STYLE)
+    if np.isfinite(ins).any():
+        ax.plot(ins, kap, color=color, lw=1.3, ls=INSIDE_STYLE)
 
 
 def _draw_panels(
@@ -104,43 +161,59 @@ def _draw_panels(
     tube: float | None,
     omega_max: float | None,
     error_scale: str,
-) -> None:
-    """Draw the four paper panels on ``axes`` (trajectory, error, turn rate, curvature)."""
+    colors: Sequence[str] | None = None,
+) -> list[tuple[Any, str]]:
+    """Draw the four paper panels on ``axes``; return the legend entries of the figure."""
+    if error_scale not in ERROR_SCALES:
+        raise ValueError(f"error_scale must be one of {ERROR_SCALES}, got {error_scale!r}")
     ax_traj, ax_err, ax_rate, ax_curv = axes
-    _draw_curve(ax_traj, curve)
-    e_lo, e_hi = 0.0, 0.0
-    for run, name in zip(runs, names, strict=True):
+    entries: list[tuple[Any, str]] = []
+    curve_entries = _draw_curve(ax_traj, curve)
+    seen: set[str] = set()
+    e_abs = []
+    for k, (run, name) in enumerate(zip(runs, names, strict=True)):
         df = run.to_pandas()
-        t = df["t"].to_numpy()
-        e = df["e"].to_numpy()
-        if np.isfinite(e).any():
-            e_lo = min(e_lo, float(np.nanmin(e)))
-            e_hi = max(e_hi, float(np.nanmax(e)))
-        (line,) = ax_traj.plot(df["x"], df["y"], lw=1.3, label=name)
+        t = df["t"].to_numpy(float)
+        e = df["e"].to_numpy(float)
+        e_abs.append(np.abs(e))
+        (line,) = ax_traj.plot(df["x"], df["y"], lw=1.3,
+                               color=None if colors is None else colors[k])
         color = line.get_color()
-        ax_traj.plot(df["x"].iloc[0], df["y"].iloc[0], "o", color=color, ms=4)
-        ax_err.plot(t, e, color=color, lw=1.3, label=name)
-        ax_rate.plot(t, df["turn_rate"], color=color, lw=1.3, label=name)
-        ax_curv.plot(e, df["curvature"], color=color, lw=1.3, label=name)
+        entries.append((line, name))
+        ax_traj.plot(df["x"].iloc[0], df["y"].iloc[0], "o", color=color, ms=5, mec="k",
+                     mew=0.6, zorder=6)
+        _draw_error(ax_err, t, e, color, error_scale, seen)
+        ax_rate.plot(t, df["turn_rate"], color=color, lw=1.3)
+        _draw_curvature(ax_curv, e, df["curvature"].to_numpy(float), color, error_scale)
+    entries += curve_entries
+    entries.append((Line2D([], [], marker="o", color="0.6", mec="k", mew=0.6, ls="none"),
+                    "start"))
     ax_traj.set_aspect("equal", adjustable="datalim")
     ax_traj.set(xlabel="x [m]", ylabel="y [m]", title=PANEL_TITLES[0])
-    ax_traj.legend(fontsize="small", loc="best")
-    if tube is not None:
-        for sgn in (1.0, -1.0):
-            ax_err.axhline(sgn * tube, color="0.4", ls=":", lw=1.0,
-                           label=f"±ε = {tube:g} m" if sgn > 0 else None)
-    _error_scale(ax_err, error_scale, tube, e_lo, e_hi)
-    ax_err.set(xlabel="t [s]", ylabel="e [m]", title=PANEL_TITLES[1])
-    ax_err.legend(fontsize="small", loc="best")
+    if tube is not None and tube > 0:
+        entries.append(_limit_lines(ax_err, tube, f"tube ε = {tube:g} m",
+                                    symmetric=error_scale == "linear"))
+    if error_scale == "log":
+        allv = np.concatenate(e_abs) if e_abs else np.zeros(0)
+        finite = allv[np.isfinite(allv)]
+        top = float(finite.max()) if finite.size else 1.0
+        lims = log_limits(allv, decade_floor(top, tube))
+        ax_err.set_yscale("log")
+        ax_err.set_ylim(*lims)
+        ax_curv.set_xscale("log")
+        ax_curv.set_xlim(*lims)
+        ax_err.set(xlabel="t [s]", ylabel="|e| [m] (log scale)", title=PANEL_TITLES[1])
+        ax_curv.set(xlabel="|e| [m] (log scale)")
+        entries += _sign_handles(seen)
+    else:
+        ax_err.set(xlabel="t [s]", ylabel="e [m]", title=PANEL_TITLES[1])
+        ax_curv.set(xlabel="e [m]")
     if omega_max is not None and math.isfinite(omega_max):
-        for sgn in (1.0, -1.0):
-            ax_rate.axhline(sgn * omega_max, color="0.4", ls=":", lw=1.0,
-                            label=f"±ω_max = {omega_max:g} rad/s" if sgn > 0 else None)
-        ax_rate.legend(fontsize="small", loc="best")
+        entries.append(_limit_lines(ax_rate, omega_max, f"±ω_max = {omega_max:g} rad/s",
+                                    style="-."))
     ax_rate.set(xlabel="t [s]", ylabel="turn rate χ̇ [rad/s]", title=PANEL_TITLES[2])
-    if error_scale == "symlog":
-        _symlog(ax_curv, "x", _linthresh(tube, max(-e_lo, e_hi)), e_lo, e_hi)
-    ax_curv.set(xlabel="e [m]", ylabel="curvature κ = χ̇/V [1/m]", title=PANEL_TITLES[3])
+    ax_curv.set(ylabel="curvature κ = χ̇/V [1/m]", title=PANEL_TITLES[3])
+    return entries
 
 
 def four_panel(
@@ -151,13 +224,16 @@ def four_panel(
     tube: float | None = None,
     omega_max: float | None = None,
     title: str | None = None,
-    error_scale: str = "symlog",
-    figsize: tuple[float, float] = (11.0, 8.5),
+    error_scale: str = "log",
+    figsize: tuple[float, float] = (11.0, 9.0),
+    colors: Sequence[str] | None = None,
 ) -> Figure:
     """Paper-style four-panel figure of one or several runs.
 
-    Panels: (a) trajectories with the standoff curve, (b) standoff error vs time with the
-    ±ε tube, (c) turn rate vs time with ±ω_max, (d) trajectory curvature vs standoff error.
+    Panels: (a) trajectories with the standoff curve, its centre and the start points, (b)
+    standoff error vs time with the tube ε, (c) turn rate vs time with ±ω_max, (d) trajectory
+    curvature vs standoff error. One legend for the figure sits below the panels, so it never
+    covers a curve, the centre or a start point.
 
     Parameters
     ----------
@@ -168,16 +244,22 @@ def four_panel(
     labels : sequence of str, optional
         One legend label per run (default ``run i``).
     tube : float, optional
-        Tube half-width ε [m]; draws ±ε in the error panel.
+        Tube half-width ε [m]; drawn in the error panel.
     omega_max : float, optional
         Turn-rate limit [rad/s]; draws ±ω_max in the turn-rate panel (skipped when infinite).
     title : str, optional
         Figure title.
-    error_scale : {'symlog', 'linear'}
-        Scale of the error axes; ``symlog`` (linear inside ±ε) keeps the tube visible next to
-        errors of hundreds of metres.
+    error_scale : {'log', 'linear'}
+        ``log`` (default): |e| on a logarithmic axis, the sign shown by the line style (solid
+        e > 0 outside the curve, dashed e < 0 inside; a zero crossing runs off the bottom of the
+        axis). A log axis has no linear region, so nothing kinks at the tube edge; it shows
+        errors of hundreds of metres and the tube together, and exponential convergence as a
+        straight line. The axis spans the data, down to at most three decades below ε.
+        ``linear``: signed e with ±ε.
     figsize : tuple of float
         Figure size [in].
+    colors : sequence of str, optional
+        One Matplotlib colour per run (default: the colour cycle).
 
     Returns
     -------
@@ -186,21 +268,43 @@ def four_panel(
     """
     runs = collect_runs(results)
     names = _labels(labels, len(runs))
+    if error_scale not in ERROR_SCALES:
+        raise ValueError(f"error_scale must be one of {ERROR_SCALES}, got {error_scale!r}")
+    if colors is not None and len(colors) != len(runs):
+        raise ValueError(f"colors: expected {len(runs)} colours (one per run), got {len(colors)}")
     fig = Figure(figsize=figsize, layout="constrained")
     axes = fig.subplots(2, 2).ravel()
-    _draw_panels(axes, runs, names, curve, tube, omega_max, error_scale)
+    entries = _draw_panels(axes, runs, names, curve, tube, omega_max, error_scale, colors)
+    figure_legend(fig, entries)
     if title:
         fig.suptitle(title)
     return fig
 
 
-def _unwrapped_deg(angle: np.ndarray) -> np.ndarray:
-    """Unwrapped angle [deg] of an angle series [rad]; NaN samples (an undefined course) stay
-    NaN without cutting the unwrapping of the rest."""
-    out = np.full(angle.shape, np.nan)
-    ok = np.isfinite(angle)
-    out[ok] = np.degrees(np.unwrap(angle[ok]))
-    return out
+def _draw_course(ax: Axes, t: np.ndarray, df: Any) -> list[tuple[Any, str]]:
+    """Course (and command, when recorded) on one common unwrapping: tracking = overlap."""
+    chi = df["chi"].to_numpy(float)
+    if "chi_d" not in df:  # a trajectory evaluated from samples has no command
+        (ln,) = ax.plot(t, unwrapped_deg(chi), lw=1.3, color="C0")
+        ax.set(xlabel="t [s]", ylabel="course χ [deg] (unwrapped)", title="Course")
+        return [(ln, "course χ")]
+    chi_deg, chi_d_deg = common_unwrap_deg(chi, df["chi_d"].to_numpy(float))
+    (ln,) = ax.plot(t, chi_deg, lw=1.6, color="C0")
+    (lc,) = ax.plot(t, chi_d_deg, "--", lw=1.2, color="C3")
+    ax.set(xlabel="t [s]", ylabel="[deg] (common unwrap)", title="Course and command")
+    return [(ln, "course χ"), (lc, "command χ_d (same unwrap as χ)")]
+
+
+def _draw_look_angle(ax: Axes, t: np.ndarray, lam: np.ndarray) -> None:
+    """Look angle, unwrapped (a ±180° wrap is not a jump), settled value in (−180°, 180°]."""
+    deg = unwrapped_deg(lam, "end")
+    ax.plot(t, deg, lw=1.3, color="C0")
+    ok = deg[np.isfinite(deg)]
+    if ok.size:  # ticks at multiples of 90°: the orbit values ±90° read directly
+        span = float(ok.max() - ok.min())
+        ax.yaxis.set_major_locator(MultipleLocator(
+            90.0 if span <= 720.0 else 180.0 * math.ceil(span / 1440.0)))
+    ax.set(xlabel="t [s]", ylabel="λ = χ − γ [deg] (unwrapped)", title="Look angle")
 
 
 def scenario_figure(
@@ -233,31 +337,25 @@ def scenario_figure(
     -------
     matplotlib.figure.Figure
         Figure with six axes: the four of :func:`four_panel` (same order), then course and
-        commanded course vs time [deg] (the command only when the run has a ``chi_d`` column),
-        then look angle vs time [deg].
+        commanded course vs time [deg] on one common unwrapping (the command only when the run
+        has a ``chi_d`` column; a locked-on run shows overlapping lines), then the unwrapped
+        look angle vs time [deg].
     """
     runs = collect_runs(run)
     if len(runs) != 1:
         raise ValueError(f"scenario_figure draws one run, got {len(runs)}")
     series = runs[0]
-    fig = Figure(figsize=(15.0, 8.5), layout="constrained")
+    fig = Figure(figsize=(15.0, 9.0), layout="constrained")
     gs = fig.add_gridspec(2, 3)
     # creation order = fig.axes order: the four paper panels first, then course, look angle
     cells = (gs[0, 0], gs[0, 1], gs[1, 0], gs[1, 1], gs[0, 2], gs[1, 2])
     axes = [fig.add_subplot(cell) for cell in cells]
-    _draw_panels(axes[:4], [series], [label], curve, tube, omega_max, "symlog")
+    entries = _draw_panels(axes[:4], [series], [label], curve, tube, omega_max, "log")
     df = series.to_pandas()
-    t = df["t"].to_numpy()
-    ax_chi, ax_lam = axes[4], axes[5]
-    ax_chi.plot(t, _unwrapped_deg(df["chi"].to_numpy()), lw=1.3, label="course χ")
-    if "chi_d" in df:  # a trajectory evaluated from samples has no command
-        ax_chi.plot(t, _unwrapped_deg(df["chi_d"].to_numpy()), "--", lw=1.1,
-                    label="command χ_d")
-    ax_chi.set(xlabel="t [s]", ylabel="[deg] (unwrapped)",
-               title="Course and command" if "chi_d" in df else "Course")
-    ax_chi.legend(fontsize="small", loc="best")
-    ax_lam.plot(t, np.degrees(df["lambda"].to_numpy()), lw=1.3)
-    ax_lam.set(xlabel="t [s]", ylabel="λ = χ − γ [deg]", title="Look angle")
+    t = df["t"].to_numpy(float)
+    entries += _draw_course(axes[4], t, df)
+    _draw_look_angle(axes[5], t, df["lambda"].to_numpy(float))
+    figure_legend(fig, entries, ncol=6)
     if title:
         fig.suptitle(title)
     return fig

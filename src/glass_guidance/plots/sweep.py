@@ -4,7 +4,8 @@
   Carlo draws pooled per cell).
 * :func:`ecdf_figure` — empirical CDFs of the tube-entry time and of the final |error|.
 * :func:`bands_figure` — percentile bands (5–95 %, 25–75 %, median) of the standoff error
-  e(t) [m] over a set of runs' time series.
+  |e(t)| [m] on a log axis over a set of runs' time series, with the fraction of runs outside
+  the curve below.
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
+
+from glass_guidance.plots.labels import metric_label
+from glass_guidance.plots.series import decade_floor, log_limits
 
 __all__ = ["heatmap_figure", "ecdf_figure", "bands_figure", "error_matrix"]
 
@@ -54,8 +58,8 @@ def heatmap_figure(table: pd.DataFrame, x: str, y: str,
                 v = z[i, j]
                 ax.text(j, i, "never" if np.ma.is_masked(v) else f"{v:.3g}", ha="center",
                         va="center", fontsize=7, color="w" if not np.ma.is_masked(v) else "k")
-    fig.colorbar(im, ax=ax, label=f"median {value}")
-    ax.set_title(title or f"median {value} over the grid")
+    fig.colorbar(im, ax=ax, label=f"median {metric_label(value)}")
+    ax.set_title(title or f"median {metric_label(value)} over the grid")
     return fig
 
 
@@ -107,25 +111,42 @@ def error_matrix(ts: pd.DataFrame) -> tuple[NDArray, NDArray]:
 
 
 def bands_figure(t: NDArray, e: NDArray, tube: float | None = None, title: str = "") -> Any:
-    """Percentile bands of the standoff error e(t) [m] (symlog axis) over runs (rows of e)."""
+    """Percentile bands of |e(t)| [m] over runs (rows of ``e``) on a log axis, and below them
+    the fraction of runs outside the curve (e > 0) — the sign a log axis cannot show.
+
+    A log axis has no linear region, so the bands do not kink at the tube edge (a symlog axis,
+    linear inside ±ε, would make every band bend there). Samples after a run ended are NaN and
+    left out of the percentiles.
+    """
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+    fig, (ax, ax_s) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True,
+                                   height_ratios=(3.2, 1.0), layout="constrained")
+    mag = np.abs(e)
     with np.errstate(all="ignore"):
         import warnings
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            p = np.nanpercentile(e, [5, 25, 50, 75, 95], axis=0)
-    ax.fill_between(t, p[0], p[4], alpha=0.25, color="C0", label="5–95 %")
-    ax.fill_between(t, p[1], p[3], alpha=0.45, color="C0", label="25–75 %")
-    ax.plot(t, p[2], color="C0", lw=1.5, label="median")
+            p = np.nanpercentile(mag, [5, 25, 50, 75, 95], axis=0)
+            n_ok = np.sum(np.isfinite(e), axis=0)
+            outside = np.where(n_ok > 0, np.sum(e > 0, axis=0) / np.maximum(n_ok, 1), np.nan)
+    h = [ax.fill_between(t, p[0], p[4], alpha=0.25, color="C0", lw=0, label="5–95 %"),
+         ax.fill_between(t, p[1], p[3], alpha=0.45, color="C0", lw=0, label="25–75 %"),
+         ax.plot(t, p[2], color="C0", lw=1.5, label="median")[0]]
     if tube:
-        for s in (-tube, tube):
-            ax.axhline(s, color="k", lw=0.8, ls="--")
-    ax.set_yscale("symlog", linthresh=max(tube or 0.1, 1e-3))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("standoff error e [m]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right")
+        h.append(ax.axhline(tube, color="k", lw=0.9, ls=":", label=f"tube ε = {tube:g} m"))
+    finite = p[np.isfinite(p)]
+    top = float(finite.max()) if finite.size else 1.0
+    ax.set_yscale("log")
+    ax.set_ylim(*log_limits(p, decade_floor(top, tube)))
+    ax.set_ylabel("|standoff error e| [m] (log)")
+    ax.grid(alpha=0.3, which="major")
     ax.set_title(title or f"error percentiles over {e.shape[0]} runs")
+    ax.legend(handles=h, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
+              fontsize="small", borderaxespad=0.0)
+    ax_s.plot(t, outside, color="C1", lw=1.2)
+    ax_s.set_ylim(-0.02, 1.02)
+    ax_s.set_ylabel("fraction\ne > 0")
+    ax_s.set_xlabel("t [s]")
+    ax_s.grid(alpha=0.3)
     return fig

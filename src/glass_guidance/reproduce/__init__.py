@@ -1,7 +1,10 @@
 """Reproduction of the GLASS paper: tables, figures and one report, regenerated from scratch.
 
 ``reproduce(out_dir)`` runs every section of :data:`SECTIONS` in order and writes
-``out_dir/report.md`` (each reproduced number beside the paper's), ``out_dir/tables/*.csv|md``,
+``out_dir/report.md`` (each reproduced number beside the paper's, closing with the errata notes),
+``out_dir/report.html`` (the same report as one self-contained page: figures embedded, errata
+mentions linked to their notes; see :mod:`glass_guidance.reproduce.report_html`),
+``out_dir/tables/*.csv|md``,
 ``out_dir/runs/*.parquet|csv`` (one row per simulated run), ``out_dir/figures/*.png`` and
 ``out_dir/reproduce.json`` (section status and timings).
 
@@ -33,11 +36,16 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from glass_guidance.io.writers import write_json, write_text
+from glass_guidance.reproduce.errata_notes import errata_markdown
+from glass_guidance.reproduce.report_html import write_report_html
 
 __all__ = ["reproduce", "SECTIONS", "SectionFn", "SectionOutcome", "ReproductionError",
            "resolve_section", "run_sections"]
 
 SectionFn = Callable[[Path, bool], str]
+
+#: Title of the report's closing section (the errata notes the sections link to).
+ERRATA_HEADING = "Errata notes"
 
 #: Registry of report sections, in report order: ``(title, module name | "mod:func" | callable)``.
 SECTIONS: list[tuple[str, SectionFn | str]] = [
@@ -118,7 +126,9 @@ def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime) -
         "How to read: *ours* = computed now by this package; *paper* = printed in "
         "the paper; *authors' code* / *errata* = the reference values of the errata page of "
         "the documentation (`docs/errata.md`) "
-        "(the authors' MATLAB scripts run in GNU Octave). Differences are ours − reference.",
+        "(the authors' MATLAB scripts run in GNU Octave). Differences are ours − reference. "
+        "Every erratum the sections refer to (\"errata item N\") is restated in the *Errata "
+        "notes* at the end.",
         "",
         "| section | status | time [s] |",
         "|---|---|---|",
@@ -128,6 +138,7 @@ def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime) -
     lines.append("")
     for i, o in enumerate(outcomes, 1):
         lines += [f"## {i}. {o.title}", "", o.markdown.rstrip(), ""]
+    lines += [f"## {ERRATA_HEADING}", "", errata_markdown().rstrip(), ""]
     return "\n".join(lines) + "\n"
 
 
@@ -137,7 +148,7 @@ def reproduce(
     sections: Sequence[tuple[str, SectionFn | str]] | None = None,
     strict: bool = True,
 ) -> Path:
-    """Regenerate the paper's tables and figures and write ``out_dir/report.md``.
+    """Regenerate the paper's tables and figures; write ``out_dir/report.md`` and ``report.html``.
 
     Parameters
     ----------
@@ -161,7 +172,9 @@ def reproduce(
     t0 = time.perf_counter()
     outcomes = run_sections(out, list(SECTIONS if sections is None else sections), progress)
     total = time.perf_counter() - t0
-    report = write_text(_report(outcomes, total, started), out / "report.md")
+    text = _report(outcomes, total, started)
+    report = write_text(text, out / "report.md")
+    write_report_html(text, out)
     write_json({
         "started_utc": started.isoformat(),
         "total_seconds": total,

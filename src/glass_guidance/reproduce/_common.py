@@ -37,6 +37,11 @@ def fmt(value: Any, spec: str = ".3f", missing: str = "—") -> str:
     return format(v, spec)
 
 
+def _cell(value: Any) -> str:
+    """Cell text with its pipes escaped (a bare ``|`` would split the Markdown column)."""
+    return str(value).replace("|", "\\|")
+
+
 def md_table(df: pd.DataFrame, formats: Mapping[str, str] | None = None,
              default: str = ".3f", missing: str = "—") -> str:
     """Render ``df`` as a GitHub Markdown table.
@@ -54,7 +59,7 @@ def md_table(df: pd.DataFrame, formats: Mapping[str, str] | None = None,
     """
     formats = dict(formats or {})
     cols = list(df.columns)
-    lines = ["| " + " | ".join(str(c) for c in cols) + " |",
+    lines = ["| " + " | ".join(_cell(c) for c in cols) + " |",
              "|" + "|".join("---" for _ in cols) + "|"]
     for row in df.itertuples(index=False):
         cells = []
@@ -63,7 +68,7 @@ def md_table(df: pd.DataFrame, formats: Mapping[str, str] | None = None,
                 cells.append(fmt(val, formats.get(col, default), missing))
             else:
                 cells.append(str(val))
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -115,16 +115,16 @@ def section(out_dir: Path, progress: bool = False) -> str:
         row = {"ε [m]": fmt(eps, "g")}
         for lname in laws:
             r = ideal[(ideal.law == lname) & (ideal.tube_m == eps)].iloc[0]
-            row[f"{lname} closed form"] = fmt(r.T_closed_form_s)
-            row[f"{lname} sim"] = fmt(r.T_sim_s)
-            row[f"{lname} errata"] = fmt(r.T_errata_s)
-            row[f"{lname} sim − errata"] = fmt(r.sim_minus_errata_s, "+.1e")
+            row[f"{lname} closed form [s]"] = fmt(r.T_closed_form_s)
+            row[f"{lname} sim [s]"] = fmt(r.T_sim_s)
+            row[f"{lname} errata [s]"] = fmt(r.T_errata_s)
+            row[f"{lname} sim − errata [s]"] = fmt(r.sim_minus_errata_s, "+.1e")
         disp.append(row)
     all_disp = pd.DataFrame({
         "law": df.law, "vehicle": df.vehicle, "ε [m]": [fmt(v, "g") for v in df.tube_m],
         "T closed form [s]": df.T_closed_form_s,
         "T sim [s]": [fmt(v, ".3f", "never entered") for v in df.T_sim_s],
-        "peak |χ̇| [rad/s]": df.peak_turn_rate_rad_s,
+        "peak turn rate [rad/s]": df.peak_turn_rate_rad_s,
         "saturated fraction": [fmt(v, ".3f") for v in df.saturated_fraction],
         "final e [m]": [fmt(v, ".2e") for v in df.final_error_m],
     })

@@ -61,10 +61,17 @@ def comparison_spec(mode: str) -> dict:
     }
 
 
-_COLS = {"law": "law", "gain_name": "gain", "gain": "value", "near_orbit_rate_1_s": "ρ [1/s]",
-         "entered": "entered", "runs": "runs", "tube_time_median_s": "T median [s]",
-         "tube_time_p95_s": "T p95 [s]", "peak_turn_rate_median_rad_s": "peak ω median [rad/s]",
-         "peak_turn_rate_p95_rad_s": "peak ω p95 [rad/s]", "statuses": "statuses"}
+_COLS = {"law": "law", "gain_name": "gain parameter", "gain": "gain value",
+         "near_orbit_rate_1_s": "near-orbit rate ρ [1/s]", "entered": "entered tube",
+         "runs": "runs", "tube_time_median_s": "tube-entry time, median [s]",
+         "tube_time_p95_s": "tube-entry time, 95th pct [s]",
+         "peak_turn_rate_median_rad_s": "peak turn rate, median [rad/s]",
+         "peak_turn_rate_p95_rad_s": "peak turn rate, 95th pct [rad/s]",
+         "statuses": "run statuses"}
+_TUNE_COLS = {"law": "law", "gain_name": "gain parameter", "gain": "gain value",
+              "feasible_under_limit": "feasible under ω_max",
+              "tune_tube_time_s": "worst tube-entry time, ideal [s]",
+              "tune_peak_turn_rate_rad_s": "peak turn rate, ideal [rad/s]"}
 
 
 def section(out_dir: Path, progress: bool = False) -> str:
@@ -84,7 +91,7 @@ def section(out_dir: Path, progress: bool = False) -> str:
         tab = summary_table(res.table)
         disp = tab[list(_COLS)].rename(columns=_COLS)
         text = save_table(tab, out_dir, f"comparison_{mode}", markdown=disp,
-                          formats={"value": ".5g", "ρ [1/s]": ".4g"})
+                          formats={"gain value": ".5g", "near-orbit rate ρ [1/s]": ".4g"})
         if mode == "matched":
             head = (f"### Matched gains (near-orbit rate ρ = {res.info['matched_rate_1_s']:.4g} "
                     f"1/s, {res.info['matched_rate_source']})")
@@ -94,11 +101,14 @@ def section(out_dir: Path, progress: bool = False) -> str:
                     f"tube-entry time over the starts)")
         md += [head, "", text]
         if mode == "tuned":
-            g = res.gains[["law", "gain_name", "gain", "feasible_under_limit",
-                           "tune_tube_time_s", "tune_peak_turn_rate_rad_s"]]
-            md += ["Tuning outcome (ideal kinematics; `False` = no gain satisfies the limit and "
-                   "enters the tube from every start, least violation used):", "",
-                   md_table(g, {"gain": ".5g"}), ""]
+            g = res.gains[list(_TUNE_COLS)].rename(columns=_TUNE_COLS)
+            g["feasible under ω_max"] = ["yes" if v else "no (least violation)"
+                                         for v in g["feasible under ω_max"]]
+            col = "worst tube-entry time, ideal [s]"
+            g[col] = g[col].where(g[col].abs() < math.inf)  # inf (never entered) -> "never"
+            md += ["Tuning outcome (ideal kinematics; *no* = no gain satisfies the limit and "
+                   "enters the tube from every start, the least violation is used):", "",
+                   md_table(g, {"gain value": ".5g"}, missing="never"), ""]
         md.append(save_figure(trajectories_figure(res), out_dir, f"comparison_{mode}_trajectories",
                               f"All laws from the paper's outside start (heading at the centre), "
                               f"{mode} gains"))

@@ -103,10 +103,12 @@ def section(out_dir: Path, progress: bool = False) -> str:
             "curve": title, "vehicle": vname, "ε [m]": fmt(eps, "g"),
             "runs": len(sub),
             "entered": int(sub.T_sim_s.notna().sum()),
-            "max |T_sim − T_closed form| [s]": fmt(sub.sim_minus_closed_form_s.abs().max(), ".2e"),
-            "max peak |χ̇| [rad/s]": fmt(sub.peak_turn_rate_rad_s.max(), ".3f"),
-            "max |final e| [m]": fmt(sub.final_error_m.abs().max(), ".2e"),
-            "curve κ_max·V [rad/s]": fmt(float(np.max(curve.curvature(gam))) * ref.SPEED, ".3f"),
+            "largest abs(T_sim − T_closed form) [s]":
+                fmt(sub.sim_minus_closed_form_s.abs().max(), ".2e"),
+            "largest peak turn rate [rad/s]": fmt(sub.peak_turn_rate_rad_s.max(), ".3f"),
+            "largest abs(final e) [m]": fmt(sub.final_error_m.abs().max(), ".2e"),
+            "turn rate to fly the curve, κ_max·V [rad/s]":
+                fmt(float(np.max(curve.curvature(gam))) * ref.SPEED, ".3f"),
         })
     ideal = df[df.vehicle == "ideal"]
     ff = df[df.vehicle == "course loop, feed-forward"]

@@ -15,9 +15,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from glass_guidance.core.angles import wrap_angle
 from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.glass import Glass
+from glass_guidance.plots.series import common_unwrap_deg
 from glass_guidance.reproduce._common import fmt, md_table, run_rows, save_figure, save_runs, steps
 from glass_guidance.sim.result import RunTimeSeries, SimInfo, SimResult
 from glass_guidance.sim.simulate import initial_states, simulate, simulate_packed
@@ -76,67 +76,109 @@ def _reference_xy(run: RunTimeSeries, vehicle: OS4, direction: int) -> tuple[np.
 
 
 def trajectory_3d_figure(runs: list[tuple[str, RunTimeSeries]], z_d: float) -> Figure:
-    """Figure 7: 3-D trajectories with the desired orbit at z_d (z up)."""
-    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
+    """Figure 7: 3-D trajectories with the desired orbit at z_d (z up).
+
+    The desired orbit is a wide light band under the trajectories (they converge onto it, a thin
+    line would be hidden); the legend sits below the axes.
+    """
+    fig = Figure(figsize=(7.5, 6.8), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     ang = np.linspace(0.0, 2.0 * math.pi, 400)
-    ax.plot(R_D * np.cos(ang), R_D * np.sin(ang), np.full_like(ang, z_d), "r--", lw=1.5,
-            label="desired orbit")
+    handles = ax.plot(R_D * np.cos(ang), R_D * np.sin(ang), np.full_like(ang, z_d), "-",
+                      color="tab:red", alpha=0.35, lw=6.0, label=f"desired orbit (z_d = {z_d:g} m)")
     for label, run in runs:
-        ax.plot(run["x"], run["y"], run["state_z"], lw=1.2, label=label)
+        handles += ax.plot(run["x"], run["y"], run[_channel(run, "z")], lw=1.2, label=label)
     first = runs[0][1]
-    ax.scatter([first["x"][0]], [first["y"][0]], [first["state_z"][0]], c="g", s=30,
-               label="start")
-    ax.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title="OS4 trajectory (Fig. 7)")
-    ax.legend(loc="upper left", fontsize=8)
+    handles.append(ax.scatter([first["x"][0]], [first["y"][0]], [first[_channel(first, "z")][0]],
+                              c="g", s=30, label="start", depthshade=False))
+    ax.set(xlabel="x [m]", ylabel="y [m]", title="OS4 trajectory (Fig. 7)")
+    ax.zaxis.set_rotate_label(False)  # reads bottom-to-top, like a 2-D y label
+    ax.set_zlabel("z [m]", rotation=90)
+    fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
     ax.view_init(elev=30, azim=45)
     return fig
 
 
+def _channel(run: RunTimeSeries, name: str) -> str:
+    """Column of state ``name`` (``state_<name>``) or auxiliary output ``name`` of ``run``."""
+    cols = run.to_pandas().columns
+    return f"state_{name}" if f"state_{name}" in cols else name
+
+
 def tracking_figure(run: RunTimeSeries, vehicle: OS4, direction: int, title: str) -> Figure:
-    """Figure 8: x, y, z vs reference; φ, θ, ψ vs commands; U1; U2..U4; rotor speeds."""
-    fig = Figure(figsize=(13.0, 9.0), layout="constrained")
+    """Figure 8: x, y, z vs reference; φ, θ, ψ vs commands; U1; U2..U4; rotor speeds.
+
+    ψ and its command share one unwrapping (no ±180° jumps); U2, U3 [N] and U4 [N m] are shown
+    over their whole range (U4 on its own right-hand axis); rotor speeds with Ω_min and Ω_max.
+    One legend for the figure sits below the panels.
+    """
+    fig = Figure(figsize=(13.0, 9.6), layout="constrained")
     ax = fig.subplots(3, 3, sharex=True)
     t = run["t"]
     xr, yr = _reference_xy(run, vehicle, direction)
     for i, (name, ref) in enumerate((("x", xr), ("y", yr))):
         ax[i, 0].plot(t, run[name], label="actual")
-        ax[i, 0].plot(t, ref, "r--", lw=1, label="phase-locked reference")
+        ax[i, 0].plot(t, ref, "r--", lw=1, label="reference / command")
         ax[i, 0].set_ylabel(f"{name} [m]")
-    ax[2, 0].plot(t, run["state_z"], label="actual")
-    ax[2, 0].axhline(vehicle.target_altitude, color="r", ls="--", lw=1, label="z_d")
-    ax[2, 0].set_ylabel("z [m]")
-    ax[0, 0].legend(fontsize=8)
-    for i, (st, cmd, sym) in enumerate((("state_phi", "phi_cmd", "φ"),
-                                        ("state_theta", "theta_cmd", "θ"),
-                                        ("state_psi", "psi_cmd", "ψ"))):
-        a, c = run[st], run[cmd]
+    ax[2, 0].plot(t, run[_channel(run, "z")], label="actual")
+    ax[2, 0].axhline(vehicle.target_altitude, color="r", ls="--", lw=1)
+    ax[2, 0].set_ylabel("z [m] (z_d dashed)")
+    for i, (st, cmd, sym) in enumerate((("phi", "phi_cmd", "φ"), ("theta", "theta_cmd", "θ"),
+                                        ("psi", "psi_cmd", "ψ"))):
+        a, c = run[_channel(run, st)], run[_channel(run, cmd)]
         if sym == "ψ":
-            a, c = wrap_angle(a), wrap_angle(c)
-        ax[i, 1].plot(t, np.degrees(a), label=sym)
-        ax[i, 1].plot(t, np.degrees(c), "r--", lw=1, label=f"{sym}_d")
-        ax[i, 1].set_ylabel(f"{sym} [deg]")
-        ax[i, 1].legend(fontsize=8)
+            a, c = common_unwrap_deg(a, c)
+            ax[i, 1].set_ylabel("ψ [deg] (unwrapped)")
+        else:
+            a, c = np.degrees(a), np.degrees(c)
+            ax[i, 1].set_ylabel(f"{sym} [deg]")
+        ax[i, 1].plot(t, a)
+        ax[i, 1].plot(t, c, "r--", lw=1)
     ax[0, 2].plot(t, run["U1"])
     ax[0, 2].axhline(vehicle.mass * vehicle.gravity, color="k", ls=":", lw=1, label="m g")
     ax[0, 2].set_ylabel("U1 [N]")
-    ax[0, 2].legend(fontsize=8)
-    for name in ("U2", "U3", "U4"):
-        ax[1, 2].plot(t, run[name], label=name)
-    ax[1, 2].set_ylabel("U2, U3 [N], U4 [N m]")
-    lim = max(1e-3, float(np.percentile(np.abs(np.concatenate(
-        [run["U2"], run["U3"], run["U4"]])), 99.5)))
-    ax[1, 2].set_ylim(-1.1 * lim, 1.1 * lim)
-    ax[1, 2].legend(fontsize=8)
+    for name, color in (("U2", "tab:green"), ("U3", "tab:purple")):
+        ax[1, 2].plot(t, run[name], color=color, lw=1.0, label=f"{name} [N]")
+    ax[1, 2].set_ylabel("U2, U3 [N]")
+    u4 = ax[1, 2].twinx()
+    u4.plot(t, run["U4"], color="tab:brown", lw=1.0, label="U4 [N m] (right axis)")
+    u4.set_ylabel("U4 [N m]", color="tab:brown")
     for k in range(1, 5):
         ax[2, 2].plot(t, run[f"omega_{k}"], lw=1, label=f"Ω{k}")
-    ax[2, 2].axhline(vehicle.omega_max, color="k", ls=":", lw=1)
+    ax[2, 2].axhline(vehicle.omega_max, color="k", ls="--", lw=1,
+                     label=f"Ω_max = {vehicle.omega_max:g} rad/s")
+    ax[2, 2].axhline(vehicle.omega_min, color="k", ls="-.", lw=1,
+                     label=f"Ω_min = {vehicle.omega_min:g} rad/s")
     ax[2, 2].set_ylabel("rotor speed [rad/s]")
-    ax[2, 2].legend(fontsize=8, ncol=2)
     for a in ax[2]:
         a.set_xlabel("t [s]")
+    entries: dict[str, object] = {}
+    for a in (ax[0, 0], ax[0, 2], ax[1, 2], u4, ax[2, 2]):
+        for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
+            entries.setdefault(lab, h)
+    fig.legend(list(entries.values()), list(entries), loc="outside lower center", ncol=6,
+               fontsize=8, frameon=False)
     fig.suptitle(title)
     return fig
+
+
+#: report headers (with units) of the columns of :func:`_row`
+_HEADERS = {
+    "case": "case", "mode": "mode", "rotor_limits": "rotor limits", "direction": "direction",
+    "start": "start [m]", "inside": "inside start", "status": "status",
+    "e_140s_m": "error at 140 s [m]", "steady_error_m": "steady error [m]",
+    "first_entry_s": "first tube entry [s]", "altitude_error_m": "altitude error [m]",
+    "peak_tilt_deg": "peak tilt [deg]", "peak_tilt_cmd_deg": "peak commanded tilt [deg]",
+    "rotor_cmd_min_rad_s": "lowest commanded rotor speed [rad/s]",
+    "rotor_cmd_max_rad_s": "highest commanded rotor speed [rad/s]",
+    "rotor_limit_fraction": "time at a rotor limit [fraction]",
+}
+
+
+def _human_table(df: pd.DataFrame, formats: dict[str, str]) -> str:
+    """Markdown table of ``df`` with the :data:`_HEADERS` headers (``formats`` by column)."""
+    return md_table(df.rename(columns=_HEADERS),
+                    {_HEADERS.get(k, k): v for k, v in formats.items()})
 
 
 def _row(label: str, res: SimResult, veh: OS4, i: int = 0) -> dict:
@@ -281,9 +323,9 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "Ω2 + Ω4 − Ω1 − Ω3); the authors' sign changes only the transient (peak tilt row).\n\n"
         "**Both modes side by side** (same start; the body feels the rotor limits in every "
         "row except those marked ideal-commands):\n\n"
-        + md_table(show, {"steady_error_m": ".2e", "altitude_error_m": ".2e",
-                          "e_140s_m": ".4f", "first_entry_s": ".2f", "peak_tilt_deg": ".2f",
-                          "peak_tilt_cmd_deg": ".2f"})
+        + _human_table(show, {"steady_error_m": ".2e", "altitude_error_m": ".2e",
+                              "e_140s_m": ".4f", "first_entry_s": ".2f", "peak_tilt_deg": ".2f",
+                              "peak_tilt_cmd_deg": ".2f"})
         + f"\nImproved mode: steady error {imp.steady_error_m:.1e} m (mean |e| over the last "
         f"20 s; paper mode {on.steady_error_m:.3f} m, a factor "
         f"{on.steady_error_m / max(imp.steady_error_m, 1e-300):.1e} smaller), altitude error "
@@ -291,10 +333,10 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "improved cascade has an exact relative equilibrium on the orbit (every steady lag is "
         "fed forward).\n\n"
         "**Robustness** (inside and outside starts, CW and CCW, both modes):\n\n"
-        + md_table(rob_show, {"steady_error_m": ".2e", "altitude_error_m": ".2e",
-                              "first_entry_s": ".2f", "peak_tilt_cmd_deg": ".1f",
-                              "rotor_cmd_min_rad_s": ".0f", "rotor_cmd_max_rad_s": ".0f",
-                              "rotor_limit_fraction": ".4f"})
+        + _human_table(rob_show, {"steady_error_m": ".2e", "altitude_error_m": ".2e",
+                                  "first_entry_s": ".2f", "peak_tilt_cmd_deg": ".1f",
+                                  "rotor_cmd_min_rad_s": ".0f", "rotor_cmd_max_rad_s": ".0f",
+                                  "rotor_limit_fraction": ".4f"})
         + "\nImproved mode meets steady error < 1 mm, altitude error < 1 mm, commanded tilt "
         f"≤ 40° and rotor commands inside [0, 600] rad/s in every case: "
         f"**{'yes' if rob_ok else 'NO'}**.\n\n"

@@ -46,10 +46,12 @@ def section(out_dir: Path, progress: bool = False) -> str:
     save_table(df, out_dir, "table1_initial_conditions")
     show = pd.DataFrame({
         "start": df["start"],
-        "(x0, y0) m": [f"({x:g}, {y:g})" for x, y in zip(df.x0_m, df.y0_m, strict=True)],
-        "d0 ours [m]": df.d0_m, "d0 paper": df.d0_m_paper,
-        "e0 ours [m]": df.e0_m, "e0 paper": df.e0_m_paper,
-        "γ0 ours [deg]": df.gamma0_deg, "γ0 paper": df.gamma0_deg_paper,
+        "(x0, y0) [m]": [f"({x:g}, {y:g})" for x, y in zip(df.x0_m, df.y0_m, strict=True)],
+        "d0 ours [m]": df.d0_m, "d0 paper [m]": df.d0_m_paper,
+        "e0 ours [m]": df.e0_m, "e0 paper [m]": df.e0_m_paper,
+        "γ0 ours [deg]": df.gamma0_deg, "γ0 paper [deg]": df.gamma0_deg_paper,
+        "note": ["errata item 4 (e0 printed as 314.78°)", "",
+                 "errata item 4 (Table 3's inside start)"][:len(df)],
     })
     table = md_table(show, default=".2f")
     worst = df[["d0_m_diff", "e0_m_diff", "gamma0_deg_diff"]].abs().max().max()

@@ -69,8 +69,9 @@ def section(out_dir: Path, progress: bool = False) -> str:
                                  ("simulated (ours)", "T_sim_s", ".3f"),
                                  ("paper", "T_paper_s", ".3f"),
                                  ("sim − paper", "sim_minus_paper_s", "+.1e")):
-            row = {"start": f"{name} {starts[name]}", "value": label}
-            row.update({f"k_G={k:g}": format(sub.loc[k, col], spec) for k in ref.GAINS_TABLE2})
+            row = {"start [m]": f"{name} {starts[name]}", "tube-entry time [s]": label}
+            row.update({f"k_G = {k:g} 1/m": format(sub.loc[k, col], spec)
+                        for k in ref.GAINS_TABLE2})
             disp.append(row)
     table = md_table(pd.DataFrame(disp))
 

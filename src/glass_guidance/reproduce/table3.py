@@ -88,6 +88,8 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "T_ana_eps005_errata_s": [ref.ERRATA_TABLE3_TANA_EPS005[c[0]] for c in cases],
         "T_sim_eps005_s": metric("paper", ref.TUBE, "tube_entry_time_s"),
         "T_sim_feedforward_eps005_s": metric("feedforward", ref.TUBE, "tube_entry_time_s"),
+        "last_exit_eps005_s": metric("paper", ref.TUBE, "tube_last_exit_time_s"),
+        "final_reentry_eps005_s": metric("paper", ref.TUBE, "tube_settle_time_s"),
     })
     save_table(df, out_dir, "table3_heading_mismatch")
 
@@ -97,14 +99,16 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "χ0 [deg]": [fmt(v, ".2f") for v in df.chi0_deg],
         "λ0 ours (paper) [deg]": [f"{a:.2f} ({b:.2f})"
                                   for a, b in zip(lam0, df.lambda0_paper_deg, strict=True)],
-        "T_ana ours (paper)": [f"{a:.3f} ({b:.3f})"
-                               for a, b in zip(t_ana, df.T_ana_paper_s, strict=True)],
-        "T_sim ours, paper mode": df.T_sim_s,
-        "paper T_sim": df.T_sim_paper_s,
-        "authors' code": df.T_authors_code_s,
-        "ours − authors'": [fmt(v, "+.4f") for v in df.sim_minus_authors_s],
-        "ours − paper": [fmt(v, "+.3f") for v in df.sim_minus_paper_s],
-        "T_sim with feed-forward": df.T_sim_feedforward_s,
+        "T_ana ours (paper) [s]": [f"{a:.3f} ({b:.3f})"
+                                   for a, b in zip(t_ana, df.T_ana_paper_s, strict=True)],
+        "T_sim ours, paper mode [s]": df.T_sim_s,
+        "T_sim paper [s]": df.T_sim_paper_s,
+        "T_sim authors' code [s]": df.T_authors_code_s,
+        "ours − authors' [s]": [fmt(v, "+.4f") for v in df.sim_minus_authors_s],
+        "ours − paper [s]": [fmt(v, "+.3f") for v in df.sim_minus_paper_s],
+        "T_sim with feed-forward [s]": df.T_sim_feedforward_s,
+        "note": ["errata item 3 (rows 2, 3 swapped)" if i in (1, 2) else ""
+                 for i in range(len(df))],
     })
     worst = float(np.nanmax(np.abs(df.sim_minus_authors_s)))
     verdict = "within" if worst <= TOLERANCE_S else "OUTSIDE"
@@ -125,16 +129,33 @@ def section(out_dir: Path, progress: bool = False) -> str:
                       f"≈ {ref.ERRATA_BIAS_ESTIMATE} m (errata item 5)",
          "difference": f"{e_end.mean() - ref.ERRATA_BIAS_AUTHORS:+.1e} m"},
         {"quantity": "steady error, with feed-forward of χ̇_d",
-         "ours": f"max |e| = {np.abs(e_end_ff).max():.1e} m at {ref.T_FINAL_TABLE3:g} s",
+         "ours": f"largest abs(e) = {np.abs(e_end_ff).max():.1e} m at {ref.T_FINAL_TABLE3:g} s",
          "reference": "→ 0 (errata item 5)", "difference": "—"},
     ])
+    held = df.final_reentry_eps005_s.notna() & (np.abs(df.final_error_m) <= ref.TUBE)
     eps_tab = pd.DataFrame({
         "case": df.case, "χ0 [deg]": [fmt(v, ".2f") for v in df.chi0_deg],
-        "T_ana ε=0.05 ours": df.T_ana_eps005_s,
-        "T_ana ε=0.05 errata": df.T_ana_eps005_errata_s,
-        "T_sim ε=0.05 paper mode": [fmt(v, ".3f", "never entered") for v in df.T_sim_eps005_s],
-        "T_sim ε=0.05 feed-forward": df.T_sim_feedforward_eps005_s,
+        "T_ana ours [s]": df.T_ana_eps005_s,
+        "T_ana errata [s]": df.T_ana_eps005_errata_s,
+        "paper mode: first entry [s]": [fmt(v, ".3f", "never entered")
+                                        for v in df.T_sim_eps005_s],
+        "paper mode: last exit [s]": [fmt(v, ".3f") for v in df.last_exit_eps005_s],
+        "paper mode: tube held?": [
+            "held" if h else f"never held (settles at e = {e:+.5f} m)"
+            for h, e in zip(held, df.final_error_m, strict=True)],
+        "feed-forward: first entry [s]": df.T_sim_feedforward_eps005_s,
+        "note": ["errata items 2, 5"] * len(df),
     })
+    passing = df[df.T_sim_eps005_s.notna() & ~held]
+    if len(passing):
+        passed = (f"the {', '.join(dict.fromkeys(passing.case))} starts pass through it "
+                  f"(their error crosses zero on the way to the orbit; first entry "
+                  f"{passing.T_sim_eps005_s.min():.3f}–{passing.T_sim_eps005_s.max():.3f} s) "
+                  f"and leave it for good at {passing.last_exit_eps005_s.min():.3f}–"
+                  f"{passing.last_exit_eps005_s.max():.3f} s (last exit)")
+    else:
+        passed = "no start passes through it"
+    never = ", ".join(dict.fromkeys(df[df.T_sim_eps005_s.isna()].case)) or "no"
 
     figs = []
     labels = [f"χ0 = {c[3]:g}°" for c in cases]
@@ -168,8 +189,11 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "are the ε = 0.5 m values. With ε = 0.05 m:\n\n"
         + md_table(eps_tab)
         + "\n*Errata item 5 (steady bias):* without feed-forward χ lags χ_d by (V/r_d)/k_χ on "
-        "the orbit, so the error settles at a bias larger than ε = 0.05 m, and the 0.05 m tube is "
-        "never entered; feeding χ̇_d forward removes it.\n\n"
+        f"the orbit, so the error settles at a bias of {e_end.mean():.5f} m, larger than "
+        f"ε = {ref.TUBE:g} m: in paper mode the {ref.TUBE:g} m tube is **never held**. The "
+        f"{never} starts never enter it; {passed}, then settle at "
+        f"{e_end.mean():.5f} m outside the curve. Feeding χ̇_d forward removes the bias "
+        "(every start enters and stays).\n\n"
         + md_table(bias_tab)
         + "\n" + "\n".join(figs)
         + ("" if math.isfinite(worst) else "\n**Some runs never entered the tube.**\n")

@@ -11,6 +11,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from glass_guidance.io.writers import write_csv, write_figure, write_text
+from glass_guidance.plots.labels import metric_label, plain
 from glass_guidance.sweep.spec import SweepSpec
 from glass_guidance.sweep.store import SweepStore
 
@@ -103,7 +104,7 @@ def write_report(spec: SweepSpec, store: SweepStore, outcome: Any,
         lines.append("")
     if spec.mc_fields:
         lines += ["## Monte Carlo draws", ""] + [
-            f"- `{k}`: {d.kind}(" + ", ".join(f"{a}={b}" for a, b in d.params.items()) + ")"
+            f"- `{k}`: {d.kind}, {plain(d.params)}"
             for k, d in spec.mc_fields.items()] + [""]
     counts = table["status"].value_counts()
     lines += ["## Status", "", _md_table(pd.DataFrame({"status": counts.index.astype(str),
@@ -111,16 +112,20 @@ def write_report(spec: SweepSpec, store: SweepStore, outcome: Any,
     entered = np.isfinite(table["tube_entry_time_s"].to_numpy(float))
     lines += [f"Runs entering the tube: {int(entered.sum())} of {len(table)} "
               f"({100.0 * entered.mean():.2f} %).", ""]
-    lines += ["## Metrics over all runs (SI units)", "", _md_table(metric_stats(table)), ""]
+    stats = metric_stats(table)
+    stats["metric"] = [metric_label(m) for m in stats["metric"]]
+    stats = stats.rename(columns={"finite": "runs with a value", "p5": "5th pct",
+                                  "p50": "median", "p95": "95th pct"})
+    lines += ["## Metrics over all runs", "", _md_table(stats), ""]
     if spec.grid and spec.n_grid <= 200:
         g = table.groupby("grid_index", sort=True)
         per = pd.DataFrame({
             "runs": g.size(),
             "entered": g["tube_entry_time_s"].apply(lambda s: int(np.isfinite(s).sum())),
-            "median T_entry [s]": g["tube_entry_time_s"].median(),
-            "p95 T_entry [s]": g["tube_entry_time_s"].quantile(0.95),
-            "median T_analytic [s]": g["analytic_tube_entry_time_s"].median(),
-            "median abs(e_final) [m]": g["final_error_m"].apply(lambda s: s.abs().median()),
+            "median tube-entry time [s]": g["tube_entry_time_s"].median(),
+            "95th pct tube-entry time [s]": g["tube_entry_time_s"].quantile(0.95),
+            "median closed-form time [s]": g["analytic_tube_entry_time_s"].median(),
+            "median abs final error [m]": g["final_error_m"].apply(lambda s: s.abs().median()),
         })
         keys = g[grid_cols].first() if grid_cols else pd.DataFrame(index=per.index)
         per = pd.concat([keys, per], axis=1).reset_index(drop=True)
