@@ -26,7 +26,10 @@ __all__ = ["compute_runs", "ChunkResult", "METRIC_COLUMNS", "input_columns"]
 
 NOISE_FIELD = "run.position_noise_std"
 #: metric columns of the sweep table (the scenario summary's metrics), SI units
-METRIC_COLUMNS = tuple(SUMMARY_METRICS) + ("analytic_tube_entry_time_s",)
+#: ``analytic_applies`` is 1.0 where the closed form's model (ideal kinematics: χ = χ_d at
+#: constant speed) is the vehicle that flew, 0.0 where the closed form is only a reference,
+#: NaN where the law has none
+METRIC_COLUMNS = tuple(SUMMARY_METRICS) + ("analytic_tube_entry_time_s", "analytic_applies")
 
 
 @dataclass
@@ -215,8 +218,11 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
             ks_a = np.asarray(ks)
             closed = b.laws[ks[0]].closed_form_tube_time(speed[ks_a], e0[ks_a], d0[ks_a],
                                                          tube[ks_a])
-            met["analytic_tube_entry_time_s"][rows[ks_a]] = np.where(np.isfinite(e0[ks_a]),
-                                                                     closed, np.nan)
+            closed = np.where(np.isfinite(e0[ks_a]), closed, np.nan)
+            met["analytic_tube_entry_time_s"][rows[ks_a]] = closed
+            applies = bool(b.vehicle_type.ideal_course and not b.law_type.rate_native)
+            met["analytic_applies"][rows[ks_a]] = np.where(np.isfinite(closed), float(applies),
+                                                           np.nan)
         if keep_timeseries:
             ts = res.to_pandas()
             ts["run"] = index[rows][ts["run"].to_numpy()]
