@@ -282,7 +282,7 @@ def evaluate_trajectory(
     from scipy.interpolate import CubicSpline  # imported where used
 
     spline = CubicSpline(t, pos[:, :2], axis=0) if vel is None else None
-    v = spline(t, 1) if spline is not None else vel[:, :2]
+    v = spline(t, 1) if spline is not None else vel[:, :2]  # type: ignore[index]
     vx = np.ascontiguousarray(v[:, 0])
     vy = np.ascontiguousarray(v[:, 1])
     cp = np.ascontiguousarray(curve.params())

@@ -64,7 +64,7 @@ class PluginSpec(Spec):
     """Base of the sections generated from a plug-in dataclass (see :func:`spec_for`)."""
 
     #: the plug-in class the section builds
-    plugin_cls: ClassVar[type] = object
+    plugin_cls: ClassVar[Any] = object
     #: name of the discriminator field (``type``, ``law``, ``model``)
     tag: ClassVar[str] = ""
 
@@ -290,8 +290,8 @@ def _format_error(exc: ValidationError, source: str, tagged: set[str]) -> str:
     return f"{source}: {field}: {msg}"
 
 
-def _pick(table: dict[str, Any], key: str, specs: dict[str, type[Spec]], section: str,
-          source: str) -> type[Spec]:
+def _pick(table: dict[str, Any], key: str, specs: Mapping[str, type[PluginSpec]], section: str,
+          source: str) -> type[PluginSpec]:
     if not isinstance(table, dict):
         raise ScenarioError(f"{source}: [{section}] must be a table")
     if key not in table:
@@ -330,7 +330,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
             "missing section" if err["type"] == "missing" else "must be a table")
         raise ScenarioError(f"{source}: [{field}]: {what}") from None
     parts: dict[str, Spec] = {}
-    classes = {
+    classes: dict[str, type[Spec]] = {
         "curve": _pick(data["curve"], "type", CURVE_SPECS, "curve", source),
         "guidance": _pick(data["guidance"], "law", LAW_SPECS, "guidance", source),
         "vehicle": _pick(data["vehicle"], "model", VEHICLE_SPECS, "vehicle", source),

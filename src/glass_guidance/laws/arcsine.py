@@ -131,8 +131,9 @@ class Arcsine(GuidanceLaw):
         d0 = math.hypot(x - cx, y - cy)
         if d0 == 0.0:
             raise ValueError("initial.position: the arcsine law is undefined at the centre")
-        if not arcsine_feasible(self.k, d0, self.curve.radius):
-            bound = 1.0 / abs(self.curve.radius / d0 - 1.0)
+        r_d = circle_radius(self.curve)
+        if not arcsine_feasible(self.k, d0, r_d):
+            bound = 1.0 / abs(r_d / d0 - 1.0)
             raise ValueError(
                 f"guidance.k: arcsine law infeasible at the start: |k_D e_D(0)| must be < 1, "
                 f"i.e. |k| < {bound:.6g} for d0 = {d0:.6g} m"

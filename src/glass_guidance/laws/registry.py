@@ -139,7 +139,8 @@ def law_gain(law: GuidanceLaw) -> float:
 
 def with_gain(law: GuidanceLaw, value: float) -> GuidanceLaw:
     """Copy of ``law`` with its primary gain set to ``value``."""
-    return dataclasses.replace(law, **{_info(law.name).gain: float(value)})
+    changes: dict[str, Any] = {_info(law.name).gain: float(value)}
+    return dataclasses.replace(law, **changes)
 
 
 def near_orbit_rate(law: GuidanceLaw, speed: float) -> float:

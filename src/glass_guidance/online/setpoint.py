@@ -106,6 +106,6 @@ class Setpoint(NamedTuple):
 
     def as_dict(self) -> dict[str, Any]:
         """The fields as a dict, with the status name (``"status"``) instead of its code."""
-        out = dict(zip(self._fields, self, strict=True))
-        out["status"] = STATUSES[out.pop("status_code")]
+        out: dict[str, Any] = dict(zip(self._fields, self, strict=True))
+        out["status"] = STATUSES[int(out.pop("status_code"))]
         return out

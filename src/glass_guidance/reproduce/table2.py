@@ -34,7 +34,9 @@ def section(out_dir: Path, progress: bool = False) -> str:
     vehicle = Kinematic(speed=ref.SPEED)
     starts = {"inside": ref.START_INSIDE, "outside": ref.START_OUTSIDE}
     names = list(starts)
-    rows, runs, series = [], [], {name: [] for name in names}
+    rows: list[dict] = []
+    runs: list = []
+    series: dict[str, list] = {name: [] for name in names}
     for k in steps(ref.GAINS_TABLE2, progress, "Table 2 gains"):
         res = simulate(Glass(curve, k=k), vehicle, [starts[n] for n in names],
                        t_final=ref.T_FINAL_IDEAL, tube=ref.TUBE, record_dt=0.02)

@@ -52,7 +52,7 @@ def composed_rhs(controller: Any, plant: Any) -> Any:
     return namespace["rhs"]
 
 
-def vehicle_rhs(vehicle_type: type) -> Any:
+def vehicle_rhs(vehicle_type: Any) -> Any:
     """The ``rhs`` kernel the simulator integrates for ``vehicle_type``.
 
     The composition of ``controller_kernel`` and ``plant_kernel`` when the vehicle declares

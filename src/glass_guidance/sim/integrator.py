@@ -116,7 +116,7 @@ def _plain(fn: Any) -> Any:
     return getattr(fn, "__func__", fn)
 
 
-def integrator_key(law_kernel: Any, vehicle_type: type, *, stage_rate: bool = True,
+def integrator_key(law_kernel: Any, vehicle_type: Any, *, stage_rate: bool = True,
                    stateful: bool = False) -> IntegratorKey:
     """The :class:`IntegratorKey` of a law kernel flown by ``vehicle_type``."""
     ctrl = getattr(vehicle_type, "controller_kernel", None)

@@ -350,7 +350,7 @@ def fly_rotorpy(law: Any, vehicle: RotorPy, start_position: ArrayLike, t_final: 
                         min_speed=RotorPy.min_speed, yaw=yaw,
                         altitude=float(vehicle.target_altitude))
     guidance.reset()
-    first = guidance.update(0.0, p0, np.zeros(3))
+    first = guidance.update(0.0, tuple(p0), (0.0, 0.0, 0.0))
     yaw0 = first.yaw if math.isfinite(first.yaw) else first.course
     yaw0 = yaw0 if math.isfinite(yaw0) else 0.0
     guidance.reset()

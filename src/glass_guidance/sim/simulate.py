@@ -70,7 +70,8 @@ def initial_states(
     return np.array([vehicle.initial_state(p, c, m) for p, c, m in rows])
 
 
-_COMBINE = {"max": np.max, "min": np.min, "mean": np.mean, "steady_abs_mean": np.mean}
+_COMBINE: dict[str, Any] = {"max": np.max, "min": np.min, "mean": np.mean,
+                            "steady_abs_mean": np.mean}
 
 
 def aux_metric_columns(vehicle_type: type[Vehicle], aux_stats: dict[str, AuxStat]
@@ -213,7 +214,7 @@ def simulate_packed(
     meta.steady_window = float(steady_window)
     return SimResult(
         metrics=metrics,
-        time=np.arange(n_rec) * h * rec_every if record else None,
+        time=np.arange(n_rec, dtype=np.float64) * (h * rec_every) if record else None,
         records=rec if record else None,
         channels=channels if len(channels) == nch else tuple(f"c{i}" for i in range(nch)),
         aux_stats=aux_stats,

@@ -75,8 +75,8 @@ def input_columns(spec: SweepSpec, values: list[dict[str, Any]]) -> dict[str, ND
 
 @dataclass
 class _Batch:
-    law_type: type
-    vehicle_type: type
+    law_type: Any
+    vehicle_type: Any
     t_final: float
     dt: float
     steady_window: float
@@ -149,7 +149,7 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
                     and all(isinstance(x, int | float) and not isinstance(x, bool)
                             and math.isfinite(x) for x in p)):
                 message[j] = (f"run {int(index[j])}: initial.position: vehicle model "
-                              f"{scn.vehicle.model!r} takes {dim} finite coordinates "
+                              f"{scn.vehicle.plugin_cls.name!r} takes {dim} finite coordinates "
                               f"(got {p!r})")
             elif p[0] == cx and p[1] == cy:
                 message[j] = (f"run {int(index[j])}: initial.position: start is exactly at the "
@@ -190,11 +190,11 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
 
     series = []
     for b in batches.values():
-        rows = np.asarray(b.rows)
+        batch_rows = np.asarray(b.rows)
         kw: dict[str, Any] = {} if threads is None else {"threads": int(threads)}
-        noise = np.asarray(b.noise)
-        if np.any(noise > 0):
-            kw.update(noise_std=noise, noise_seed=np.asarray(b.seed, dtype=np.uint64))
+        noise_std = np.asarray(b.noise)
+        if np.any(noise_std > 0):
+            kw.update(noise_std=noise_std, noise_seed=np.asarray(b.seed, dtype=np.uint64))
         res = simulate_packed(b.law_type, b.vehicle_type, np.vstack(b.lp),
                               np.vstack(b.cp), np.vstack(b.vp), np.vstack(b.s0),
                               np.asarray(b.tube), b.t_final, b.dt, record=keep_timeseries,
@@ -202,8 +202,8 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
                               speed=np.asarray(b.speed), **kw)
         m = res.metrics
         for name in SUMMARY_METRICS:
-            met[name][rows] = m[name].to_numpy()
-        status[rows] = m["status"].to_numpy()
+            met[name][batch_rows] = m[name].to_numpy()
+        status[batch_rows] = m["status"].to_numpy()
         e0 = m["initial_error_m"].to_numpy()
         s0 = np.vstack(b.s0)
         cp = np.vstack(b.cp)
@@ -219,13 +219,13 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
             closed = b.laws[ks[0]].closed_form_tube_time(speed[ks_a], e0[ks_a], d0[ks_a],
                                                          tube[ks_a])
             closed = np.where(np.isfinite(e0[ks_a]), closed, np.nan)
-            met["analytic_tube_entry_time_s"][rows[ks_a]] = closed
+            met["analytic_tube_entry_time_s"][batch_rows[ks_a]] = closed
             applies = bool(b.vehicle_type.ideal_course and not b.law_type.rate_native)
-            met["analytic_applies"][rows[ks_a]] = np.where(np.isfinite(closed), float(applies),
-                                                           np.nan)
+            met["analytic_applies"][batch_rows[ks_a]] = np.where(np.isfinite(closed),
+                                                                 float(applies), np.nan)
         if keep_timeseries:
             ts = res.to_pandas()
-            ts["run"] = index[rows][ts["run"].to_numpy()]
+            ts["run"] = index[batch_rows][ts["run"].to_numpy()]
             series.append(ts)
 
     table: dict[str, Any] = {"run": index, "seed": seeds}

@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from glass_guidance.io.limits import check_runs, step_count
 from glass_guidance.io.scenario import (
     CURVE_SPECS,
     LAW_SPECS,
@@ -203,6 +204,7 @@ def _grid_values(name: str, v: Any) -> list[Any]:
             raise SweepError(f"grid.{name}.num: must not be negative (got {n})")
         if n == 0:
             raise SweepError(f"grid.{name}: empty range (num = 0)")
+        check_runs(n, f"grid.{name}", "points", error=SweepError)
         if v.get("log", False):
             if a <= 0 or b <= 0:
                 raise SweepError(f"grid.{name}: log spacing needs start, stop > 0")
@@ -213,16 +215,17 @@ def _grid_values(name: str, v: Any) -> list[Any]:
         step = v["step"]
         if not _is_num(step) or step == 0:
             raise SweepError(f"grid.{name}.step: must be a finite non-zero number")
-        count = math.floor((b - a) / float(step) + 1e-9) + 1
+        count = step_count(a, b, float(step))
         if count <= 0:
             raise SweepError(f"grid.{name}: empty range (start {a} to stop {b} by step {step})")
+        check_runs(count, f"grid.{name}", "points", error=SweepError)  # before np.arange
         vals = a + float(step) * np.arange(count)
     return [float(x) for x in vals]
 
 
 def _known_keys(section: str, base: dict[str, Any], varied: set[str]) -> set[str]:
     """Field names valid in ``section`` (all registered specs if the discriminator varies)."""
-    fixed = {"initial": [InitialSpec], "run": [RunSpec]}
+    fixed: dict[str, list[type[Any]]] = {"initial": [InitialSpec], "run": [RunSpec]}
     if section in fixed:
         classes = fixed[section]
     else:
@@ -230,7 +233,7 @@ def _known_keys(section: str, base: dict[str, Any], varied: set[str]) -> set[str
                      "vehicle": (VEHICLE_SPECS, "model")}[section]
         chosen = base.get(section, {}).get(disc)
         if f"{section}.{disc}" in varied or chosen not in reg:
-            classes = list(reg.values())
+            classes = list(reg.values())  # type: ignore[attr-defined]
         else:
             classes = [reg[chosen]]
     keys: set[str] = set()
@@ -421,6 +424,10 @@ def read_sweep_dict(data: dict[str, Any], source: str = "<sweep>",
                 if fname in grid:
                     raise SweepError(f"monte_carlo.{fname}: also a grid field")
                 mc_fields[fname] = Distribution.parse(f"monte_carlo.{fname}", mc_raw[fname])
+        n_grid = math.prod(len(v) for v in grid.values())
+        check_runs(n_grid * max(mc_n, 1), "sweep", "runs", error=SweepError,
+                   detail=" x ".join([*(f"grid.{k} {len(v)}" for k, v in grid.items()),
+                                      *([f"monte_carlo.n {mc_n}"] if mc_n else [])]))
         if not grid and not mc_n:
             raise SweepError("nothing to sweep: add a [grid] or a [monte_carlo] table")
         spec = SweepSpec(base=base, grid=grid, mc_n=mc_n, mc_fields=mc_fields, seed=seed,
