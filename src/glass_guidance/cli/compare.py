@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
-import tempfile
 from pathlib import Path
+from typing import Literal
 
 import click
 
@@ -21,16 +21,18 @@ __all__ = ["tune", "compare"]
 @click.option("--high", type=float, default=None, help="Upper end of the |gain| search range.")
 @click.option("--write", "write", type=click.Path(path_type=Path, dir_okay=False), default=None,
               help="Write the scenario with the tuned gain to this TOML file.")
-def tune(scenario: Path, omega_max: float | None, objective: str, low: float | None,
-         high: float | None, write: Path | None) -> None:
+def tune(scenario: Path, omega_max: float | None, objective: Literal["max", "mean"],
+         low: float | None, high: float | None, write: Path | None) -> None:
     """Best gain of the SCENARIO's law: fastest tube entry from its start whose commanded turn
     rate along the ideal (kinematic) trajectory never exceeds the limit."""
     from glass_guidance.analysis.tuning import tune_law
-    from glass_guidance.cli.errors import user_errors
+    from glass_guidance.cli.errors import check_out_file, output_errors, user_errors
     from glass_guidance.io.scenario import load_scenario
     from glass_guidance.laws.registry import LAW_INFO
 
     with user_errors():
+        if write is not None:
+            check_out_file(write, "--write")  # before tuning: a bad path costs nothing
         scn = load_scenario(scenario)
         law, vehicle = scn.build()
         if law.name not in LAW_INFO:
@@ -69,7 +71,8 @@ def tune(scenario: Path, omega_max: float | None, objective: str, low: float | N
         from glass_guidance.io.writers import write_text
 
         tuned = scn.replace(guidance={res.gain_name: res.gain})
-        write_text(tomli_w.dumps(tuned.to_dict()), write)
+        with output_errors(write, "--write"):
+            write_text(tomli_w.dumps(tuned.to_dict()), write)
         click.echo(f"  tuned scenario -> {write}")
 
 
@@ -82,21 +85,22 @@ def tune(scenario: Path, omega_max: float | None, objective: str, low: float | N
 @click.option("--no-progress", is_flag=True, help="Hide the progress bar.")
 def compare(compare_file: Path, out: Path, no_figures: bool, no_progress: bool) -> None:
     """Run every selected law on the same vehicle, curve and starts; write results.parquet/csv
-    (one row per law x start), gains.csv, summary.md and figures into DIR."""
-    from glass_guidance.cli.errors import user_errors
+    (one row per law x start), gains.csv, summary.md and figures into DIR.
+
+    DIR is checked first and filled only once everything is computed (nothing is left behind
+    by a failure or Ctrl-C); a figure that cannot be drawn is skipped with a warning on stderr
+    (exit status 0). At most 10^7 runs (starts x laws)."""
+    from glass_guidance.cli.errors import check_out_dir, output_errors, user_errors
     from glass_guidance.compare.runner import run_compare, write_compare
     from glass_guidance.compare.spec import load_compare
+    from glass_guidance.io.writers import write_staged
 
     with user_errors():
-        if out.exists() and not out.is_dir():
-            raise ValueError(f"--out: {out} exists and is not a directory")
+        check_out_dir(out)
         spec = load_compare(compare_file)
         result = run_compare(spec, progress=not no_progress)
-    out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out, prefix=".staging-") as tmp:
-        files = write_compare(result, tmp, figures=not no_figures)
-        for f in files:
-            f.replace(out / f.name)
+    with output_errors(out):
+        write_staged(out, lambda tmp: write_compare(result, tmp, figures=not no_figures))
     tab = result.table
     entered = tab.groupby("law", sort=False)["tube_entry_time_s"].apply(
         lambda s: f"{int(s.notna().sum())}/{len(s)}")

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 from pathlib import Path
 
 import click
 
-from glass_guidance.cli.errors import check_out_dir, user_errors
+from glass_guidance.cli.errors import check_out_dir, output_errors, user_errors
 
 __all__ = ["reproduce_cmd"]
 
@@ -22,9 +23,22 @@ def reproduce_cmd(out: Path, no_progress: bool) -> None:
 
     with user_errors():
         check_out_dir(out)
+    created = not out.exists()
     try:
-        report = reproduce(out, progress=not no_progress)
+        with output_errors(out):
+            report = reproduce(out, progress=not no_progress)
     except ReproductionError as exc:  # a bug, not a user mistake: the report says which section
         click.echo(f"glass: reproduction incomplete: {exc} (see {out / 'report.md'})", err=True)
         sys.exit(1)
+    except BaseException:
+        if created and _holds_no_file(out):  # interrupted before the first file: leave no trace
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     click.echo(f"report: {report}")
+
+
+def _holds_no_file(d: Path) -> bool:
+    try:
+        return all(p.is_dir() for p in d.rglob("*"))
+    except OSError:
+        return False

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import click
 
-from glass_guidance.cli.errors import check_out_dir, user_errors
+from glass_guidance.cli.errors import check_out_dir, output_errors, user_errors
 from glass_guidance.io.scenario import load_scenario
 
 __all__ = ["run_cmd"]
@@ -19,19 +18,22 @@ __all__ = ["run_cmd"]
               help="Output directory (created if needed).")
 @click.option("--no-figure", is_flag=True, help="Skip figure.png.")
 def run_cmd(scenario: Path, out: Path, no_figure: bool) -> None:
-    """Run one SCENARIO (TOML) and write summary.json, timeseries.csv, figure.png, scenario.toml."""
+    """Run one SCENARIO (TOML) and write summary.json, timeseries.csv, figure.png, scenario.toml.
+
+    DIR is checked before the simulation and created only once the results are complete; an
+    interrupted or failed run leaves nothing in it. A figure that cannot be drawn is skipped
+    with a warning on stderr (the data files are written, exit status 0).
+    """
+    from glass_guidance.io.writers import write_staged
     from glass_guidance.run import run_scenario, write_run
 
     with user_errors():
         check_out_dir(out)
         scn = load_scenario(scenario)
         result = run_scenario(scn)
-    # stage everything next to the target, then move it into place: no half-written DIR
-    out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out, prefix=".staging-") as tmp:
-        files = write_run(result, tmp, figure=not no_figure)
-        for f in files:
-            f.replace(out / f.name)
+    # stage everything inside DIR, then move it into place: no half-written DIR
+    with output_errors(out):
+        write_staged(out, lambda tmp: write_run(result, tmp, figure=not no_figure))
     s = result.summary
     if s["analytic_tube_entry_time_s"] is None:
         closed = "no closed form for this law"

@@ -27,30 +27,35 @@ __all__ = ["sweep"]
 def sweep(sweep_file: Path, out: Path, scheduler: str | None, chunk_size: int | None,
           workers: int | None, keep_timeseries: bool, no_progress: bool) -> None:
     """Run the grid / Monte Carlo sweep SWEEP.toml into DIR: runs.parquet (one row per run),
-    summary.md and figures."""
-    from glass_guidance.cli.errors import user_errors
+    summary.md and figures.
+
+    One process at a time writes into DIR (a second one exits with status 2); at most 10^7
+    runs. Chunk files that overlap (left by older crashes) are repaired with a warning."""
+    from glass_guidance.cli.errors import Terminated, check_out_dir, output_errors, user_errors
     from glass_guidance.sweep import load_sweep, run_sweep
 
     with user_errors():
+        check_out_dir(out)
         spec = load_sweep(sweep_file)
         if chunk_size is not None and chunk_size < 1:
             raise ValueError(f"--chunk-size: must be a positive integer (got {chunk_size})")
         if workers is not None and workers < 1:
             raise ValueError(f"--workers: must be a positive integer (got {workers})")
         from glass_guidance.sweep.executors import check_scheduler
-        from glass_guidance.sweep.store import SweepStore
 
         check_scheduler(scheduler)  # before the store writes anything into DIR
-        SweepStore(out, spec, keep_timeseries).open()  # reject a foreign --out before running
     try:
-        with user_errors():
+        # run_sweep takes DIR's lock, then rejects a foreign DIR before running anything
+        with user_errors(), output_errors(out):
             res = run_sweep(spec, out, scheduler=scheduler, chunk_size=chunk_size,
                             workers=workers, keep_timeseries=keep_timeseries,
                             progress=not no_progress)
-    except KeyboardInterrupt:
-        click.echo(f"glass: interrupted; finished chunks are kept in {out} (rerun to resume)",
-                   err=True)
-        raise SystemExit(130) from None
+    except KeyboardInterrupt as exc:
+        kept = (f"finished chunks are kept in {out} (rerun to resume)" if out.exists()
+                else "no chunk had finished, nothing was kept")
+        how = "terminated" if isinstance(exc, Terminated) else "interrupted"
+        click.echo(f"glass: {how}; {kept}", err=True)
+        raise SystemExit(143 if isinstance(exc, Terminated) else 130) from None
     click.echo(f"{spec.source}: {res.n_runs} runs ({res.n_computed} computed now, "
                f"{res.wall_s:.2f} s) -> {res.table_path}, {res.summary_path}")
 

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from glass_guidance.analysis.tuning import RATE_METHOD, tune_law
+from glass_guidance.compare.size import check_compare_size
 from glass_guidance.compare.spec import CompareSpec
 from glass_guidance.io.scenario import ScenarioError
 from glass_guidance.laws.base import GuidanceLaw
@@ -206,7 +207,14 @@ def _simulate(law, vehicle, starts, spec, record=False, idx=None):
 
 
 def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
-    """Run the comparison described by ``spec`` (see :mod:`glass_guidance.compare.spec`)."""
+    """Run the comparison described by ``spec`` (see :mod:`glass_guidance.compare.spec`).
+
+    Raises
+    ------
+    StudySizeError
+        More than 10^7 runs (starts × laws), before any start is made.
+    """
+    check_compare_size(spec.starts, len(spec.laws.names), spec.source)
     vehicle = spec.vehicle.build()  # type: ignore[attr-defined]
     starts = spec.starts_table()
     bar = None
@@ -243,7 +251,11 @@ def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
 
 def write_compare(result: CompareResult, out_dir: str | Path, figures: bool = True) -> list[Path]:
     """Write ``results.parquet``, ``results.csv``, ``gains.csv``, ``summary.md``,
-    ``compare.toml`` (resolved input) and, if asked, the figures into ``out_dir``."""
+    ``compare.toml`` (resolved input) and, if asked, the figures into ``out_dir``.
+
+    The data files come first; a figure that cannot be drawn is skipped with a
+    :class:`~glass_guidance.io.writers.FigureWarning` (and ``summary.md`` then shows none).
+    """
     import tomli_w
 
     from glass_guidance.compare.summary import summary_markdown
@@ -256,10 +268,14 @@ def write_compare(result: CompareResult, out_dir: str | Path, figures: bool = Tr
              write_csv(result.gains, out / "gains.csv"),
              write_text(tomli_w.dumps(result.spec.to_dict()), out / "compare.toml")]
     if figures:
-        from glass_guidance.io.writers import write_figure
+        from glass_guidance.io.writers import write_figure_safely
         from glass_guidance.plots.compare import distribution_figure, trajectories_figure
 
-        files.append(write_figure(trajectories_figure(result), out / "trajectories.png"))
-        files.append(write_figure(distribution_figure(result), out / "distributions.png"))
+        drawn = [write_figure_safely(lambda: trajectories_figure(result),
+                                     out / "trajectories.png"),
+                 write_figure_safely(lambda: distribution_figure(result),
+                                     out / "distributions.png")]
+        files += [f for f in drawn if f is not None]
+        figures = all(f is not None for f in drawn)
     files.append(write_text(summary_markdown(result, figures=figures), out / "summary.md"))
     return files

@@ -1,6 +1,19 @@
-"""Atomic result writers: every file is written to a temporary name and renamed into place.
+"""Result writers: atomic files, staged output directories, figures that cannot lose data.
 
-A crash or Ctrl-C therefore never leaves a half-written file behind.
+* Every file is written under a temporary name in its directory and renamed into place, so a
+  crash or Ctrl-C never leaves a half-written file. The temporary file is created with mode
+  ``0o666`` filtered by the process umask (as ``open()`` does), so results get the usual
+  permissions (``0644`` under umask ``022``), never ``mkstemp``'s private ``0600``.
+* :func:`check_out_dir` tells, without creating anything, whether an output directory can be
+  made and written (run it before any simulation).
+* :func:`write_staged` writes a command's files into ``OUT/.staging-<pid>-<token>/`` and moves
+  them into ``OUT`` once all are complete: a failure or an interruption (Ctrl-C, SIGTERM)
+  removes the staging directory and any directory it created, so nothing is left behind. A
+  staging directory of a process that no longer exists (``kill -9``) is removed by the next
+  call on the same ``OUT``.
+* :func:`write_figure_safely` builds and saves a figure; any failure of the plotting stack
+  (e.g. coordinates matplotlib cannot draw) becomes a one-line :class:`FigureWarning` and the
+  figure is skipped; the data files are never lost to a figure.
 """
 
 from __future__ import annotations
@@ -8,8 +21,14 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
-from collections.abc import Callable
+import re
+import secrets
+import shutil
+import signal
+import threading
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -17,16 +36,48 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["atomic_write", "write_csv", "write_json", "write_parquet", "write_text",
-           "write_figure", "to_jsonable"]
+           "write_figure", "write_figure_safely", "to_jsonable", "check_out_dir",
+           "write_staged", "remove_stale_staging", "deferred_signals", "OutputDirError",
+           "GlassWarning", "FigureWarning", "STAGING_PREFIX"]
+
+#: prefix of the staging directories :func:`write_staged` makes inside an output directory
+STAGING_PREFIX = ".staging-"
+_STAGING_RE = re.compile(r"^\.staging-(\d+)-[0-9a-f]+$")
 
 
-def atomic_write(path: str | os.PathLike, writer: Callable[[Path], None]) -> Path:
-    """Call ``writer(tmp_path)`` then rename the temporary file to ``path``."""
+class OutputDirError(ValueError):
+    """An output path that cannot be used (one line naming the option and the path)."""
+
+
+class GlassWarning(UserWarning):
+    """Something the user should know that does not make the results wrong (one line)."""
+
+
+class FigureWarning(GlassWarning):
+    """A figure could not be drawn or saved; the data files were written."""
+
+
+def _create_tmp(directory: Path, name: str) -> Path:
+    """A new empty file next to ``name`` in ``directory``, mode 0o666 & ~umask."""
+    while True:
+        tmp = directory / f".{name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:  # pragma: no cover - 32 random bits collided
+            continue
+        os.close(fd)
+        return tmp
+
+
+def atomic_write(path: str | os.PathLike, writer: Callable[[Path], object]) -> Path:
+    """Call ``writer(tmp_path)`` then rename the temporary file to ``path``.
+
+    The temporary file is created (empty) with mode ``0o666 & ~umask`` before ``writer``
+    writes it, so the final file has the permissions any newly created file would have.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    tmp_path = _create_tmp(path.parent, path.name)
     try:
         writer(tmp_path)
         os.replace(tmp_path, path)
@@ -34,6 +85,150 @@ def atomic_write(path: str | os.PathLike, writer: Callable[[Path], None]) -> Pat
         tmp_path.unlink(missing_ok=True)
         raise
     return path
+
+
+# ---------------------------------------------------------------------- output directories
+def check_out_dir(out: str | os.PathLike, option: str = "--out") -> None:
+    """Check that ``out`` is, or can be created as, a writable directory; create nothing.
+
+    Raises
+    ------
+    OutputDirError
+        One line naming ``option`` and the path: ``out`` (or one of its parents) exists and is
+        not a directory, or the directory (or the nearest existing parent) is not writable.
+    """
+    out = Path(out)
+    probe = out
+    while True:
+        try:
+            probe.stat()
+        except FileNotFoundError:
+            parent = probe.parent
+            if parent == probe:  # pragma: no cover - the root always exists
+                raise OutputDirError(f"{option}: {out}: cannot be created") from None
+            probe = parent
+            continue
+        except NotADirectoryError:  # some parent is a file: find it
+            probe = probe.parent
+            continue
+        except OSError as exc:
+            raise OutputDirError(f"{option}: {out}: cannot be used "
+                                 f"({exc.strerror or exc})") from None
+        break
+    if not probe.is_dir():
+        if probe == out:
+            raise OutputDirError(f"{option}: {out} exists and is not a directory")
+        raise OutputDirError(f"{option}: {out}: cannot be created, {probe} is not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        if probe == out:
+            raise OutputDirError(f"{option}: {out}: directory is not writable")
+        raise OutputDirError(f"{option}: {out}: cannot be created, {probe} is not writable")
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    except OverflowError:
+        return False
+    return True
+
+
+def remove_stale_staging(out: str | os.PathLike) -> list[Path]:
+    """Remove ``OUT/.staging-<pid>-*`` directories whose process no longer exists.
+
+    Staging directories of live processes (a concurrent command on the same ``OUT``) and
+    names this module did not make are left alone (nothing ever reads them). Returns what
+    was removed.
+    """
+    removed: list[Path] = []
+    try:
+        entries = list(Path(out).iterdir())
+    except OSError:
+        return removed
+    for p in entries:
+        m = _STAGING_RE.match(p.name)
+        if m and int(m.group(1)) != os.getpid() and not _pid_alive(int(m.group(1))):
+            shutil.rmtree(p, ignore_errors=True)
+            removed.append(p)
+    return removed
+
+
+@contextmanager
+def deferred_signals() -> Iterator[None]:
+    """Hold SIGINT/SIGTERM during a short critical section, then act on them.
+
+    In the main thread, a signal that arrives inside the block is recorded and re-delivered
+    (with the handler in force before the block) when the block ends; elsewhere a no-op.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    sigs = [s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None]
+    old = {s: h for s in sigs if (h := signal.getsignal(s)) is not None}
+    for s in old:
+        signal.signal(s, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        for s in dict.fromkeys(caught):
+            signal.raise_signal(s)
+
+
+def write_staged(out: str | os.PathLike, write: Callable[[Path], list[Path]]) -> list[Path]:
+    """Run ``write(staging_dir)`` and move the files it returns into ``out``.
+
+    ``out`` (and missing parents) is created when needed. The staging directory
+    ``out/.staging-<pid>-<token>`` is removed in every case; if ``write`` or a move fails or is
+    interrupted, the directories this call created are removed as well (``out`` is left as it
+    was, except that files already moved stay). Stale staging directories of dead processes
+    are removed first (:func:`remove_stale_staging`).
+
+    Returns
+    -------
+    list of Path
+        The files in ``out``, in the order ``write`` returned them.
+    """
+    out = Path(out)
+    created: list[Path] = []
+    p = out
+    while not p.exists() and p.parent != p:
+        created.append(p)
+        p = p.parent
+    out.mkdir(parents=True, exist_ok=True)
+    ok = False
+    staging: Path | None = None
+    try:
+        remove_stale_staging(out)
+        staging = out / f"{STAGING_PREFIX}{os.getpid()}-{secrets.token_hex(4)}"
+        staging.mkdir()
+        files = write(staging)
+        final = []
+        with deferred_signals():
+            for f in files:
+                dest = out / Path(f).relative_to(staging)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(f, dest)
+                final.append(dest)
+        ok = True
+        return final
+    finally:
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
+        if not ok:
+            for d in created:  # innermost first; only if still empty
+                try:
+                    d.rmdir()
+                except OSError:
+                    break
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -84,3 +279,32 @@ def write_figure(fig: Any, path: str | os.PathLike, dpi: int = 130) -> Path:
                                                          bbox_inches="tight"))
     finally:
         plt.close(fig)
+
+
+def write_figure_safely(build: Callable[[], Any], path: str | os.PathLike, dpi: int = 130
+                        ) -> Path | None:
+    """Build a figure with ``build()`` and save it to ``path``; never raise for a plot.
+
+    Any exception from building or drawing (matplotlib cannot draw every finite input, e.g. a
+    curve of radius 1e308) becomes a one-line :class:`FigureWarning` naming the file and the
+    error, and ``None`` is returned; NumPy/matplotlib ``RuntimeWarning``s raised while drawing
+    are silenced. Files written before are untouched.
+    """
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    fig = None
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # overflow in the drawing arithmetic is the failure reported below, not news
+            warnings.simplefilter("ignore", RuntimeWarning)
+            fig = build()
+            return write_figure(fig, path, dpi=dpi)
+    except Exception as exc:  # noqa: BLE001 - a figure must never cost the data
+        if fig is not None:
+            plt.close(fig)
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        warnings.warn(f"{path.name} not written: the figure could not be drawn "
+                      f"({type(exc).__name__}{': ' + msg if msg else ''}); the data files are "
+                      "complete", FigureWarning, stacklevel=2)
+        return None

@@ -19,7 +19,7 @@ import pandas as pd
 import tomli_w
 
 from glass_guidance.io.scenario import Scenario
-from glass_guidance.io.writers import write_csv, write_figure, write_json, write_text
+from glass_guidance.io.writers import write_csv, write_figure_safely, write_json, write_text
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.sim.external import fly_external
 from glass_guidance.sim.result import SUMMARY_METRICS, RunTimeSeries, SimResult
@@ -129,7 +129,11 @@ def _run_external(scenario: Scenario, law: GuidanceLaw, vehicle: Vehicle, pos: A
 
 
 def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) -> list[Path]:
-    """Write ``summary.json``, ``timeseries.csv``, ``figure.png`` and ``scenario.toml``."""
+    """Write ``summary.json``, ``timeseries.csv``, ``figure.png`` and ``scenario.toml``.
+
+    The data files come first; a figure that cannot be drawn is skipped with a
+    :class:`~glass_guidance.io.writers.FigureWarning` (it is then not in the returned list).
+    """
     out = Path(out_dir)
     written = [
         write_json(result.summary, out / "summary.json"),
@@ -139,9 +143,10 @@ def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) 
     if figure:
         from glass_guidance.plots import scenario_figure
 
-        fig = scenario_figure(RunTimeSeries(result.timeseries), result.law.curve,
-                              tube=result.scenario.run.tube,
-                              omega_max=result.vehicle.turn_rate_limit(),
-                              title=Path(result.scenario.source).name)
-        written.append(write_figure(fig, out / "figure.png"))
+        fig = write_figure_safely(lambda: scenario_figure(
+            RunTimeSeries(result.timeseries), result.law.curve, tube=result.scenario.run.tube,
+            omega_max=result.vehicle.turn_rate_limit(),
+            title=Path(result.scenario.source).name), out / "figure.png")
+        if fig is not None:
+            written.append(fig)
     return written

@@ -9,11 +9,14 @@
 
 from __future__ import annotations
 
+import shutil
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from glass_guidance.io.writers import FigureWarning, check_out_dir
 from glass_guidance.sweep.executors import ChunkHook, check_scheduler, run_dask, run_local
 from glass_guidance.sweep.spec import SweepError, SweepSpec
 from glass_guidance.sweep.store import SweepStore
@@ -76,7 +79,18 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: Any = None,
     Raises
     ------
     SweepError
-        Bad ``chunk_size``/``workers``/``scheduler``/``out`` (before anything is written).
+        Bad ``chunk_size``/``workers``/``scheduler``/``out`` (before anything is written), or
+        another process is writing into ``out`` (``--out DIR: another glass sweep is writing
+        there (pid N)``): one process at a time holds the directory's lock, until it returns.
+    ValueError
+        ``out`` cannot be created or written, or is not a directory.
+
+    Notes
+    -----
+    Overlapping chunk files left in ``out`` by older crashes are repaired first
+    (:meth:`SweepStore.repair`, with a ``ChunkRepairWarning``). If this call created ``out``
+    and fails before a chunk is finished, it removes ``out`` again. A report or figure that
+    cannot be written is a ``FigureWarning``: ``runs.parquet`` is complete either way.
     """
     if chunk_size is None:
         chunk_size = DEFAULT_CHUNK_SIZE
@@ -86,8 +100,36 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: Any = None,
                                 or workers < 1):
         raise SweepError(f"--workers: must be a positive integer (got {workers!r})")
     check_scheduler(scheduler)
+    check_out_dir(out)
     store = SweepStore(out, spec, keep_timeseries)
-    store.open()
+    created = _missing_dirs(store.out)
+    try:
+        store.acquire()
+        store.open()
+        store.repair(chunk_size)
+        return _run(spec, store, chunk_size, scheduler, workers, progress, report, on_chunk)
+    except BaseException:
+        # made by this call and nothing finished: leave no trace (only while holding the lock,
+        # never under another process's feet)
+        if created and store.locked and store.n_done() == 0:
+            shutil.rmtree(created[-1], ignore_errors=True)
+        raise
+    finally:
+        store.release()
+
+
+def _missing_dirs(path: Path) -> list[Path]:
+    """``path`` and its missing parents, innermost first (what ``mkdir -p`` would create)."""
+    out = []
+    while not path.exists() and path.parent != path:
+        out.append(path)
+        path = path.parent
+    return out
+
+
+def _run(spec: SweepSpec, store: SweepStore, chunk_size: int, scheduler: Any,
+         workers: int | None, progress: bool, report: bool,
+         on_chunk: ChunkHook | None) -> SweepOutcome:
     ranges = store.missing(chunk_size)
     t0 = time.perf_counter()
     if not ranges:
@@ -105,7 +147,16 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: Any = None,
         from glass_guidance.sweep.report import band_runs, write_report
         from glass_guidance.sweep.runner import compute_runs
 
-        idx = band_runs(spec)
-        series = compute_runs(spec, idx, keep_timeseries=True).timeseries if idx.size else None
-        outcome.summary_path, outcome.figures = write_report(spec, store, outcome, series)
+        try:
+            idx = band_runs(spec)
+            series = (compute_runs(spec, idx, keep_timeseries=True).timeseries if idx.size
+                      else None)
+            outcome.summary_path, outcome.figures = write_report(spec, store, outcome, series)
+        except (OSError, KeyboardInterrupt):
+            raise
+        except Exception as exc:  # noqa: BLE001 - a figure must never cost the table
+            msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+            warnings.warn(f"summary.md/figures not written: {type(exc).__name__}"
+                          f"{': ' + msg if msg else ''}; runs.parquet is complete",
+                          FigureWarning, stacklevel=3)
     return outcome
