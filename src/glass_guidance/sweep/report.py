@@ -117,6 +117,16 @@ def write_report(spec: SweepSpec, store: SweepStore, outcome: Any,
     stats = stats.rename(columns={"finite": "runs with a value", "p5": "5th pct",
                                   "p50": "median", "p95": "95th pct"})
     lines += ["## Metrics over all runs", "", _md_table(stats), ""]
+    if "analytic_applies" in table:
+        applies = table["analytic_applies"].to_numpy(float)
+        known = np.isfinite(applies)
+        if known.any():
+            what = ("is the model these runs flew" if np.all(applies[known] == 1.0) else
+                    "is not the vehicle these runs flew, so it is a reference, not a "
+                    "prediction" if np.all(applies[known] == 0.0) else
+                    "applies to the runs with analytic_applies = 1 only")
+            lines += [f"The closed-form tube-entry time assumes ideal kinematics (χ = χ_d at "
+                      f"constant speed): that {what}.", ""]
     if spec.grid and spec.n_grid <= 200:
         g = table.groupby("grid_index", sort=True)
         per = pd.DataFrame({
