@@ -6,7 +6,10 @@ z_d = 10 m, the authors' cascade with phase lock, commanded U1..U4 applied (``mo
 The baseline is the same model and cascade written directly in NumPy/``math`` (below) and
 integrated with ``solve_ivp`` (RK45, rtol 1e-7, atol 1e-9 like the authors' ode45 call).
 Both run in this process on one core; the script prints seconds per flight, the speed ratio,
-the steady error of both, and the accuracy checks (halving dt; tightening rtol tenfold).
+the steady error of both, and the accuracy checks (halving dt; tightening rtol tenfold). It also
+times the improved cascade (``mode="improved"``, its default step) on the same flight, and the
+fixed Python cost of one ``simulate`` call (a one-step flight), which the per-flight figures
+include.
 
 Usage: ``python benchmarks/bench_os4.py [--dt 0.05] [--repeat 20]``
 """
@@ -39,7 +42,8 @@ def _sat(v: float, lim: float) -> float:
 
 
 def make_numpy_rhs(v: OS4, rd: float = 20.0, kg: float = 0.08):
-    """Paper-mode OS4 + GLASS cascade as a plain Python/NumPy right-hand side (15 states)."""
+    """Paper-mode OS4 + GLASS cascade as a plain Python/NumPy right-hand side (18 states; the
+    improved cascade's three command-rate filters rest in paper mode)."""
     m, g, ix, iy, iz, arm = v.mass, v.gravity, v.ixx, v.iyy, v.izz, v.arm
     b, dd, jr, wmax = v.thrust_factor, v.drag_factor, v.rotor_inertia, v.omega_max
     kpp, kdp, kpt, kdt = v.attitude_gains()
@@ -48,7 +52,7 @@ def make_numpy_rhs(v: OS4, rd: float = 20.0, kg: float = 0.08):
     phmax, thmax = math.radians(v.phi_max_deg), math.radians(v.theta_max_deg)
 
     def rhs(t, s):
-        x, y, z, vx, vy, vz, phi, th, psi, p, q, r, chi, chif, xi = s
+        x, y, z, vx, vy, vz, phi, th, psi, p, q, r, chi, chif, xi = s[:15]
         d = math.hypot(x, y)
         gam = math.atan2(y, x)
         e = d - rd
@@ -59,7 +63,7 @@ def make_numpy_rhs(v: OS4, rd: float = 20.0, kg: float = 0.08):
         gdot = (cg * vy - sg * vx) / d
         xidot = gdot - v.speed / rd
         vt = min(max(v.speed - v.k_gamma * rd * _wrap(xi), v.v_min), v.v_max)
-        a = v.k_v * (np.array([vt * math.cos(chi), vt * math.sin(chi)]) - v.k_rad * e
+        a = v.k_v * (np.array([vt * math.cos(chi), vt * math.sin(chi)]) - v.resolved_k_rad * e
                      * np.array([cg, sg]) - np.array([vx, vy]))
         an = np.linalg.norm(a)
         if an > v.a_max:
@@ -82,7 +86,7 @@ def make_numpy_rhs(v: OS4, rd: float = 20.0, kg: float = 0.08):
                 q * r * (iy - iz) / ix - jr / ix * q * om_r + arm / ix * u2,
                 p * r * (iz - ix) / iy + jr / iy * p * om_r + arm / iy * u3,
                 p * q * (ix - iy) / iz + u4 / iz,
-                chi_dot, fdot, xidot]
+                chi_dot, fdot, xidot, 0.0, 0.0, 0.0]
 
     return rhs
 
@@ -131,6 +135,23 @@ def main() -> None:
     change = abs(ess - ess_half)
     print(f"  halving dt to {args.dt / 2:g} s changes the steady error by {change:.2e} m "
           f"({'<' if change < 1e-4 else '>='} 1e-4 m)")
+
+    imp = OS4()
+    imp_times = []
+    simulate(law, imp, [START], t_final=T_FINAL, tube=0.5, record=False)
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        simulate(law, imp, [START], t_final=T_FINAL, tube=0.5, record=False)
+        imp_times.append(time.perf_counter() - t0)
+    one = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        simulate(law, veh, [START], t_final=args.dt, tube=0.5, dt=args.dt, record=False)
+        one.append(time.perf_counter() - t0)
+    print(f"improved cascade, dt = {imp.default_dt():.4g} s: median "
+          f"{float(np.median(imp_times)) * 1e3:.2f} ms per 140 s flight "
+          f"(min {min(imp_times) * 1e3:.2f} ms); fixed cost of one simulate call "
+          f"{float(np.median(one)) * 1e3:.2f} ms")
 
     from glass_guidance.sim.simulate import initial_states
 

@@ -171,6 +171,7 @@ def _random_states(rng, n):
     s[:, 9:12] = rng.uniform(-1, 1, (n, 3))
     s[:, 12:14] = rng.uniform(-math.pi, math.pi, (n, 2))
     s[:, 14] = rng.uniform(-1, 1, n)
+    s[:, 15:18] = rng.uniform(-0.3, 0.3, (n, 3))
     return s
 
 
@@ -362,6 +363,11 @@ def test_heavy_vehicle_rejected():
 def test_mode_defaults():
     assert OS4().resolved_rotor_limits == "saturated"
     assert OS4(mode="paper").resolved_rotor_limits == "ideal-commands"
+    # improved mode flies the law's convergence: no radial correction, no phase lock
+    assert (OS4().resolved_k_rad, OS4().resolved_phase_lock) == (0.0, False)
+    assert (OS4(mode="paper").resolved_k_rad, OS4(mode="paper").resolved_phase_lock) == (0.8, True)
+    assert OS4(k_rad=0.8, phase_lock=True).describe()["k_rad"] == 0.8
+    assert OS4(mode="paper", k_rad=0.0).resolved_k_rad == 0.0
     assert OS4(mode="paper").attitude_gains() == (12.0, 6.0, 12.0, 6.0)
     assert OS4(mode="paper", rotor_limits="saturated").params()[P_ROTOR] == 1.0
     assert OS4(mode="paper").params()[P_ROTOR] == 0.0
@@ -381,12 +387,18 @@ def _fly(vehicle, starts, direction=1, t_final=140.0, dt=0.05):
 @pytest.mark.slow
 @pytest.mark.parametrize("direction", [1, -1])
 def test_improved_orbit_converges_inside_outside(direction):
+    from glass_guidance.analysis.closed_form import tube_entry_time
+
     starts = np.array([(40.0, 0.0, 2.0), (5.0, 0.0, 2.0), (-10.0, 35.0, 14.0), (0.5, -0.5, 10.0)])
     res = _fly(OS4(), starts, direction)
     m = res.metrics
     assert (m["status"] == "ok").all()
     assert (m["steady_state_error_m"] < 1e-3).all()
-    assert (m["tube_entry_time_s"] < 10.0).all()
+    # GLASS's own convergence: the closed form (at full speed from t = 0) plus the time the
+    # vehicle needs to get up to speed from rest (and to climb: the tilt limit shares the thrust)
+    closed = tube_entry_time(m["initial_error_m"], 0.08, 2.0, 0.5)
+    late = m["tube_entry_time_s"] - closed
+    assert (late > 0.0).all() and (late < 1.5).all(), late.tolist()
     for i in range(len(starts)):
         ts = res.run(i).to_pandas()
         last = ts[ts["t"] >= 120.0]

@@ -10,13 +10,15 @@ from glass_guidance.vehicles.os4 import OS4
 @pytest.mark.parametrize("curve", [Ellipse(a=30.0, b=15.0), Lame(a=30.0, b=15.0, n=4.0)],
                          ids=["ellipse", "lame"])
 def test_os4_improved_tracks_non_circular_curves(curve):
-    """The cascade's radial feed-forward uses ė = ḋ − r'(γ) γ̇ (u[U_R1]); without the r' term the
-    steady error on these curves was 0.15–0.34 m."""
+    """The improved cascade flies a curve of varying curvature as exactly as a circle: the
+    radial feed-forward uses ė = ḋ − r'(γ) γ̇ (u[U_R1]), and the attitude loops get the bank
+    angle's rate and acceleration fed forward (without them the error settled at 7–17 mm)."""
     res = simulate(Glass(curve=curve, k=0.08), OS4(), [40.0, 0.0], t_final=140.0, tube=0.5,
                    record=False)
     m = res.metrics.iloc[0]
     assert m["status"] == "ok"
-    assert m["steady_state_error_m"] < 0.02
+    assert m["steady_state_error_m"] < 1e-4
+    assert m["altitude_error_m"] < 1e-4
 
 
 @pytest.mark.slow

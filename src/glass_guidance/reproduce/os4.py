@@ -2,8 +2,9 @@
 
 Paper mode is the authors' cascade as in their script (errata item 6: phase-locked speed
 schedule, commanded U1..U4 applied unsaturated); improved mode is the library default
-(feed-forward, exact tilt/thrust inversion, rotor-aware mixer, saturated rotors). Both fly the
-same vehicle from (40, 0, 2) m at rest around r_d = 20 m at z_d = 10 m with k_G = 0.08.
+(feed-forward, exact tilt/thrust inversion, rotor-aware mixer, saturated rotors; no radial
+correction and no phase lock, so it flies GLASS's own convergence). Both fly the same vehicle
+from (40, 0, 2) m at rest around r_d = 20 m at z_d = 10 m with k_G = 0.08.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from glass_guidance.analysis.closed_form import tube_entry_time
 from glass_guidance.geometry.curves import Circle
 from glass_guidance.laws.glass import Glass
 from glass_guidance.plots.series import common_unwrap_deg
@@ -69,9 +71,13 @@ def fly(vehicle: OS4, starts, direction: int = 1, authors_gyro_sign: bool = Fals
 
 
 def _reference_xy(run: RunTimeSeries, vehicle: OS4, direction: int) -> tuple[np.ndarray, ...]:
-    t = run["t"]
-    g0 = math.atan2(run["y"][0], run["x"][0])
-    g = g0 + direction * vehicle.speed / R_D * t
+    """The orbit point the cascade steers to: the phase-locked one (γ0 + s V0 t / r_d) with the
+    phase lock, else the point on the orbit at the vehicle's own LOS angle γ."""
+    if vehicle.resolved_phase_lock:
+        g0 = math.atan2(run["y"][0], run["x"][0])
+        g = g0 + direction * vehicle.speed / R_D * run["t"]
+    else:
+        g = run["gamma"]
     return R_D * np.cos(g), R_D * np.sin(g)
 
 
@@ -240,6 +246,7 @@ def section(out_dir: Path, progress: bool = False) -> str:
     on = rows.iloc[0]
     off = rows.iloc[1]
     imp = rows.iloc[4]
+    closed = float(tube_entry_time(START[0] - R_D, K_G, OS4().speed, TUBE))
     ref_tab = pd.DataFrame([
         ("standoff error at 140 s [m]", on.e_140s_m, ERRATA_E140, on.e_140s_m - ERRATA_E140),
         ("  same, phase lock off [m]", off.e_140s_m, ERRATA_E140_NO_LOCK,
@@ -293,8 +300,8 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "phase-locked reference; φ, θ, ψ against their commands; U1; U2–U4; rotor speeds "
         "(realised, clipped to [0, 600] rad/s — the body receives the unclipped commands)"))
     figs.append(save_figure(
-        tracking_figure(ts_imp, OS4(), 1, "Improved mode, phase lock on, rotor_limits = "
-                        "\"saturated\""),
+        tracking_figure(ts_imp, OS4(), 1, "Improved mode (no phase lock, no radial "
+                        "correction), rotor_limits = \"saturated\""),
         out_dir, "os4_fig8_improved",
         "Fig. 8 (improved mode, rotor_limits = \"saturated\"): same panels"))
 
@@ -306,11 +313,18 @@ def section(out_dir: Path, progress: bool = False) -> str:
         "in their script (errata item 6: phase-locked speed schedule; commanded U1..U4 applied "
         "to the body, rotor speeds only in the gyroscopic term = rotor_limits "
         "\"ideal-commands\"). *Improved mode* = the library default: course-rate feed-forward "
-        "in the filter and course loop, acceleration feed-forward (centripetal, speed schedule, "
-        "radial correction), exact tilt/thrust inversion with the tilt limit on the thrust "
-        "vector, faster roll/pitch loop (48, 12), yaw-rate feed-forward, gyroscopic "
-        "compensation and a rotor mixer that keeps every rotor in [0, 600] rad/s; the body "
-        "receives only what the saturated rotors deliver (rotor_limits \"saturated\").\n\n"
+        "in the filter and course loop, centripetal acceleration feed-forward, exact "
+        "tilt/thrust inversion with the tilt limit on the thrust vector, faster roll/pitch loop "
+        "(48, 12) with the bank angle's rate and acceleration fed forward, yaw-rate and "
+        "yaw-acceleration feed-forward, gyroscopic compensation and a rotor mixer that keeps "
+        "every rotor in [0, 600] rad/s; the body receives only what the saturated rotors "
+        "deliver (rotor_limits \"saturated\"). Improved mode has no radial correction and no "
+        "phase lock (both remain options): it flies the law's own convergence, "
+        "ė = −V tanh(k_G e), once it is up to speed, so its tube entry is GLASS's closed form "
+        f"({closed:.2f} s from e0 = {START[0] - R_D:g} m at full speed from t = 0) plus the "
+        f"time to get up to speed from rest (here {imp.first_entry_s - closed:+.2f} s); the "
+        "paper cascade's radial correction converges faster than the law it is given "
+        f"({on.first_entry_s:.2f} s).\n\n"
         "**Against the authors' code (errata):**\n\n"
         + md_table(ref_tab, {"difference": "+.3f"})
         + f"\nStandoff error within ±{TOLERANCE_M:g} m of the authors' 0.281 m / 0.273 m: "
@@ -329,9 +343,10 @@ def section(out_dir: Path, progress: bool = False) -> str:
         + f"\nImproved mode: steady error {imp.steady_error_m:.1e} m (mean |e| over the last "
         f"20 s; paper mode {on.steady_error_m:.3f} m, a factor "
         f"{on.steady_error_m / max(imp.steady_error_m, 1e-300):.1e} smaller), altitude error "
-        f"{imp.altitude_error_m:.1e} m. Values near 1e-9 m are the RK4 discretisation floor: the "
-        "improved cascade has an exact relative equilibrium on the orbit (every steady lag is "
-        "fed forward).\n\n"
+        f"{imp.altitude_error_m:.1e} m. The improved cascade has an exact relative equilibrium "
+        "on the orbit (every steady lag is fed forward), so what remains is the law's own tail: "
+        "near the orbit ė = −V tanh(k_G e) decays as exp(−k_G V t), "
+        f"k_G V = {K_G * OS4().speed:g} 1/s.\n\n"
         "**Robustness** (inside and outside starts, CW and CCW, both modes):\n\n"
         + _human_table(rob_show, {"steady_error_m": ".2e", "altitude_error_m": ".2e",
                                   "first_entry_s": ".2f", "peak_tilt_cmd_deg": ".1f",

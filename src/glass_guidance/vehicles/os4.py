@@ -63,14 +63,18 @@ class OS4(Vehicle):
     Parameters
     ----------
     mode : {"improved", "paper"}
-        ``"paper"``: the authors' cascade as in their script; ``"improved"``: feed-forward,
-        exact tilt/thrust inversion and a prioritising rotor mixer (default).
+        ``"paper"``: the authors' cascade as in their script; ``"improved"``: feed-forward
+        (course rate, acceleration, attitude), exact tilt/thrust inversion and a prioritising
+        rotor mixer (default). Improved mode flies the law's own convergence: by default it
+        adds neither a radial correction nor the phase lock, so a GLASS run converges as
+        ė = −V tanh(k_G e) once the vehicle is up to speed.
     rotor_limits : {"saturated", "ideal-commands"} or None
         ``"saturated"``: forces and moments come from rotor speeds clipped to
         [omega_min, omega_max]; ``"ideal-commands"``: the commanded U1..U4 act on the body (the
         authors' script). ``None``: ideal-commands in paper mode, saturated in improved mode.
     phase_lock : bool or None
-        Phase-locked tangential speed schedule (the authors' script); ``None`` means on.
+        Phase-locked tangential speed schedule (the authors' script, which assumes a circle);
+        ``None``: on in paper mode, off in improved mode.
     speed : float
         Nominal tangential speed V0 [m/s].
     target_altitude : float
@@ -82,7 +86,8 @@ class OS4(Vehicle):
     k_chi, omega_course_max, tau_filter :
         Course channel gain [1/s], its rate limit [rad/s] and command-filter time constant [s].
     k_v, a_max, k_rad :
-        Velocity-loop gain [1/s], acceleration limit [m/s²], radial-correction gain [1/s].
+        Velocity-loop gain [1/s], acceleration limit [m/s²], radial-correction gain [1/s]
+        (``None``: the authors' 0.8 in paper mode, 0 in improved mode).
     phi_max_deg, theta_max_deg : float
         Tilt limits [deg] of the commanded roll and pitch.
     k_gamma, v_min, v_max :
@@ -97,6 +102,10 @@ class OS4(Vehicle):
         Vertical acceleration limit [m/s²] (improved mode).
     yaw_accel_max : float
         Yaw angular-acceleration command limit [rad/s²] (improved mode).
+    tau_derivative : float
+        Time constant τ_d [s] of the three cascaded filters of the course command's rate from
+        which improved mode estimates χ̈_d and χ⃛_d for the attitude feed-forward (lag
+        cancelled to O(τ_d³); the residual standoff error on a Lamé curve scales with τ_d²).
     initial_altitude : float
         z0 [m] used when a start position has only (x, y) (Python API; scenario files give
         ``[initial] position = [x, y, z]``).
@@ -111,7 +120,8 @@ class OS4(Vehicle):
     rotor_limits: str | None = param(
         None, choices=ROTOR_LIMITS,
         doc="what the body feels: saturated rotors or the commanded U1..U4 (None: by mode)")
-    phase_lock: bool | None = param(None, doc="phase-locked tangential speed (None: on)")
+    phase_lock: bool | None = param(
+        None, doc="phase-locked tangential speed (None: on in paper mode, off in improved)")
     target_altitude: float = param(10.0, unit="m", doc="altitude z_d (z up)")
     mass: float = param(0.24, unit="kg", gt=0, doc="mass m")
     ixx: float = param(2.3e-3, unit="kg m^2", gt=0, doc="roll inertia I_x")
@@ -129,7 +139,9 @@ class OS4(Vehicle):
     tau_filter: float = param(0.6, unit="s", gt=0, doc="course-command filter time constant τ")
     k_v: float = param(2.5, unit="1/s", gt=0, doc="velocity-loop gain")
     a_max: float = param(8.0, unit="m/s^2", gt=0, doc="horizontal acceleration limit")
-    k_rad: float = param(0.8, unit="1/s", ge=0, doc="radial-correction gain")
+    k_rad: float | None = param(
+        None, unit="1/s", ge=0,
+        doc="radial-correction gain (None: 0.8 in paper mode, 0 in improved mode)")
     phi_max_deg: float = param(40.0, unit="deg", gt=0, lt=90, doc="roll command limit")
     theta_max_deg: float = param(40.0, unit="deg", gt=0, lt=90, doc="pitch command limit")
     k_gamma: float = param(0.6, unit="1/s", ge=0, doc="phase-lock gain k_γ")
@@ -151,6 +163,9 @@ class OS4(Vehicle):
                           doc="vertical acceleration limit (improved mode)")
     yaw_accel_max: float = param(2.0, unit="rad/s^2", gt=0,
                                  doc="yaw acceleration limit (improved mode)")
+    tau_derivative: float = param(
+        0.05, unit="s", gt=0,
+        doc="filter time constant of the command-rate derivatives (improved mode)")
     initial_altitude: float = param(2.0, unit="m", scenario=False,
                                     doc="start altitude when a start has only (x, y)")
 
@@ -201,8 +216,17 @@ class OS4(Vehicle):
 
     @property
     def resolved_phase_lock(self) -> bool:
-        """Whether the phase-locked speed schedule is on."""
-        return True if self.phase_lock is None else bool(self.phase_lock)
+        """Whether the phase-locked speed schedule is on (``None``: in paper mode only)."""
+        if self.phase_lock is None:
+            return self.mode == "paper"
+        return bool(self.phase_lock)
+
+    @property
+    def resolved_k_rad(self) -> float:
+        """The radial-correction gain in effect [1/s] (``None``: 0.8 paper, 0 improved)."""
+        if self.k_rad is None:
+            return 0.8 if self.mode == "paper" else 0.0
+        return float(self.k_rad)
 
     def hover_speed(self) -> float:
         """Rotor speed √(m g / 4b) [rad/s] in hover."""
@@ -216,12 +240,12 @@ class OS4(Vehicle):
                  self.drag_factor, self.rotor_inertia, self.gravity, self.omega_min,
                  self.omega_max, 1.0 if self.resolved_rotor_limits == "saturated" else 0.0]
         control = [self.target_altitude, self.k_chi, self.omega_course_max, self.tau_filter,
-                   self.speed, self.k_v, self.a_max, self.k_rad,
+                   self.speed, self.k_v, self.a_max, self.resolved_k_rad,
                    math.radians(self.phi_max_deg), math.radians(self.theta_max_deg),
                    1.0 if self.resolved_phase_lock else 0.0, self.k_gamma, self.v_min,
                    self.v_max, self.k_z, self.k_vz, kpp, kdp, kpt, kdt, self.kp_psi,
                    self.kd_psi, 1.0 if self.mode == "improved" else 0.0, self.az_max,
-                   self.yaw_accel_max]
+                   self.yaw_accel_max, self.tau_derivative]
         out = np.array(plant + control, dtype=float)
         assert len(plant) == N_PLANT_PARAMS and out.size == N_PARAMS
         return out
@@ -249,7 +273,7 @@ class OS4(Vehicle):
         kpp, kdp, kpt, kdt = self.attitude_gains()
         return max(math.sqrt(max(kpp, kpt, self.kp_psi, self.k_z)), kdp, kdt, self.kd_psi,
                    self.k_vz, self.k_v, self.k_chi, 1.0 / self.tau_filter,
-                   (max(kpp, kpt) * (self.k_v + self.k_rad)) ** (1.0 / 3.0))
+                   (max(kpp, kpt) * (self.k_v + self.resolved_k_rad)) ** (1.0 / 3.0))
 
     def default_dt(self) -> float:
         """RK4 step [s]: min(0.05, 0.5/ω_fast), ω_fast the fastest loop rate of the cascade.
@@ -260,12 +284,21 @@ class OS4(Vehicle):
         return min(0.05, 0.5 / self._fastest_loop_rate())
 
     def stiffness_bound(self) -> float:
-        """2 ω_fast [1/s]: each loop's own poles are at most ω_fast; the cascade's couplings
-        (velocity → attitude → velocity, course → yaw) move the largest by less than a factor 2
-        (measured with the guidance input held: 7.24 1/s in paper mode, 8.55 1/s in improved
-        mode, against ω_fast = 10 and 12 1/s). The model inversion cancels the Euler-coupling
-        and (improved mode) gyroscopic terms."""
-        return 2.0 * self._fastest_loop_rate()
+        """max(2 ω_fast, 2/τ_d) [1/s] (2/τ_d in improved mode only).
+
+        Each loop's own poles are at most ω_fast; the cascade's couplings (velocity → attitude
+        → velocity, course → yaw) move the largest by less than a factor 2 (measured with the
+        guidance input held: 7.24 1/s in paper mode, 8.55 1/s in improved mode without its
+        command-rate filters, against ω_fast = 10 and 12 1/s); the model inversion cancels the
+        Euler-coupling and (improved mode) gyroscopic terms. The command-rate filters of
+        improved mode are a triple pole at −1/τ_d with the command held (at rest in paper
+        mode); closed through the law, the derivative estimate's gain 3/τ_d on the law's rate
+        moves it to 26.8 1/s at τ_d = 0.05 s (``check_vehicle``), within 2/τ_d.
+        """
+        bound = 2.0 * self._fastest_loop_rate()
+        if self.mode == "improved":
+            bound = max(bound, 2.0 / self.tau_derivative)
+        return bound
 
     def turn_rate_limit(self) -> float:  # noqa: D102
         return float(self.omega_course_max)
@@ -279,5 +312,6 @@ class OS4(Vehicle):
         d = super().describe()
         d["rotor_limits"] = self.resolved_rotor_limits
         d["phase_lock"] = self.resolved_phase_lock
+        d["k_rad"] = self.resolved_k_rad
         d["kp_phi"], d["kd_phi"], d["kp_theta"], d["kd_theta"] = self.attitude_gains()
         return d

@@ -5,10 +5,10 @@ command ``u[0]`` and its rate ``u[1]``, standoff error ``u[3]``, LOS angle ``u[4
 ``u[5]``, r'(γ) ``u[6]``) and the vehicle state to an actuator command for the plant
 (:mod:`glass_guidance.vehicles.os4_model`): commanded thrust and moments U1..U4 and commanded
 rotor speeds Ω1..Ω4. It never calls the law and never integrates the rigid body; it owns the
-state entries ``chi``, ``chi_f`` and ``xi`` (it writes their derivatives) and reads the plant's
-entries. :func:`os4_controller` is the compiled kernel, :class:`~glass_guidance.vehicles.
-os4_controller.OS4Controller` its Python face, :mod:`glass_guidance.sim.compose` joins it with
-the plant. Two modes:
+state entries ``chi``, ``chi_f``, ``xi`` and ``rate_f1..3`` (it writes their derivatives) and
+reads the plant's entries. :func:`os4_controller` is the compiled kernel,
+:class:`~glass_guidance.vehicles.os4_controller.OS4Controller` its Python face,
+:mod:`glass_guidance.sim.compose` joins it with the plant. Two modes:
 
 ``paper`` (mode 0) — the GLASS authors' published script:
   filtered command χ̇_f = wrap(χ_d − χ_f)/τ; χ̇ = sat(k_χ wrap(χ_f − χ), ω_max);
@@ -19,7 +19,9 @@ the plant. Two modes:
   U1 = max(m (g + k_z (z_d − z) − k_vz ż), 0); attitude PD with model inversion (Ω̂ = 0);
   the unconstrained allocation's rotor speeds are the command (the plant clips them).
 
-``improved`` (mode 1) — the same structure with the steady-state biases removed:
+``improved`` (mode 1) — the same structure with the steady-state biases removed, so that the
+  vehicle flies the law's own convergence (by default without the radial correction and the
+  phase lock, k_rad = 0, which the OS4 class resolves):
   rate feed-forward in the filter and the course loop (χ̇_f = χ̇_d + wrap(χ_d − χ_f)/τ,
   χ̇ = sat(χ̇_f + k_χ wrap(χ_f − χ), ω_max)); acceleration feed-forward a_ff = dv_ref/dt
   (centripetal V_t χ̇ n̂(χ), speed-schedule and radial-correction terms, with ė = ḋ − r'(γ) γ̇);
@@ -27,9 +29,20 @@ the plant. Two modes:
   acceleration is limited so the thrust tilt stays within the tilt limit; exact thrust/tilt
   inversion U1 = m |a + g ẑ|, φ_d = asin(m (a_x sψ − a_y cψ)/U1),
   θ_d = atan((a_x cψ + a_y sψ)/(g + a_z));
-  yaw PD with χ̇ feed-forward and a yaw-acceleration limit; gyroscopic compensation with the
-  allocated rotor speeds; a prioritising mixer (roll/pitch, then thrust, then yaw) whose rotor
-  speeds, every one inside [Ω_min, Ω_max], are the command.
+  attitude feed-forward: the roll/pitch loops track φ_d, θ_d with their first and second
+  derivatives fed forward (φ̈ = φ̈_d + k_p (φ_d − φ) + k_d (φ̇_d − φ̇)), the yaw loop with χ̇ and
+  χ̈; the derivatives follow from those of the centripetal feed-forward,
+  ȧ = V_t (χ̈ n̂ − χ̇² t̂), ä = V_t (χ⃛ n̂ − 3 χ̇ χ̈ t̂ − χ̇³ n̂), with χ̈ and χ⃛ from the course
+  channel and the command's own χ̈_d, χ⃛_d estimated by three cascaded first-order filters of
+  χ̇_d (time constant τ_d, states ``rate_f1..3``): with D_k the k-th filter's derivative,
+  χ̈_d ≈ D1 + τ_d D2 + τ_d² D3 and χ⃛_d ≈ D2 + 2 τ_d D3, which cancel the filters' lag to
+  O(τ_d³) and O(τ_d²). This is what makes a curve of varying curvature (ellipse, Lamé) flown
+  as exactly as a circle: without it the attitude loops lag the changing bank angle by
+  k_d/k_p and the standoff error settles at centimetres. The feed-forward is exact on the
+  orbit, where the velocity, altitude, radial and phase terms are constant; it is off while
+  an acceleration, tilt or course-rate limit is active;
+  gyroscopic compensation with the allocated rotor speeds; a prioritising mixer (roll/pitch,
+  then thrust, then yaw) whose rotor speeds, every one inside [Ω_min, Ω_max], are the command.
 
 The direction s is read from the command: for GLASS sin(χ_d − γ) has the sign of s.
 """
@@ -73,6 +86,9 @@ from glass_guidance.vehicles.os4_model import (
     S_PSI,
     S_Q,
     S_R,
+    S_RF1,
+    S_RF2,
+    S_RF3,
     S_TH,
     S_VX,
     S_VY,
@@ -92,10 +108,11 @@ __all__ = ["os4_controller", "AUX_NAMES", "CONTROL_AUX_NAMES", "CONTROL_PARAM_NA
 CONTROL_PARAM_NAMES = ("target_altitude", "k_chi", "omega_course_max", "tau_filter", "speed",
                        "k_v", "a_max", "k_rad", "phi_max", "theta_max", "phase_lock", "k_gamma",
                        "v_min", "v_max", "k_z", "k_vz", "kp_phi", "kd_phi", "kp_theta",
-                       "kd_theta", "kp_psi", "kd_psi", "improved", "az_max", "yaw_accel_max")
+                       "kd_theta", "kp_psi", "kd_psi", "improved", "az_max", "yaw_accel_max",
+                       "tau_derivative")
 (C_ZD, C_KCHI, C_OMAX, C_TAU, C_V0, C_KV, C_AMAX, C_KRAD, C_PHIMAX, C_THMAX, C_PL, C_KGAM,
  C_VMIN, C_VMAX, C_KZ, C_KVZ, C_KPPHI, C_KDPHI, C_KPTH, C_KDTH, C_KPPSI, C_KDPSI, C_MODE,
- C_AZMAX, C_YAWACC) = range(N_PLANT_PARAMS, N_PLANT_PARAMS + 25)
+ C_AZMAX, C_YAWACC, C_TAUD) = range(N_PLANT_PARAMS, N_PLANT_PARAMS + 26)
 #: names of every packed OS4 parameter, in order (plant block, then controller block)
 PARAM_NAMES = PLANT_PARAM_NAMES + CONTROL_PARAM_NAMES
 N_PARAMS = len(PARAM_NAMES)
@@ -142,6 +159,20 @@ def _priority_mix(vp, u1, u2, u3, u4):
 
 
 @nb.njit(cache=True)
+def _tilt(ax, ay, gz, psi):
+    """Roll and pitch (φ, θ) [rad] that point the thrust along (a_x, a_y, g + a_z) at yaw ψ."""
+    cpsi = math.cos(psi)
+    spsi = math.sin(psi)
+    n = math.sqrt(ax * ax + ay * ay + gz * gz)
+    return (math.asin(clip((ax * spsi - ay * cpsi) / n, -1.0, 1.0)),
+            math.atan2(ax * cpsi + ay * spsi, gz))
+
+
+#: half-width [s] of the central differences along the feed-forward's jet
+_JET_H = 0.01
+
+
+@nb.njit(cache=True)
 def os4_controller(vp, t, s, u, sdot, aux):
     """Controller kernel of the OS4 (the cascade of the module docstring).
 
@@ -156,7 +187,8 @@ def os4_controller(vp, t, s, u, sdot, aux):
     u : ndarray
         Guidance input (:data:`~glass_guidance.vehicles.base.U_LEN` entries).
     sdot : ndarray
-        Output: the derivatives of the controller's states ``chi``, ``chi_f``, ``xi``.
+        Output: the derivatives of the controller's states (``chi``, ``chi_f``, ``xi``,
+        ``rate_f1..3``).
     aux : ndarray
         Output: the controller's block of the auxiliary outputs (:data:`CONTROL_AUX_NAMES`).
 
@@ -212,6 +244,31 @@ def os4_controller(vp, t, s, u, sdot, aux):
     chi_dot = saturate(raw, omax)
     csat = 1.0 if abs(raw) >= omax else 0.0
 
+    # --- derivatives of the course rate (improved mode) ---------------------------------------
+    # χ̈_d, χ⃛_d from three cascaded first-order filters of χ̇_d (lag cancelled to O(τ³), O(τ²));
+    # then χ̈, χ⃛ of the virtual course through the filter and the course loop
+    chidd = 0.0
+    chiddd = 0.0
+    if improved:
+        taud = vp[C_TAUD]
+        df1 = (u[U_RATE] - s[S_RF1]) / taud
+        df2 = (df1 - s[S_RF2]) / taud
+        df3 = (df2 - s[S_RF3]) / taud
+        sdot[S_RF1] = df1
+        sdot[S_RF2] = df2
+        sdot[S_RF3] = df3
+        if u[U_RATE_NATIVE] < 0.5 and csat == 0.0:
+            cdd = df1 + taud * df2 + taud * taud * df3  # χ̈_d
+            cddd = df2 + 2.0 * taud * df3  # χ⃛_d
+            fdd = cdd + (u[U_RATE] - fdot) / vp[C_TAU]  # χ̈_f
+            fddd = cddd + (cdd - fdd) / vp[C_TAU]  # χ⃛_f
+            chidd = fdd + vp[C_KCHI] * (fdot - chi_dot)
+            chiddd = fddd + vp[C_KCHI] * (fdd - chidd)
+    else:
+        sdot[S_RF1] = 0.0
+        sdot[S_RF2] = 0.0
+        sdot[S_RF3] = 0.0
+
     # --- phase-locked tangential speed ------------------------------------------------------
     cg = math.cos(gam)
     sg = math.sin(gam)
@@ -241,7 +298,8 @@ def os4_controller(vp, t, s, u, sdot, aux):
         ay += vtdot * st + vt * chi_dot * ct - krad * (edot * sg + e * gdot * cg)
     an = math.hypot(ax, ay)
     amax = vp[C_AMAX]
-    if an > amax:
+    limited = an > amax
+    if limited:
         ax *= amax / an
         ay *= amax / an
 
@@ -255,6 +313,7 @@ def os4_controller(vp, t, s, u, sdot, aux):
         hmax = gz * math.tan(min(vp[C_PHIMAX], vp[C_THMAX]))
         h = math.hypot(ax, ay)
         if h > hmax:
+            limited = True
             ax *= hmax / h
             ay *= hmax / h
         u1 = m * math.sqrt(ax * ax + ay * ay + gz * gz)
@@ -267,12 +326,32 @@ def os4_controller(vp, t, s, u, sdot, aux):
     psi_d = chi
 
     # --- attitude loops -------------------------------------------------------------------
-    phdd = vp[C_KPPHI] * (phi_d - phi) - vp[C_KDPHI] * p
-    thdd = vp[C_KPTH] * (th_d - th) - vp[C_KDTH] * q
     if improved:
-        psdd = saturate(vp[C_KPPSI] * wrap_angle(psi_d - psi) + vp[C_KDPSI] * (chi_dot - r),
-                        vp[C_YAWACC])
+        psdd = saturate(vp[C_KPPSI] * wrap_angle(psi_d - psi) + vp[C_KDPSI] * (chi_dot - r)
+                        + chidd, vp[C_YAWACC])
+        phdd = vp[C_KPPHI] * (phi_d - phi) - vp[C_KDPHI] * p
+        thdd = vp[C_KPTH] * (th_d - th) - vp[C_KDTH] * q
+        if not limited:
+            # rates and accelerations of (φ_d, θ_d) along the second-order jet in time of the
+            # centripetal feed-forward a + ȧ τ + ä τ²/2 and the yaw ψ + ψ̇ τ + ψ̈ τ²/2
+            # (central differences at τ = ±h, exact to O(h²))
+            ct2 = chi_dot * chi_dot
+            dax = -vt * (chidd * st + ct2 * ct)
+            day = vt * (chidd * ct - ct2 * st)
+            ddax = vt * (-chiddd * st - 3.0 * chi_dot * chidd * ct + ct2 * chi_dot * st)
+            dday = vt * (chiddd * ct - 3.0 * chi_dot * chidd * st - ct2 * chi_dot * ct)
+            hj = _JET_H
+            hh = 0.5 * hj * hj
+            pp, tp = _tilt(ax + hj * dax + hh * ddax, ay + hj * day + hh * dday, gz,
+                           psi + hj * r + hh * psdd)
+            pm, tm = _tilt(ax - hj * dax + hh * ddax, ay - hj * day + hh * dday, gz,
+                           psi - hj * r + hh * psdd)
+            # (φ_d, θ_d themselves are the jet's centre, equal to _tilt's to rounding)
+            phdd += (pp - 2.0 * phi_d + pm) / (hj * hj) + vp[C_KDPHI] * (pp - pm) / (2.0 * hj)
+            thdd += (tp - 2.0 * th_d + tm) / (hj * hj) + vp[C_KDTH] * (tp - tm) / (2.0 * hj)
     else:
+        phdd = vp[C_KPPHI] * (phi_d - phi) - vp[C_KDPHI] * p
+        thdd = vp[C_KPTH] * (th_d - th) - vp[C_KDTH] * q
         psdd = vp[C_KPPSI] * wrap_angle(psi_d - psi) - vp[C_KDPSI] * r
     u2 = ix / arm * (phdd - q * r * (iy - iz) / ix)
     u3 = iy / arm * (thdd - p * r * (iz - ix) / iy)

@@ -7,7 +7,7 @@ A flight stack or another simulator can reuse the controller without the batch s
 
     ctrl = OS4Controller(OS4(speed=3.0, target_altitude=2.0))
     u = guidance_input(chi_d, chi_d_rate, e, gamma, d, r1)     # from the law and the curve
-    cmd = ctrl.command(state, u)                               # state: the 15-entry layout
+    cmd = ctrl.command(state, u)                               # state: the 18-entry layout
     cmd.rotor_speeds, cmd.thrust, cmd.moments                  # to the motors / a plant
 
 The call runs the same compiled kernel as the simulator
@@ -15,7 +15,8 @@ The call runs the same compiled kernel as the simulator
 ``cmd.actuator`` (for example :func:`~glass_guidance.vehicles.os4_model.os4_plant`) and the
 controller's state rates ``cmd.state_rates`` integrated by the caller reproduce
 :func:`~glass_guidance.sim.simulate` (tested). The controller's states ``chi``, ``chi_f``,
-``xi`` live in the state vector (entries 12..14); the caller integrates them like the others.
+``xi``, ``rate_f1..3`` live in the state vector (entries 12..17); the caller integrates them
+like the others.
 """
 
 from __future__ import annotations
@@ -87,8 +88,8 @@ class OS4Command(NamedTuple):
         Virtual course rate χ̇ [rad/s].
     rate_limited : bool
         Whether the course-rate limit is active.
-    state_rates : tuple of 3 floats
-        Derivatives of the controller's states (χ, χ_f, ξ) [rad/s, rad/s, rad/s].
+    state_rates : tuple of 6 floats
+        Derivatives of the controller's states (χ, χ_f, ξ [rad/s], rate_f1..3 [rad/s²]).
     setpoints : dict
         The controller's auxiliary outputs by name (:data:`~glass_guidance.vehicles.
         os4_control.CONTROL_AUX_NAMES`: attitude commands, allocation diagnostics, z − z_d).
@@ -99,7 +100,7 @@ class OS4Command(NamedTuple):
     rotor_speeds: tuple[float, float, float, float]
     turn_rate: float
     rate_limited: bool
-    state_rates: tuple[float, float, float]
+    state_rates: tuple[float, ...]
     setpoints: dict[str, float]
 
     @property
@@ -125,13 +126,13 @@ class OS4Controller:
         object.__setattr__(self, "_vp", self.vehicle.params())
 
     def command(self, state: ArrayLike, u: ArrayLike, t: float = 0.0) -> OS4Command:
-        """Rotor commands for ``state`` (the 15-entry OS4 layout) and guidance input ``u``.
+        """Rotor commands for ``state`` (the 18-entry OS4 layout) and guidance input ``u``.
 
         Parameters
         ----------
-        state : array_like, shape (15,)
-            ``[x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, chi, chi_f, xi]`` (SI, radians,
-            z up; p, q, r are Euler-angle rates).
+        state : array_like, shape (18,)
+            ``[x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, chi, chi_f, xi, rate_f1,
+            rate_f2, rate_f3]`` (SI, radians, z up; p, q, r are Euler-angle rates).
         u : array_like, shape (U_LEN,)
             Guidance input, e.g. from :func:`guidance_input`.
         t : float
@@ -151,6 +152,6 @@ class OS4Controller:
             rotor_speeds=(float(act[4]), float(act[5]), float(act[6]), float(act[7])),
             turn_rate=float(w),
             rate_limited=bool(flag > 0.5),
-            state_rates=tuple(float(v) for v in sdot[N_PLANT_STATE:]),  # type: ignore[arg-type]
+            state_rates=tuple(float(v) for v in sdot[N_PLANT_STATE:]),
             setpoints={n: float(aux[N_PLANT_AUX + i]) for i, n in enumerate(CONTROL_AUX_NAMES)},
         )

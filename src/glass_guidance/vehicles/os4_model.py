@@ -4,15 +4,18 @@ The plant is everything physical: the rotor limit model and the rigid body. It i
 actuator command of a controller (:mod:`glass_guidance.vehicles.os4_control`) and never reads the
 guidance input; :mod:`glass_guidance.sim.compose` joins the two into the vehicle's right-hand side.
 
-State layout (15 entries, SI units, radians, z up)::
+State layout (18 entries, SI units, radians, z up)::
 
-    s = [x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, chi, chi_f, xi]
+    s = [x, y, z, vx, vy, vz, phi, theta, psi, p, q, r,
+         chi, chi_f, xi, rate_f1, rate_f2, rate_f3]
 
 Entries 0..11 belong to the plant (written by :func:`os4_plant`). ``p, q, r`` are the
 Euler-angle rates φ̇, θ̇, ψ̇, used in place of body rates as in Bouabdallah's model. Entries
-12..14 belong to the controller (written by the controller kernel): ``chi`` (virtual course),
-``chi_f`` (filtered course command) and ``xi`` (integrated phase error of the phase-locked speed
-schedule).
+12..17 belong to the controller (written by the controller kernel): ``chi`` (virtual course),
+``chi_f`` (filtered course command), ``xi`` (integrated phase error of the phase-locked speed
+schedule) and ``rate_f1..3`` (a cascade of three first-order filters of the course command's
+rate [rad/s], from which the improved cascade estimates the rate's derivatives; at rest in
+paper mode).
 
 Actuator command (what a controller hands the plant, a tuple of 8 floats)::
 
@@ -67,10 +70,11 @@ P_M, P_IX, P_IY, P_IZ, P_L, P_B, P_D, P_JR, P_G, P_WMIN, P_WMAX, P_ROTOR = range
 N_PLANT_PARAMS = len(PLANT_PARAM_NAMES)
 
 # --- state indices -------------------------------------------------------------------------
-S_X, S_Y, S_Z, S_VX, S_VY, S_VZ, S_PHI, S_TH, S_PSI, S_P, S_Q, S_R, S_CHI, S_CHIF, S_XI = range(15)
-N_STATE = 15
+(S_X, S_Y, S_Z, S_VX, S_VY, S_VZ, S_PHI, S_TH, S_PSI, S_P, S_Q, S_R, S_CHI, S_CHIF, S_XI,
+ S_RF1, S_RF2, S_RF3) = range(18)
+N_STATE = 18
 STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
-               "chi", "chi_f", "xi")
+               "chi", "chi_f", "xi", "rate_f1", "rate_f2", "rate_f3")
 #: number of leading state entries that belong to the plant (the rest are the controller's)
 N_PLANT_STATE = 12
 
