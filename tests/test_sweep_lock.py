@@ -294,9 +294,6 @@ def test_run_compare_refuses_too_many_starts_before_making_them():
                               "10^7 runs")
 
 
-@pytest.mark.xfail(strict=True, reason="needs check_compare_size() called in "
-                   "compare.spec.parse_compare before starts_table() (lead's edit); remove this "
-                   "mark with it")
 def test_cli_compare_refuses_too_many_starts_in_one_line(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text(tomli_w.dumps({**COMPARE, "starts": HUGE_STARTS}))

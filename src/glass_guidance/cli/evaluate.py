@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -119,8 +118,19 @@ def evaluate(trajectory: Path, scenario: Path, out: Path, frame: str, no_figure:
         "turn_rate_limit_rad_s": limit if math.isfinite(limit) else None,
         "curve": scn.curve.model_dump(),
     })
-    _write(out, summary, None if no_figure else _figure(metrics, curve, scn.run.tube, limit,
-                                                        trajectory.name))
+    from glass_guidance.cli.errors import output_errors
+    from glass_guidance.io.writers import write_figure_safely, write_json, write_staged
+
+    def write(tmp: Path) -> list[Path]:
+        files = [write_json(summary, tmp / "summary.json")]
+        if not no_figure:
+            fig = write_figure_safely(lambda: _figure(metrics, curve, scn.run.tube, limit,
+                                                      trajectory.name), tmp / "figure.png")
+            files += [fig] if fig is not None else []
+        return files
+
+    with output_errors(out):
+        write_staged(out, write)
     click.echo(f"{trajectory}: status {metrics.status}, tube entry "
                f"{_fmt(summary['tube_entry_time_s'])} s, steady error "
                f"{_fmt(summary['steady_state_error_m'])} m -> {out}")
@@ -132,19 +142,6 @@ def _figure(metrics: Any, curve: Any, tube: float, limit: float, title: str) -> 
 
     return scenario_figure(RunTimeSeries(metrics.series), curve, tube=tube, omega_max=limit,
                            title=title, label="trajectory")
-
-
-def _write(out: Path, summary: dict[str, Any], fig: Any) -> None:
-    from glass_guidance.io.writers import write_figure, write_json
-
-    # stage next to the target, then move into place: no half-written DIR
-    out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out, prefix=".staging-") as tmp:
-        files = [write_json(summary, Path(tmp) / "summary.json")]
-        if fig is not None:
-            files.append(write_figure(fig, Path(tmp) / "figure.png"))
-        for f in files:
-            f.replace(out / f.name)
 
 
 def _fmt(v: float | None) -> str:

@@ -36,6 +36,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
+from glass_guidance.compare.size import check_compare_size
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.io.scenario import (
     CURVE_SPECS,
@@ -233,7 +234,7 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
     classes: dict[str, type[Spec]] = {
         "curve": _pick(data["curve"], "type", CURVE_SPECS, "curve", source),
         "vehicle": _pick(data["vehicle"], "model", VEHICLE_SPECS, "vehicle", source),
-        **_SECTIONS,
+        **_SECTIONS,  # type: ignore[dict-item]
     }
     for name, cls in classes.items():
         table = data.get(name, {})
@@ -258,6 +259,7 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
         if kind not in LAW_INFO[n].curves:
             raise ScenarioError(f"{source}: laws.names: {n!r} does not support curve.type = "
                                 f"{kind!r} (supported: {', '.join(LAW_INFO[n].curves)})")
+    check_compare_size(spec.starts, len(spec.laws.names), source)  # before making any start
     n_starts = len(spec.starts_table()["x"])
     if spec.starts.showcase >= n_starts:
         raise ScenarioError(f"{source}: starts.showcase: index {spec.starts.showcase} out of "

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from glass_guidance.io.writers import write_csv, write_figure, write_text
+from glass_guidance.io.writers import write_csv, write_figure_safely, write_text
 from glass_guidance.plots.labels import metric_label, plain
 from glass_guidance.sweep.spec import SweepSpec
 from glass_guidance.sweep.store import SweepStore
@@ -144,22 +144,27 @@ def write_report(spec: SweepSpec, store: SweepStore, outcome: Any,
     if len(grid_cols) >= 2:
         from glass_guidance.plots.sweep import heatmap_figure
 
-        fig = heatmap_figure(table, grid_cols[0], grid_cols[1],
-                             title=f"{spec.name}: median tube-entry time [s]")
-        figures.append(write_figure(fig, out / "figures" / "heatmap_tube_time.png"))
+        p = write_figure_safely(lambda: heatmap_figure(
+            table, grid_cols[0], grid_cols[1], title=f"{spec.name}: median tube-entry time [s]"),
+            out / "figures" / "heatmap_tube_time.png")
+        if p is not None:
+            figures.append(p)
     if spec.mc_n:
         from glass_guidance.plots.sweep import bands_figure, ecdf_figure, error_matrix
 
-        figures.append(write_figure(ecdf_figure(table, title=spec.name),
-                                    out / "figures" / "ecdf.png"))
+        p = write_figure_safely(lambda: ecdf_figure(table, title=spec.name),
+                                out / "figures" / "ecdf.png")
+        if p is not None:
+            figures.append(p)
         ts = band_series
         if ts is not None and len(ts):
             t, e = error_matrix(ts)
             tube = spec.base.get("run", {}).get("tube", 0.05)
-            figures.append(write_figure(
-                bands_figure(t, e, tube=tube, title=f"{spec.name}: error percentiles over "
-                             f"{e.shape[0]} evenly spaced runs"),
-                out / "figures" / "error_bands.png"))
+            p = write_figure_safely(lambda: bands_figure(
+                t, e, tube=tube, title=f"{spec.name}: error percentiles over "
+                f"{e.shape[0]} evenly spaced runs"), out / "figures" / "error_bands.png")
+            if p is not None:
+                figures.append(p)
     if figures:
         lines += ["## Figures", ""] + [f"![{p.stem}]({p.relative_to(out)})" for p in figures]
         lines.append("")
