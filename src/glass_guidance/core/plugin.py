@@ -25,6 +25,7 @@ names its class.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import typing
@@ -166,15 +167,17 @@ class ParamField:
     info: Param
 
 
-def param_fields(cls: type) -> list[ParamField]:
-    """Declared parameters of dataclass ``cls`` (fields made with :func:`param`), in order."""
+@functools.cache
+def param_fields(cls: type) -> tuple[ParamField, ...]:
+    """Declared parameters of dataclass ``cls`` (fields made with :func:`param`), in order
+    (computed once per class)."""
     hints = typing.get_type_hints(cls)
     out = []
     for f in dataclasses.fields(cls):
         info = f.metadata.get("glass")
         if info is not None:
             out.append(ParamField(f.name, hints[f.name], f.default, info))
-    return out
+    return tuple(out)
 
 
 def check_params(obj: Any) -> None:

@@ -8,7 +8,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from glass_guidance.geometry.curves import Curve
+from glass_guidance.core.checks import check_bool, check_number, check_numbers
+from glass_guidance.geometry.curves import MAX_LENGTH, Curve
+from glass_guidance.geometry.kernels import CENTRE_FRACTION
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.sim import integrator as _integrator
 from glass_guidance.sim import kernel as _k
@@ -43,26 +45,52 @@ def _as_rows(a: ArrayLike, n: int, name: str) -> NDArray[np.float64]:
 def initial_states(
     law: GuidanceLaw, vehicle: Vehicle, positions: ArrayLike, courses: ArrayLike | None = None
 ) -> NDArray[np.float64]:
-    """Initial state vectors for starts at ``positions`` (N, 2) [m] with ``courses`` [rad].
+    """Initial state vectors for starts at ``positions`` [m] with ``courses`` [rad].
 
-    ``courses=None`` (or NaN entries) start on the law's commanded course. A start exactly at
-    the curve centre is rejected: the LOS angle is undefined there.
+    ``positions`` has shape (D,) or (N, D) with D = ``vehicle.position_dim`` (2, or 3 for a
+    6-DOF vehicle), coordinates within ±:data:`~glass_guidance.geometry.curves.MAX_LENGTH`.
+    ``courses=None`` (or NaN entries) start on the law's commanded course; otherwise one course
+    (for every start) or one per start. A start at the curve centre (range at most
+    :data:`~glass_guidance.geometry.kernels.CENTRE_FRACTION` of the curve's range, where the
+    simulator stops a run as ``reached-centre``) is rejected: the LOS angle is undefined there.
+
+    Raises
+    ------
+    TypeError, ValueError
+        An argument of the wrong kind, shape or range (the message names it).
     """
-    pos = np.atleast_2d(np.asarray(positions, dtype=float))
+    if not isinstance(law, GuidanceLaw):
+        raise TypeError(f"law must be a GuidanceLaw (e.g. Glass(curve=...)), got {law!r}")
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a Vehicle (e.g. Kinematic(speed=...)), got {vehicle!r}")
+    pos = check_numbers("positions", positions)
+    dim = int(vehicle.position_dim)
+    if pos.ndim == 1:
+        pos = pos[None, :]
+    if pos.ndim != 2 or pos.shape[0] == 0 or pos.shape[1] != dim:
+        raise ValueError(f"positions: the {vehicle.name} vehicle takes starts of shape ({dim},) "
+                         f"or (N, {dim}) with N >= 1, got shape {np.shape(positions)}")
     n = pos.shape[0]
-    if not np.all(np.isfinite(pos)):
-        raise ValueError("initial.position must be finite")
-    cx, cy = law.curve.center
-    d0 = np.hypot(pos[:, 0] - cx, pos[:, 1] - cy)
-    if np.any(d0 == 0.0):
-        raise ValueError(
-            "initial.position is exactly at the curve centre, where the LOS angle is undefined"
-        )
+    if np.any(np.abs(pos) > MAX_LENGTH):
+        far = np.flatnonzero(np.any(np.abs(pos) > MAX_LENGTH, axis=1))[0]
+        raise ValueError(f"positions: coordinates must be within ±{MAX_LENGTH:g} m, got "
+                         f"{pos[far].tolist()} (start {far})")
+    centre = law.curve.at_centre(pos[:, 0], pos[:, 1])
+    if np.any(centre):
+        i = int(np.flatnonzero(centre)[0])
+        raise ValueError(f"positions: start {i} {pos[i].tolist()} is at the curve centre (range "
+                         f"<= {CENTRE_FRACTION:g} of the curve's), where the line-of-sight angle "
+                         "is undefined")
+    if courses is not None:
+        crs = check_numbers("courses", courses, allow_nan=True)
+        if crs.ndim > 1 or crs.size not in (1, n):
+            raise ValueError(f"courses: expected one course or one per start ({n}), got shape "
+                             f"{crs.shape}")
     cmd = law.command(pos[:, 0], pos[:, 1], None, vehicle.speed).course
     if courses is None:
         chi0 = cmd.copy()
     else:
-        chi0 = np.broadcast_to(np.asarray(courses, dtype=float), (n,)).copy()
+        chi0 = np.broadcast_to(crs.ravel(), (n,)).copy()
         chi0 = np.where(np.isnan(chi0), cmd, chi0)
     if law.rate_native:
         cmd = chi0
@@ -90,6 +118,28 @@ def aux_metric_columns(vehicle_type: type[Vehicle], aux_stats: dict[str, AuxStat
         stack = np.stack([getattr(aux_stats[c], am.stat) for c in am.channels])
         out[am.name] = am.scale * _COMBINE[am.stat](stack, axis=0)
     return out
+
+
+def _per_run(name: str, values: NDArray[Any], n: int) -> NDArray[Any]:
+    """``values`` (one for all runs or one per run) broadcast to ``n`` runs."""
+    if values.ndim > 1 or values.size not in (1, n):
+        raise ValueError(f"{name}: expected one value or one per run ({n}), got shape "
+                         f"{values.shape}")
+    return np.broadcast_to(values.ravel(), (n,))
+
+
+def _seeds(noise_seed: ArrayLike | None) -> NDArray[np.uint64]:
+    """Noise seeds as uint64 (integers in [0, 2^64))."""
+    if noise_seed is None:
+        return np.zeros(1, dtype=np.uint64)
+    arr = np.asarray(noise_seed)
+    ok = arr.dtype.kind == "u" or (arr.dtype.kind == "i" and bool(np.all(arr >= 0)))
+    if arr.dtype.kind == "O":  # Python ints beyond int64
+        ok = all(isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 2**64
+                 for v in arr.flat)
+    if not ok:
+        raise ValueError(f"noise_seed must be integers in [0, 2^64), got {noise_seed!r}")
+    return arr.astype(np.uint64)
 
 
 def _check_layout(what: str, arr: NDArray[np.float64], layout: tuple[str, ...], owner: str
@@ -148,22 +198,22 @@ def simulate_packed(
     _check_layout("vehicle parameters", vp, vehicle_type.packed_layout, vehicle_type.__name__)
     _check_layout("initial states", s0, vehicle_type.state_names, vehicle_type.__name__)
     rate_native = bool(law_type.rate_native)
-    speeds = np.broadcast_to(np.asarray(speed, dtype=float), (n,)).copy()
+    speeds = _per_run("speed", check_numbers("speed", speed, gt=0.0, allow_nan=True), n).copy()
     v_max = _kernel_array(np.where(np.isfinite(speeds) & (speeds > 0), 100.0 * speeds + 100.0,
                                    np.inf))
-    eps = _kernel_array(np.broadcast_to(np.asarray(tube, dtype=float), (n,)))
-    if not (math.isfinite(t_final) and t_final > 0):
-        raise ValueError(f"t_final must be a finite number > 0, got {t_final!r}")
-    if not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
-    if np.any(~np.isfinite(eps)) or np.any(eps <= 0):
-        raise ValueError("tube must be a finite number > 0")
-    nstd = _kernel_array(np.broadcast_to(
-        np.asarray(0.0 if noise_std is None else noise_std, dtype=float), (n,)))
-    if np.any(~np.isfinite(nstd)) or np.any(nstd < 0):
-        raise ValueError("noise_std must be finite numbers >= 0")
-    nseed = _kernel_array(np.broadcast_to(
-        np.asarray(0 if noise_seed is None else noise_seed, dtype=np.uint64), (n,)))
+    eps = _kernel_array(_per_run("tube", check_numbers("tube", tube, gt=0.0), n))
+    t_final = check_number("t_final", t_final, gt=0.0)
+    dt = check_number("dt", dt, gt=0.0)
+    record = check_bool("record", record)
+    if record_dt is not None:
+        record_dt = check_number("record_dt", record_dt, gt=0.0)
+    steady_window = check_number("steady_window", steady_window, gt=0.0)
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    nstd = _kernel_array(_per_run("noise_std", check_numbers(
+        "noise_std", 0.0 if noise_std is None else noise_std, ge=0.0), n))
+    nseed = _kernel_array(_per_run("noise_seed", _seeds(noise_seed), n))
     if dt > t_final:
         raise ValueError(f"run.dt: step {dt!r} s is longer than run.t_final {t_final!r} s")
     if t_final / dt > MAX_STEPS:
@@ -205,8 +255,10 @@ def simulate_packed(
         + vehicle_type.aux_names
     aux_stats = {name: AuxStat(amax[:, m], amin[:, m], amean[:, m], ass[:, m])
                  for m, name in enumerate(vehicle_type.aux_names)}
-    for name, column in aux_metric_columns(vehicle_type, aux_stats).items():
-        metrics.insert(len(metrics.columns) - 1, name, column)
+    extra = aux_metric_columns(vehicle_type, aux_stats)
+    if extra:  # the vehicle's declared metrics, before the status column
+        status_col = metrics.pop("status")
+        metrics = pd.concat([metrics, pd.DataFrame(extra), status_col], axis=1)
     meta = info if info is not None else SimInfo(dt=h, t_final=float(t_final))
     meta.dt = h
     meta.t_final = float(t_final)
@@ -245,22 +297,24 @@ def simulate(
         Guidance law (carries the standoff curve).
     vehicle : Vehicle
         Vehicle model.
-    positions : array_like, shape (2,) or (N, 2)
-        Start positions [m] (math frame).
+    positions : array_like, shape (D,) or (N, D)
+        Start positions [m] (math frame), D = ``vehicle.position_dim`` (2; 3 for the 6-DOF
+        OS4: x, y, z), within ±1e7 m and not at the curve centre (see :func:`initial_states`).
     courses : array_like, optional
-        Initial courses [rad]; default (or NaN): the law's commanded course at the start.
+        Initial courses [rad], one or one per start; default (or NaN): the law's commanded
+        course at the start.
     t_final : float
-        Simulated time [s].
+        Simulated time [s], > 0.
     tube : float
-        Tube half-width ε [m] for the entry/exit events.
+        Tube half-width ε [m] for the entry/exit events, > 0.
     dt : float, optional
         Fixed RK4 step [s]; default :meth:`Vehicle.default_dt`.
     record : bool
         Keep time series (memory N × samples × channels).
     record_dt : float, optional
-        Sampling interval of the recorded series [s] (default: every step).
+        Sampling interval of the recorded series [s], > 0 (default: every step).
     steady_window : float
-        Length [s] of the final window for ``steady_state_error_m``.
+        Length [s] of the final window for ``steady_state_error_m``, > 0.
     noise_std : float or array_like, optional
         Standard deviation σ [m] of white Gaussian noise on the position the law sees (per run;
         default 0 = off), held over each step (see :func:`simulate_packed`).
@@ -270,12 +324,19 @@ def simulate(
     Returns
     -------
     SimResult
+
+    Raises
+    ------
+    TypeError, ValueError
+        An argument of the wrong kind, shape or range: one line naming it.
     """
-    pos = np.atleast_2d(np.asarray(positions, dtype=float))
+    s0 = initial_states(law, vehicle, positions, courses)
+    t_final = check_number("t_final", t_final, gt=0.0)
+    tube = check_number("tube", tube, gt=0.0)
     if dt is not None:
-        vehicle.check_step(float(dt))
-    s0 = initial_states(law, vehicle, pos, courses)
-    info = SimInfo(dt=math.nan, t_final=float(t_final), tube=float(tube), law=law.describe(),
+        dt = check_number("dt", dt, gt=0.0)
+        vehicle.check_step(dt)
+    info = SimInfo(dt=math.nan, t_final=t_final, tube=tube, law=law.describe(),
                    vehicle=vehicle.describe())
     return simulate_packed(
         type(law), type(vehicle), law.params(), law.curve.params(),
