@@ -86,11 +86,6 @@ plugins:
           paths: [src]
           options:
             docstring_style: numpy
-            # TEMPORARY: the OS4 class docstring (vehicles/os4.py) has a paragraph inside its
-            # "Parameters" section that the numpy parser reads as parameters "Every" and
-            # "param"; once that paragraph moves under a "Notes" heading, delete this line so
-            # the strict build also rejects documented parameters that do not exist.
-            docstring_options: {warn_unknown_params: false, warn_missing_types: false}
             show_source: false
             show_root_heading: true
             show_root_full_path: true

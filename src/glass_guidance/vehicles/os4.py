@@ -110,8 +110,11 @@ class OS4(Vehicle):
         z0 [m] used when a start position has only (x, y) (Python API; scenario files give
         ``[initial] position = [x, y, z]``).
 
-    Every field is declared once with its unit and range (:func:`~glass_guidance.core.plugin.
-    param`); the scenario schema is derived from these declarations.
+    Notes
+    -----
+    Every field is declared once with its unit and range
+    (:func:`~glass_guidance.core.plugin.param`); the scenario schema is derived from these
+    declarations.
     """
 
     speed: float = param(2.0, unit="m/s", gt=0, doc="nominal tangential speed V0")
