@@ -139,7 +139,7 @@ def bands_figure(t: NDArray, e: NDArray, tube: float | None = None, title: str =
     top = float(finite.max()) if finite.size else 1.0
     ax.set_yscale("log")
     ax.set_ylim(*log_limits(p, decade_floor(top, tube)))
-    ax.set_ylabel("|standoff error e| [m] (log)")
+    ax.set_ylabel("standoff error |e| [m] (log)")
     ax.grid(alpha=0.3, which="major")
     ax.set_title(title or f"error percentiles over {e.shape[0]} runs")
     ax.legend(handles=h, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,

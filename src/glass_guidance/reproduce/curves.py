@@ -129,7 +129,8 @@ def section(out_dir: Path, progress: bool = False) -> str:
     verdict = "within" if worst <= TOLERANCE_S else "OUTSIDE"
     per_run = pd.DataFrame({
         "curve": ideal.curve, "side": ideal.side,
-        "(x0, y0) m": [f"({x:g}, {y:g})" for x, y in zip(ideal.x0_m, ideal.y0_m, strict=True)],
+        "(x0, y0) [m]": [f"({x:g}, {y:g})" for x, y in zip(ideal.x0_m, ideal.y0_m,
+                                                          strict=True)],
         "e0 [m]": ideal.e0_m, "T closed form [s]": ideal.T_closed_form_s,
         "T sim [s]": ideal.T_sim_s,
         "sim − closed form [s]": [fmt(v, "+.1e") for v in ideal.sim_minus_closed_form_s],

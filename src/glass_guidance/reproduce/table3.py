@@ -95,7 +95,7 @@ def section(out_dir: Path, progress: bool = False) -> str:
 
     show = pd.DataFrame({
         "case": df.case,
-        "(x0, y0) m": [f"({x:g}, {y:g})" for x, y in zip(df.x0_m, df.y0_m, strict=True)],
+        "(x0, y0) [m]": [f"({x:g}, {y:g})" for x, y in zip(df.x0_m, df.y0_m, strict=True)],
         "χ0 [deg]": [fmt(v, ".2f") for v in df.chi0_deg],
         "λ0 ours (paper) [deg]": [f"{a:.2f} ({b:.2f})"
                                   for a, b in zip(lam0, df.lambda0_paper_deg, strict=True)],
