@@ -129,7 +129,8 @@ def _run_external(scenario: Scenario, law: GuidanceLaw, vehicle: Vehicle, pos: A
 
 
 def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) -> list[Path]:
-    """Write ``summary.json``, ``timeseries.csv``, ``figure.png`` and ``scenario.toml``.
+    """Write ``summary.json``, ``timeseries.csv``, ``figure.png`` and ``scenario.toml``, and for
+    a vehicle with altitude/attitude/rotor channels (OS4, RotorPy) ``figure_6dof.png``.
 
     The data files come first; a figure that cannot be drawn is skipped with a
     :class:`~glass_guidance.io.writers.FigureWarning` (it is then not in the returned list).
@@ -141,7 +142,7 @@ def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) 
         write_text(tomli_w.dumps(result.scenario.to_dict()), out / "scenario.toml"),
     ]
     if figure:
-        from glass_guidance.plots import scenario_figure
+        from glass_guidance.plots import has_vehicle_states, scenario_figure, vehicle_state_figure
 
         fig = write_figure_safely(lambda: scenario_figure(
             RunTimeSeries(result.timeseries), result.law.curve, tube=result.scenario.run.tube,
@@ -149,4 +150,11 @@ def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) 
             title=Path(result.scenario.source).name), out / "figure.png")
         if fig is not None:
             written.append(fig)
+        desc = result.vehicle.describe()
+        if has_vehicle_states(result.timeseries, desc):  # altitude, attitude, rotors
+            states = write_figure_safely(lambda: vehicle_state_figure(
+                result.timeseries, desc, title=Path(result.scenario.source).name),
+                out / "figure_6dof.png")
+            if states is not None:
+                written.append(states)
     return written
