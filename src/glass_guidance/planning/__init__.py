@@ -1,0 +1,1 @@
+"""Inspection planning: from a structure footprint to standoff curve, layers and missions."""
