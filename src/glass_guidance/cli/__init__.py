@@ -13,8 +13,10 @@ from glass_guidance import __version__
 from glass_guidance.cli.compare import compare, tune
 from glass_guidance.cli.errors import GlassGroup, user_errors
 from glass_guidance.cli.evaluate import evaluate
+from glass_guidance.cli.fly import fly
 from glass_guidance.cli.reproduce import reproduce_cmd
 from glass_guidance.cli.run import run_cmd
+from glass_guidance.cli.sim_vehicle import sim_vehicle
 from glass_guidance.cli.sweep import sweep
 
 __all__ = ["main", "user_errors"]
@@ -26,7 +28,7 @@ def main() -> None:
     """GLASS standoff-inspection guidance: run scenarios, reproduce the paper, compare, sweep."""
 
 
-for _command in (run_cmd, reproduce_cmd, tune, compare, sweep, evaluate):
+for _command in (run_cmd, reproduce_cmd, tune, compare, sweep, evaluate, fly, sim_vehicle):
     main.add_command(_command)
 
 if __name__ == "__main__":  # pragma: no cover

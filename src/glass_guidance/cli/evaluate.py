@@ -87,13 +87,16 @@ def read_trajectory_csv(path: Path, frame: str = "enu") -> tuple[
               "likewise), converted to the math frame on reading.")
 @click.option("--no-figure", is_flag=True, help="Skip figure.png.")
 def evaluate(trajectory: Path, scenario: Path, out: Path, frame: str, no_figure: bool) -> None:
-    """Metrics of a recorded TRAJECTORY (CSV) about a scenario's standoff curve.
+    """Metrics of a recorded TRAJECTORY (CSV, .tlog or .ulg) about a scenario's standoff curve.
 
     The CSV has a header and columns t, x, y[, z] [s, m] and optionally vx, vy[, vz] [m/s]
     (velocities make ė exact at the samples; without them it is estimated from the samples).
     t must be strictly increasing. Writes DIR/summary.json (the metrics of `glass run`'s
     summary, null where undefined) and DIR/figure.png. The timeseries.csv of a `glass run`
     evaluates as it is. For a PX4/ArduPilot log use --frame ned (x north, y east, z down).
+    A MAVLink .tlog (LOCAL_POSITION_NED; the guided stretch when the log has the vehicle's
+    HEARTBEATs) or a PX4 .ulg (vehicle_local_position) is read as NED and converted (needs
+    glass-guidance[mavlink]); times count from its first sample.
     """
     from glass_guidance.analysis.trajectory import evaluate_trajectory
     from glass_guidance.io.scenario import load_scenario
@@ -103,7 +106,13 @@ def evaluate(trajectory: Path, scenario: Path, out: Path, frame: str, no_figure:
         scn = load_scenario(scenario)
         curve = scn.curve.build()
         limit = scn.vehicle.build().turn_rate_limit()
-        t, pos, vel = read_trajectory_csv(trajectory, frame)
+        if trajectory.suffix.lower() in (".tlog", ".ulg"):  # flight logs: NED, converted
+            from glass_guidance.mavlink.logs import read_flight_log
+
+            t, pos, vel = read_flight_log(trajectory)
+            frame = "ned"
+        else:
+            t, pos, vel = read_trajectory_csv(trajectory, frame)
         try:
             metrics = evaluate_trajectory(t, pos, curve, tube=scn.run.tube,
                                           steady_window=scn.run.steady_window, velocities=vel,
