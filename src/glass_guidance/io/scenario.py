@@ -9,6 +9,14 @@ Shape (every section is validated; unknown keys are errors)::
                 feedforward (course-loop)
     [initial]   position = [x, y]; course_deg (optional, default: the law's commanded course)
     [run]       t_final = 80.0; tube = 0.05; dt (optional); record_dt = 0.05; steady_window = 20.0
+    [wind]      velocity = [w_x, w_y] (optional): a known steady wind [m/s]
+
+``[wind] velocity`` drifts the vehicle and is known to the law (GLASS corrects for it unless
+``[guidance] wind_correction = false``); ``[vehicle] wind`` stays a drift the law does not know
+(given with ``[wind]``, the vehicle drifts with their sum). ``[curve] velocity = [v_x, v_y]``
+moves the curve's centre at a constant velocity: the run is flown in the frame moving with the
+centre, where it is a wind −v_c on the vehicle (and on the law), so positions in the results
+are relative to that frame (which coincides with the world frame at t = 0).
 
 The ``[curve]``, ``[guidance]`` and ``[vehicle]`` sections are generated from the registered
 plug-in dataclasses (:func:`spec_for`): a new law or vehicle needs no code here.
@@ -16,6 +24,7 @@ plug-in dataclasses (:func:`spec_for`): a new law or vehicle needs no code here.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import typing
@@ -83,7 +92,10 @@ class PluginSpec(Spec):
 
 
 class CurveSpec(PluginSpec):
-    """``[curve]``: one registered curve type and its parameters."""
+    """``[curve]``: one registered curve type and its parameters, and the optional constant
+    velocity of its centre [m/s] (``velocity = [v_x, v_y]``)."""
+
+    velocity: Point2 | None = None
 
     def build(self) -> Curve:
         """The curve."""
@@ -206,6 +218,12 @@ VEHICLE_SPECS: Mapping[str, type[PluginSpec]] = _Specs(VEHICLES, VehicleSpec, "m
 
 
 # ----------------------------------------------------------------------------- the rest
+class WindSpec(Spec):
+    """``[wind]``: a known steady wind ``velocity = [w_x, w_y]`` [m/s] (math frame)."""
+
+    velocity: Point2 = [0.0, 0.0]
+
+
 class InitialSpec(Spec):
     position: Annotated[list[float], Field(min_length=2, max_length=3)]
     course_deg: float | None = None
@@ -230,6 +248,14 @@ class Scenario:
     initial: InitialSpec
     run: RunSpec
     source: str = "<scenario>"
+    wind: WindSpec | None = None
+
+    def relative_wind(self) -> tuple[float, float]:
+        """The wind [m/s] in the frame of the curve's centre: ``[wind] velocity`` minus
+        ``[curve] velocity`` ((0, 0) when neither is given)."""
+        w = self.wind.velocity if self.wind is not None else [0.0, 0.0]
+        vc = self.curve.velocity if self.curve.velocity is not None else [0.0, 0.0]
+        return (float(w[0]) - float(vc[0]), float(w[1]) - float(vc[1]))
 
     def build(self) -> tuple[GuidanceLaw, Vehicle]:
         """Instantiate the law (on its curve) and the vehicle."""
@@ -240,12 +266,41 @@ class Scenario:
             law = self.guidance.build(curve)
             section = "vehicle"
             vehicle = self.vehicle.build()
+            section = "wind"
+            law, vehicle = self._with_wind(law, vehicle)
         except ScenarioError:
             raise
         except ValueError as exc:
             msg = str(exc)
             where = "" if msg.startswith(f"{section}.") else f"{section}: "
             raise ScenarioError(f"{self.source}: {where}{msg}") from None
+        return law, vehicle
+
+    def _with_wind(self, law: GuidanceLaw, vehicle: Vehicle) -> tuple[GuidanceLaw, Vehicle]:
+        """Copy the known wind (relative to a moving centre) into the vehicle and the law."""
+        if self.wind is None and self.curve.velocity is None:
+            return law, vehicle
+        where = "wind.velocity" if self.wind is not None else "curve.velocity"
+        names = {f.name for f in dataclasses.fields(vehicle)}
+        if "wind" not in names:
+            raise ValueError(f"{where}: vehicle model {vehicle.name!r} has no wind model")
+        if vehicle.external and self.curve.velocity is not None:
+            raise ValueError(f"curve.velocity: vehicle model {vehicle.name!r} is flown by "
+                             "another simulator, in the world frame: no moving centre")
+        wx, wy = self.relative_wind()
+        # [vehicle] wind stays a drift the law does not know, on top of the known one
+        drift = tuple(float(v) for v in vehicle.wind)  # type: ignore[attr-defined]
+        vehicle = dataclasses.replace(vehicle, wind=(drift[0] + wx, drift[1] + wy, *drift[2:]))
+        law_names = {f.name for f in dataclasses.fields(law)}
+        # the law corrects a heading command only on vehicles that fly a heading through the
+        # air (planar); a multirotor's course is its ground velocity, compensated in its loop
+        if "wind" in law_names and getattr(type(vehicle), "air_relative", False):
+            law = dataclasses.replace(law, wind=(wx, wy))  # type: ignore[arg-type]
+            if getattr(law, "wind_correction", False) and math.hypot(wx, wy) >= vehicle.speed:
+                raise ValueError(f"{where}: the wind relative to the centre, "
+                                 f"|w| = {math.hypot(wx, wy):.4g} m/s, must be below the "
+                                 f"vehicle's air speed {vehicle.speed:g} m/s (no heading flies "
+                                 "every course)")
         return law, vehicle
 
     def start(self) -> tuple[np.ndarray, float | None]:
@@ -259,6 +314,8 @@ class Scenario:
         out = {}
         for name in ("curve", "guidance", "vehicle", "initial", "run"):
             out[name] = getattr(self, name).model_dump(exclude_none=True)
+        if self.wind is not None:
+            out["wind"] = self.wind.model_dump()
         return out
 
     def replace(self, **fields: dict[str, Any]) -> Scenario:
@@ -268,7 +325,7 @@ class Scenario:
         """
         data = self.to_dict()
         for section, changes in fields.items():
-            data[section] = {**data[section], **changes}
+            data[section] = {**data.get(section, {}), **changes}
         return parse_scenario(data, self.source)
 
 
@@ -311,6 +368,7 @@ class _Doc(BaseModel):
     vehicle: dict
     initial: dict
     run: dict = {}
+    wind: dict = {}
 
 
 def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
@@ -337,6 +395,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
         "initial": InitialSpec,
         "run": RunSpec,
     }
+    if "wind" in data:
+        classes["wind"] = WindSpec
     for name, cls in classes.items():
         table = data.get(name, {})
         if not isinstance(table, dict):

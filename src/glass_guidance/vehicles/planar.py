@@ -4,6 +4,9 @@ Both move as ẋ = V cos χ + w_x, ẏ = V sin χ + w_y (math frame, χ CCW from
 constant wind w = (w_x, w_y) [m/s] (default zero). With wind, χ is the heading through the air mass
 and V the air speed; the ground course differs from χ. The wind follows the other parameters in
 the packed vector, and the kernels treat a shorter vector as windless (backward compatible).
+The pose the law sees is the ground course and ground speed; a law that knows the wind (GLASS
+with ``wind``, set from a scenario's ``[wind]`` section) commands the heading χ that flies its
+ground course (``air_relative = True`` says the course state is such a heading).
 
 * :class:`Kinematic` — ideal: for a course law χ = χ_d at every instant (the paper's "ideal
   dynamics"); for a rate-native law χ̇ = ω_cmd.
@@ -135,6 +138,8 @@ class Kinematic(Vehicle):
     packed_layout: ClassVar[tuple[str, ...]] = ("speed", "w_x", "w_y")
     uses_geometry: ClassVar[bool] = False
     ideal_course: ClassVar[bool] = True
+    #: the course state is a heading through the air mass (a wind-correcting law commands it)
+    air_relative: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         check_params(self)
@@ -186,6 +191,8 @@ class CourseLoop(Vehicle):
     packed_layout: ClassVar[tuple[str, ...]] = ("speed", "k_chi", "omega_max", "tau_filter",
                                                 "feedforward", "w_x", "w_y")
     uses_geometry: ClassVar[bool] = False
+    #: the course state is a heading through the air mass (a wind-correcting law commands it)
+    air_relative: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         check_params(self)
