@@ -14,6 +14,7 @@ from glass_guidance.cli.compare import compare, tune
 from glass_guidance.cli.errors import GlassGroup, user_errors
 from glass_guidance.cli.evaluate import evaluate
 from glass_guidance.cli.fly import fly
+from glass_guidance.cli.plan import plan_cmd
 from glass_guidance.cli.reproduce import reproduce_cmd
 from glass_guidance.cli.run import run_cmd
 from glass_guidance.cli.sim_vehicle import sim_vehicle
@@ -28,7 +29,8 @@ def main() -> None:
     """GLASS standoff-inspection guidance: run scenarios, reproduce the paper, compare, sweep."""
 
 
-for _command in (run_cmd, reproduce_cmd, tune, compare, sweep, evaluate, fly, sim_vehicle):
+for _command in (run_cmd, reproduce_cmd, tune, compare, sweep, evaluate, fly, sim_vehicle,
+                 plan_cmd):
     main.add_command(_command)
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,343 @@
+"""Inspection plan: footprint -> standoff curve -> layers -> tuned gain -> scenarios, plan.json.
+
+:func:`make_plan` is the whole ``glass plan`` pipeline without any file output;
+:func:`write_plan` writes ``plan.json``, the figure and one scenario per layer.
+
+What each layer's scenario flies
+    A multi-leg mission (approach, then each layer with its altitude change) is not a scenario
+    ``glass run`` can fly yet. Each layer is therefore its own scenario ``layer_XX.toml``: the
+    approach from the start point at the layer's altitude, GLASS onto the standoff curve and
+    (at least) one orbit, on the OS4 quadrotor (default; its course-rate limit set to ω_max and
+    its target altitude to the layer's) or ideal kinematics. The planar problem is the same for
+    every layer, so every layer gets the same tuned gain and the same predicted times.
+
+Yaw
+    The camera should look at the structure: the plan names the ``"face-curve"`` yaw behaviour
+    of :class:`glass_guidance.online.Guidance` (along the curve's inward normal) for a flight
+    stack. The OS4 model of ``glass run`` yaws along its course; the scenario cannot choose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from glass_guidance.geometry.curves import Circle, Curve, Ellipse, Lame
+from glass_guidance.planning.fit import (
+    N_CHECK,
+    FitResult,
+    fit_standoff_curve,
+    polar_samples,
+)
+from glass_guidance.planning.footprint import Footprint
+from glass_guidance.planning.layers import camera_layers, image_height
+
+__all__ = ["Plan", "make_plan", "write_plan", "shapely_metrics", "curve_table", "VEHICLES"]
+
+VEHICLES = ("os4", "kinematic")
+#: the plan's yaw behaviour (see :mod:`glass_guidance.online.guidance`)
+YAW = "face-curve"
+
+
+def _check(name: str, value: float, *, gt: float | None = None, ge: float | None = None
+           ) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or (gt is not None and v <= gt) or (ge is not None and v < ge):
+        bound = f"> {gt:g}" if gt is not None else f">= {ge:g}"
+        raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
+    return v
+
+
+def shapely_metrics(curve: Curve, polygon: Any, standoff: float, n: int = N_CHECK
+                    ) -> dict[str, float]:
+    """Metrics of ``curve`` against the (possibly non-convex) footprint ``polygon``.
+
+    Distances by shapely on ``n`` polar samples [m]; path length and radius of curvature from
+    the closed-form r, r', r''.
+    """
+    import shapely
+
+    s = polar_samples(curve.params(), n)
+    d = shapely.distance(shapely.points(s["x"], s["y"]), polygon)
+    kmax = float(np.max(s["kappa"]))
+    return {"min_distance_m": float(d.min()), "max_distance_m": float(d.max()),
+            "max_excess_m": float(d.max() - standoff),
+            "path_length_m": float(np.sum(s["ds"]) * 2 * math.pi / n),
+            "min_radius_of_curvature_m": math.inf if kmax <= 0 else 1.0 / kmax}
+
+
+def curve_table(curve: Curve) -> dict[str, Any]:
+    """The ``[curve]`` table of a scenario for ``curve`` (degrees for the rotation)."""
+    t: dict[str, Any] = {"type": curve.name, "center": [float(c) for c in curve.center],
+                         "rotation_deg": math.degrees(float(curve.rotation))}
+    if isinstance(curve, Circle):
+        t["radius"] = float(curve.radius)
+    elif isinstance(curve, Lame):
+        t.update(a=float(curve.a), b=float(curve.b), n=float(curve.n))
+    elif isinstance(curve, Ellipse):
+        t.update(a=float(curve.a), b=float(curve.b))
+    return t
+
+
+@dataclass
+class Plan:
+    """A complete inspection plan (see :func:`make_plan`); :meth:`as_dict` is plan.json."""
+
+    footprint: Footprint
+    fit: FitResult
+    standoff: float
+    speed: float
+    omega_max: float
+    metrics: dict[str, float]
+    circle_metrics: dict[str, float]
+    start: tuple[float, float]
+    initial_error_m: float
+    gain: dict[str, Any]
+    layers: list[dict[str, Any]]
+    layer_source: dict[str, Any]
+    vehicle: str
+    direction: str
+    tube: float
+    scenarios: dict[str, dict[str, Any]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    status: str = "ok"
+
+    @property
+    def curve(self) -> Curve:
+        """The planned standoff curve."""
+        return self.fit.curve
+
+    def as_dict(self) -> dict[str, Any]:
+        """plan.json content (SI units, angles in degrees where the key says so)."""
+        m, c = self.metrics, self.circle_metrics
+        return {
+            "status": self.status,
+            "inputs": {"standoff_m": self.standoff, "speed_m_s": self.speed,
+                       "omega_max_rad_s": self.omega_max,
+                       "min_radius_of_curvature_m": self.speed / self.omega_max,
+                       "direction": self.direction, "tube_m": self.tube,
+                       "vehicle": self.vehicle},
+            "footprint": self.footprint.as_dict(),
+            "curve": {**curve_table(self.curve), "metrics": m},
+            "best_circle": {**curve_table(self.fit.circle), "metrics": c},
+            "saving": {
+                "path_length_m": c["path_length_m"] - m["path_length_m"],
+                "path_length_fraction": 1.0 - m["path_length_m"] / c["path_length_m"],
+                "max_excess_reduction_m": c["max_excess_m"] - m["max_excess_m"]},
+            "candidates": {k: {**curve_table(cv), "metrics": shapely_metrics(
+                cv, self.footprint.polygon, self.standoff)}
+                for k, (cv, _mm) in self.fit.candidates.items()},
+            "fit_status": self.fit.status,
+            "metrics_note": (f"distances by shapely to the footprint on {N_CHECK} polar samples "
+                             "of the curve; max_excess_m = max distance - standoff"),
+            "start": {"position_m": list(self.start), "initial_error_m": self.initial_error_m},
+            "gain": self.gain,
+            "layers": self.layers,
+            "layer_source": self.layer_source,
+            "mission": {
+                "multi_leg": False,
+                "scenarios": [ly["scenario"] for ly in self.layers],
+                "note": ("one glass-run scenario per layer (approach from the start at the "
+                         "layer's altitude, GLASS onto the curve, one orbit); a multi-leg "
+                         "mission file is not supported by glass run yet")},
+            "notes": self.notes,
+        }
+
+
+def make_plan(
+    footprint: Footprint,
+    *,
+    standoff: float,
+    speed: float,
+    omega_max: float,
+    layers: list[float] | None = None,
+    camera_vfov_deg: float | None = None,
+    overlap: float = 0.3,
+    height: float | None = None,
+    start: tuple[float, float] | None = None,
+    vehicle: str = "os4",
+    direction: str = "ccw",
+    tube: float = 0.5,
+) -> Plan:
+    """Plan an inspection of ``footprint`` (see the module docstring).
+
+    Parameters
+    ----------
+    footprint : Footprint
+        From :func:`glass_guidance.planning.footprint.read_footprint`.
+    standoff : float
+        Standoff D [m], > 0.
+    speed : float
+        Ground speed V [m/s], > 0.
+    omega_max : float
+        Turn-rate limit [rad/s], > 0; the curve's radius of curvature is kept >= V/ω_max.
+    layers : list of float, optional
+        Layer altitudes above the ground [m] (e.g. from ``parse_layers``).
+    camera_vfov_deg, overlap : float, optional
+        Camera vertical field of view [deg] and image overlap fraction: layers from the camera
+        (needs the structure height). Exactly one of ``layers`` and ``camera_vfov_deg``, or
+        neither (one layer at half the height, or at D when the height is unknown).
+    height : float, optional
+        Structure height H [m]; overrides the footprint's.
+    start : (float, float), optional
+        Start of the approach (x, y) [m]; default 2 D outside the curve on its major axis.
+    vehicle : {"os4", "kinematic"}
+        Vehicle model of the scenarios.
+    direction : {"ccw", "cw"}
+        Orbit direction.
+    tube : float
+        Tube half-width ε [m] for the predicted tube-entry time and the scenarios.
+    """
+    from glass_guidance.analysis.closed_form import tube_entry_time
+    from glass_guidance.analysis.tuning import tune_law
+    from glass_guidance.laws.glass import Glass
+
+    standoff = _check("--standoff", standoff, gt=0)
+    speed = _check("--speed", speed, gt=0)
+    omega_max = _check("--omega-max", omega_max, gt=0)
+    tube = _check("--tube", tube, gt=0)
+    if vehicle not in VEHICLES:
+        raise ValueError(f"--vehicle must be one of {', '.join(VEHICLES)}, got {vehicle!r}")
+    if direction not in ("ccw", "cw"):
+        raise ValueError(f"--direction must be ccw or cw, got {direction!r}")
+    if layers is not None and camera_vfov_deg is not None:
+        raise ValueError("--layers and --camera-vfov are exclusive: give one")
+    if height is not None:
+        height = _check("--height", height, gt=0)
+    h_struct = height if height is not None else footprint.height_m
+    notes = list(footprint.notes)
+
+    # ---- curve
+    rmin = speed / omega_max
+    fit = fit_standoff_curve(np.asarray(footprint.polygon.exterior.coords)[:-1], standoff,
+                             rmin)
+    curve = fit.curve
+    metrics = shapely_metrics(curve, footprint.polygon, standoff)
+    cmetrics = shapely_metrics(fit.circle, footprint.polygon, standoff)
+    status = "ok" if fit.status == "ok" else f"curve-{fit.status}"
+    if metrics["min_distance_m"] < standoff - 0.01:
+        status = "standoff-violated"
+    if fit.circle.radius > standoff + 1e-9 and rmin > fit.circle.radius - standoff:
+        notes.append(f"the turn-rate limit sets the circle's radius: V/omega_max = {rmin:.2f} m")
+
+    # ---- layers
+    if layers is not None:
+        alts = [float(z) for z in layers]
+        source: dict[str, Any] = {"method": "explicit", "altitudes_m": alts}
+    elif camera_vfov_deg is not None:
+        vfov = math.radians(_check("--camera-vfov", camera_vfov_deg, gt=0))
+        if h_struct is None:
+            raise ValueError("--camera-vfov needs the structure height: give --height (or a "
+                             "GeoJSON 'height' property, or a point cloud)")
+        alts = camera_layers(h_struct, standoff, vfov, float(overlap))
+        hi = image_height(standoff, vfov)
+        spacing = alts[1] - alts[0] if len(alts) > 1 else 0.0
+        source = {"method": "camera", "vfov_deg": float(camera_vfov_deg),
+                  "overlap": float(overlap), "structure_height_m": h_struct,
+                  "image_height_m": hi, "layer_spacing_m": spacing,
+                  "achieved_overlap": (1.0 - spacing / hi) if spacing else None}
+    else:
+        z = h_struct / 2.0 if h_struct is not None else standoff
+        alts = [z]
+        source = {"method": "default: one layer at half the structure height"
+                  if h_struct is not None else "default: one layer at the standoff (height "
+                  "unknown)"}
+    if not alts:
+        raise ValueError("no layers")
+
+    # ---- start, gain, predictions
+    if start is None:
+        ang = float(curve.rotation)
+        rr = float(curve.r(ang)) + 2.0 * standoff
+        start = (curve.center[0] + rr * math.cos(ang), curve.center[1] + rr * math.sin(ang))
+    start = (float(start[0]), float(start[1]))
+    e0 = float(curve.error(start[0], start[1]))
+    sgn = 1 if direction == "ccw" else -1
+    law = Glass(curve=curve, k=0.05, direction=sgn)
+    t_final = max(60.0, 40.0 * abs(e0) / speed)
+    tuned = tune_law(law, speed, omega_max, [start], tube=min(tube, 0.05), t_final=t_final,
+                     dt=0.01)
+    k = float(tuned.gain)
+    if not tuned.feasible:
+        status = "gain-infeasible" if status == "ok" else status
+    t_entry = float(tube_entry_time(e0, k, speed, tube))
+    orbit = metrics["path_length_m"] / speed
+    gain = {"law": "glass", "k": k, "feasible": tuned.feasible,
+            "tuned_tube_m": min(tube, 0.05),
+            "tuned_tube_entry_time_s": tuned.tube_time_s,
+            "peak_turn_rate_rad_s": tuned.peak_turn_rate_rad_s,
+            "rate_method": tuned.rate_method,
+            "note": "tune_law under omega_max from the start (ideal kinematics); the planar "
+                    "problem is the same for every layer, so is the gain"}
+
+    layer_rows = []
+    scenarios: dict[str, dict[str, Any]] = {}
+    for i, z in enumerate(alts):
+        name = f"layer_{i + 1:02d}.toml"
+        scenarios[name] = _scenario(curve, k, direction, vehicle, speed, omega_max,
+                                    footprint.ground_m + z, start, tube, t_entry + orbit)
+        layer_rows.append({"index": i + 1, "altitude_m": z,
+                           "altitude_abs_m": footprint.ground_m + z, "yaw": YAW,
+                           "k": k, "predicted_tube_entry_time_s": t_entry,
+                           "orbit_time_s": orbit, "scenario": name})
+    return Plan(footprint=footprint, fit=fit, standoff=standoff, speed=speed,
+                omega_max=omega_max, metrics=metrics, circle_metrics=cmetrics, start=start,
+                initial_error_m=e0, gain=gain, layers=layer_rows, layer_source=source,
+                vehicle=vehicle, direction=direction, tube=tube, scenarios=scenarios,
+                notes=notes, status=status)
+
+
+def _scenario(curve: Curve, k: float, direction: str, vehicle: str, speed: float,
+              omega_max: float, z: float, start: tuple[float, float], tube: float,
+              duration: float) -> dict[str, Any]:
+    t_final = float(math.ceil(duration * 1.2 + 15.0))
+    if vehicle == "os4":
+        veh: dict[str, Any] = {"model": "os4", "speed": speed, "target_altitude": z,
+                               "omega_course_max": omega_max}
+        pos = [start[0], start[1], z]
+        run: dict[str, Any] = {"t_final": t_final, "tube": tube, "dt": 0.05}
+    else:
+        veh = {"model": "kinematic", "speed": speed}
+        pos = [start[0], start[1]]
+        run = {"t_final": t_final, "tube": tube}
+    return {"curve": curve_table(curve),
+            "guidance": {"law": "glass", "k": k, "direction": direction},
+            "vehicle": veh, "initial": {"position": pos}, "run": run}
+
+
+def write_plan(plan: Plan, out: Path, figure: bool = True) -> list[Path]:
+    """Write ``plan.json``, ``plan.png`` and the layer scenarios into ``out``; return them.
+
+    Every scenario is validated by the scenario parser before anything is written.
+    """
+    import tomli_w
+
+    from glass_guidance.io.scenario import parse_scenario
+    from glass_guidance.io.writers import write_figure_safely, write_json, write_text
+
+    texts = {}
+    for name, data in plan.scenarios.items():
+        parse_scenario(data, name)  # raises ScenarioError (one line) if glass run would
+        z = next(ly["altitude_abs_m"] for ly in plan.layers if ly["scenario"] == name)
+        header = (f"# glass plan: layer at {z:.2f} m ({plan.vehicle}"
+                  f"{'' if plan.vehicle == 'os4' else ', planar: altitude not modelled'}); "
+                  "approach from the start, GLASS onto the standoff curve, one orbit\n")
+        texts[name] = header + tomli_w.dumps(data)
+    out = Path(out)
+    files = [write_json(plan.as_dict(), out / "plan.json")]
+    for name, text in texts.items():
+        files.append(write_text(text, out / name))
+    if figure:
+        from glass_guidance.plots.plan import plan_figure
+
+        fig = write_figure_safely(lambda: plan_figure(plan), out / "plan.png")
+        if fig is not None:
+            files.append(fig)
+    return files
