@@ -148,3 +148,18 @@ def test_camera_layers_short_structure():
     assert camera_layers(5.0, 10.0, math.radians(60.0), 0.3) == [2.5]
     with pytest.raises(ValueError, match="overlap"):
         camera_layers(20.0, 10.0, 1.0, 1.0)
+
+
+def test_ascii_ply_point_cloud(tmp_path):
+    pts = [(-20, -10, 1.0), (20, -10, 2.0), (20, 10, 13.0), (-20, 10, 4.0), (0, 0, 7.0)]
+    head = ["ply", "format ascii 1.0", f"element vertex {len(pts)}", "property float x",
+            "property float y", "property float z", "property uchar red", "element face 0",
+            "property list uchar int vertex_indices", "end_header"]
+    body = [f"{x} {y} {z} 200" for x, y, z in pts]
+    (tmp_path / "c.ply").write_text("\n".join(head + body) + "\n")
+    fp = read_footprint(tmp_path / "c.ply")
+    assert fp.polygon.area == pytest.approx(800.0)
+    assert fp.height_m == pytest.approx(12.0) and fp.ground_m == pytest.approx(1.0)
+    (tmp_path / "b.ply").write_text("ply\nformat binary_little_endian 1.0\nend_header\n")
+    with pytest.raises(ValueError, match="only ASCII PLY"):
+        read_footprint(tmp_path / "b.ply")

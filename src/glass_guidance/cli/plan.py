@@ -51,7 +51,7 @@ def plan_cmd(footprint: Path, standoff: float, speed: float, omega_max: float,
              layers: str | None, camera_vfov: float | None, overlap: float,
              height: float | None, start: str | None, vehicle: str, direction: str,
              tube: float, crs: str, out: Path, no_figure: bool) -> None:
-    """Plan an inspection of FOOTPRINT (GeoJSON, WKT, CSV of vertices, .xyz/.csv point cloud).
+    """Plan an inspection of FOOTPRINT (GeoJSON, WKT, CSV of vertices, .xyz/.csv/.ply cloud).
 
     Writes plan.json (curve, best circle, metrics, layers, gain, predicted times), plan.png
     and one scenario per layer (layer_XX.toml) that `glass run` flies: the approach and one

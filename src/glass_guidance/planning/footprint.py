@@ -17,7 +17,7 @@ Formats (chosen by the file's extension):
     A WKT Polygon or MultiPolygon in local metres.
 ``.csv`` with two columns
     Polygon vertices ``x, y`` [m] in order (an optional header row).
-``.csv`` with three columns, ``.xyz``
+``.csv`` with three columns, ``.xyz``, ``.ply`` (ASCII)
     A point cloud ``x, y, z`` [m]: the footprint is the convex hull of (x, y), the height is
     ``max z − min z`` and the ground is ``min z``.
 """
@@ -154,7 +154,7 @@ def read_footprint(path: str | Path, crs: str = "auto") -> Footprint:
         raise ValueError(f"footprint {path}: no such file")
     ext = path.suffix.lower()
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8", errors="strict" if ext != ".ply" else "replace")
     except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"footprint {path}: cannot read ({exc})") from None
     if ext in (".geojson", ".json"):
@@ -163,8 +163,10 @@ def read_footprint(path: str | Path, crs: str = "auto") -> Footprint:
         return _read_wkt(text, str(path))
     if ext in (".csv", ".xyz", ".txt"):
         return _read_table(text, str(path), ext)
+    if ext == ".ply":
+        return _cloud(_ply_points(text, str(path)), str(path))
     raise ValueError(f"footprint {path}: unknown format {ext!r} (use .geojson, .json, .wkt, "
-                     ".csv or .xyz)")
+                     ".csv, .xyz or .ply)")
 
 
 def _read_wkt(text: str, source: str) -> Footprint:
@@ -207,30 +209,78 @@ def _rows(text: str, source: str) -> NDArray[np.float64]:
 
 
 def _read_table(text: str, source: str, ext: str) -> Footprint:
-    from shapely.geometry import MultiPoint, Polygon
+    from shapely.geometry import Polygon
 
     arr = _rows(text, source)
     cols = arr.shape[1]
     if ext == ".xyz" or cols == 3:
         if cols != 3:
             raise ValueError(f"{source}: a point cloud needs 3 columns x, y, z, got {cols}")
-        if arr.shape[0] < 3:
-            raise ValueError(f"{source}: a point cloud needs at least 3 points, got "
-                             f"{arr.shape[0]}")
-        hull = MultiPoint(arr[:, :2]).convex_hull
-        if hull.geom_type != "Polygon" or hull.area <= 0:
-            raise ValueError(f"{source}: the points are collinear in plan (no footprint)")
-        zmin, zmax = float(arr[:, 2].min()), float(arr[:, 2].max())
-        height = zmax - zmin if zmax > zmin else None
-        notes = [f"point cloud of {arr.shape[0]} points: footprint = convex hull in plan, "
-                 f"height = max z - min z = {zmax - zmin:.2f} m, ground at z = {zmin:.2f} m"]
-        return footprint_from_polygon(hull, source, height=height, ground=zmin, notes=notes)
+        return _cloud(arr, source)
     if cols != 2:
         raise ValueError(f"{source}: a vertex CSV needs 2 columns x, y (or 3 for a point "
                          f"cloud), got {cols}")
     if arr.shape[0] < 3:
         raise ValueError(f"{source}: a polygon needs at least 3 vertices, got {arr.shape[0]}")
     return footprint_from_polygon(Polygon(arr), source)
+
+
+def _cloud(arr: NDArray[np.float64], source: str) -> Footprint:
+    """Footprint of an (N, 3) point cloud: convex hull in plan, height from z."""
+    from shapely.geometry import MultiPoint
+
+    if arr.shape[0] < 3:
+        raise ValueError(f"{source}: a point cloud needs at least 3 points, got {arr.shape[0]}")
+    hull = MultiPoint(arr[:, :2]).convex_hull
+    if hull.geom_type != "Polygon" or hull.area <= 0:
+        raise ValueError(f"{source}: the points are collinear in plan (no footprint)")
+    zmin, zmax = float(arr[:, 2].min()), float(arr[:, 2].max())
+    height = zmax - zmin if zmax > zmin else None
+    notes = [f"point cloud of {arr.shape[0]} points: footprint = convex hull in plan, "
+             f"height = max z - min z = {zmax - zmin:.2f} m, ground at z = {zmin:.2f} m"]
+    return footprint_from_polygon(hull, source, height=height, ground=zmin, notes=notes)
+
+
+def _ply_points(text: str, source: str) -> NDArray[np.float64]:
+    """x, y, z of the vertices of an ASCII PLY file."""
+    lines = text.splitlines()
+    if not lines or lines[0].strip() != "ply":
+        raise ValueError(f"{source}: not a PLY file (no 'ply' magic line)")
+    count, props, fmt, in_vertex, end = None, [], None, False, None
+    for i, line in enumerate(lines[1:], 1):
+        w = line.split()
+        if not w:
+            continue
+        if w[0] == "format":
+            fmt = w[1] if len(w) > 1 else None
+        elif w[0] == "element":
+            in_vertex = len(w) > 2 and w[1] == "vertex"
+            if in_vertex:
+                count = int(w[2]) if w[2].isdigit() else None
+        elif w[0] == "property" and in_vertex:
+            props.append(w[-1])
+        elif w[0] == "end_header":
+            end = i
+            break
+    if fmt != "ascii":
+        raise ValueError(f"{source}: only ASCII PLY is read (format {fmt}); convert it or use "
+                         ".xyz")
+    if end is None or count is None or not {"x", "y", "z"} <= set(props):
+        raise ValueError(f"{source}: PLY header needs a vertex element with x, y, z")
+    ix = [props.index(c) for c in ("x", "y", "z")]
+    body = lines[end + 1:end + 1 + count]
+    if len(body) < count:
+        raise ValueError(f"{source}: PLY declares {count} vertices, has {len(body)}")
+    try:
+        arr = np.array([[float(v) for v in ln.split()[:len(props)]] for ln in body])
+    except ValueError:
+        raise ValueError(f"{source}: PLY vertex rows are not numbers") from None
+    if arr.ndim != 2 or arr.shape[1] != len(props):
+        raise ValueError(f"{source}: PLY vertex rows need {len(props)} values")
+    arr = arr[:, ix]
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{source}: non-finite values")
+    return arr
 
 
 def _geojson_polygons(obj: Any, source: str) -> tuple[list[Any], float | None]:
