@@ -66,10 +66,11 @@ def test_best_circle_closed_form(rect_fit):
     assert rect_fit.circle_metrics.max_excess_m == pytest.approx(d.max() - D, abs=1e-3)
 
 
-def test_rotated_rectangle_gives_the_rotated_curve(rect_fit):
-    ang, shift = 37.0, (120.0, -45.0)
+@pytest.mark.parametrize("shift", [(120.0, -45.0), (500_120.0, 4_499_955.0)])  # UTM-like
+def test_rotated_rectangle_gives_the_rotated_curve(rect_fit, shift):
+    ang = 37.0
     poly = translate(rotate(Polygon(RECT), ang, origin=(0, 0)), *shift)
-    verts = np.asarray(poly.exterior.coords)[:-1]
+    verts = np.asarray(poly.exterior.coords)  # with its closing vertex
     fit = fit_standoff_curve(verts, D, V / W)
     ref = rect_fit.curve
     c = fit.curve

@@ -181,7 +181,7 @@ class FitResult:
 
 def _ccw(vertices: NDArray[np.float64]) -> NDArray[np.float64]:
     v = np.asarray(vertices, dtype=float)
-    if np.allclose(v[0], v[-1]):
+    if len(v) > 3 and np.array_equal(v[0], v[-1]):  # a closing vertex
         v = v[:-1]
     area2 = np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
     return v if area2 > 0 else v[::-1]
@@ -239,7 +239,10 @@ def _make(kind: str, p: NDArray[np.float64], centre, ang: float, scale: float) -
 def _solve(kind: str, local: NDArray[np.float64], d: float, rmin: float, x0: NDArray[np.float64],
            n_samples: int, length_weight: float) -> NDArray[np.float64]:
     """SLSQP in normalised rectangle-frame units; returns [cx, cy, rot, a, b, n, t]."""
-    g = np.linspace(-math.pi, math.pi, n_samples, endpoint=False)
+    # polar angles of points spread evenly around the starting shape (eccentric anomaly), so
+    # an elongated curve's tight ends get as many samples as its long sides
+    t = np.linspace(-math.pi, math.pi, n_samples, endpoint=False)
+    g = np.arctan2(x0[4] * np.sin(t), x0[3] * np.cos(t))
     code = _k.ELLIPSE if kind == "ellipse" else _k.LAME
     cache: dict[bytes, tuple] = {}
 
@@ -366,19 +369,24 @@ def fit_standoff_curve(
 
 def _repair(curve: Curve, v: NDArray[np.float64], standoff: float,
             min_radius: float) -> Curve | None:
-    """Grow the semi-axes until the distance constraint holds on 10^4 samples (within 1 µm).
+    """Scale the curve about its centre until both constraints hold on 10^4 samples.
 
-    Growing a and b by a common factor scales the radius of curvature up too, so the radius
-    constraint is kept. Returns None if the curvature constraint is violated by more than
-    0.1 % (the optimiser failed).
+    Between the optimiser's samples the distance can dip below D and the radius of curvature
+    below R_min by a little; scaling a and b by a common factor f > 1 scales the radius of
+    curvature by f and moves every point outward. Returns None if the needed factor exceeds
+    1.1 (the optimiser failed) or 20 rounds do not settle.
     """
+    total = 1.0
     for _ in range(20):
         m = curve_metrics(curve, v, standoff)
-        if m.min_radius_of_curvature_m < min_radius * (1 - 1e-3):
-            return None
-        if m.min_distance_m >= standoff - 1e-6:
+        f_dist = 1.0 + max(standoff - m.min_distance_m, 0.0) / max(curve.params()[5], 1e-9)
+        f_rad = min_radius / m.min_radius_of_curvature_m
+        if m.min_distance_m >= standoff - 1e-6 and f_rad <= 1.0 + 1e-9:
             return curve
-        f = 1.0 + (standoff - m.min_distance_m + 1e-4) / max(curve.params()[4], 1e-9)
+        f = max(f_dist + 1e-6, f_rad * (1 + 1e-7), 1.0 + 1e-7)
+        total *= f
+        if total > 1.1:
+            return None
         p = curve.params()
         if isinstance(curve, Lame):
             curve = Lame(center=curve.center, rotation=curve.rotation, a=float(p[4] * f),
@@ -386,4 +394,6 @@ def _repair(curve: Curve, v: NDArray[np.float64], standoff: float,
         elif isinstance(curve, Ellipse):
             curve = Ellipse(center=curve.center, rotation=curve.rotation, a=float(p[4] * f),
                             b=float(p[5] * f))
+        else:
+            return None
     return None
