@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -75,7 +76,7 @@ def fly(scenario: Path, connect: str, autopilot: str, rate: float, duration: flo
                             ("--heartbeat-timeout", heartbeat_timeout)):
             if not value > 0.0:
                 raise ValueError(f"{name} must be > 0, got {value:g}")
-        options = {"yaw": yaw}
+        options: dict[str, Any] = {"yaw": yaw}
         if altitude is not None:
             options["altitude"] = altitude
         guidance = Guidance.from_scenario(scenario, frame="ned", **options)

@@ -53,7 +53,9 @@ def sim_vehicle(listen: str, scenario: Path, model: str | None, autopilot: str, 
     HEARTBEAT, LOCAL_POSITION_NED, ATTITUDE, COMMAND_ACK, DO_SET_MODE, SET_MESSAGE_INTERVAL,
     and velocity + acceleration setpoints obeying type_mask. It starts in the hold mode,
     stopped at the scenario's start, and holds again when setpoints stop for
-    --setpoint-timeout seconds. The planar models fly at their constant speed.
+    --setpoint-timeout seconds. The planar models fly at their constant speed. Link timings
+    (setpoint timeout, telemetry rates) are wall-clock: with --speedup N give `glass fly`
+    --rate N times higher for the same setpoints per simulated second.
     """
     from glass_guidance.io.scenario import load_scenario
     from glass_guidance.mavlink.link import load_signing_key, open_link, require_pymavlink
@@ -73,7 +75,8 @@ def sim_vehicle(listen: str, scenario: Path, model: str | None, autopilot: str, 
         if course is None:  # as glass run: the law's course command at the start
             from glass_guidance.online import Guidance
 
-            course = Guidance(law, speed=vehicle.speed).update(0.0, pos[:2], (0.0, 0.0)).course
+            start = (float(pos[0]), float(pos[1]))
+            course = Guidance(law, speed=vehicle.speed).update(0.0, start, (0.0, 0.0)).course
         key = None if signing_key is None else load_signing_key(signing_key)
         link = open_link(listen, source_system=1, source_component=1, signing_key=key)
         ev = open_events(events)

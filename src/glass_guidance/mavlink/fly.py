@@ -193,10 +193,14 @@ class Bridge:
         if age > self.o.telemetry_timeout:
             self.streaming = False
             self._set_mode(self.hold)
+            unsigned = (" (unsigned or wrongly signed telemetry was refused)"
+                        if self.link.unsigned_rejected else "")
             raise FlightEnd(1, f"telemetry lost: no LOCAL_POSITION_NED for {age:.2f} s "
-                               f"(> {self.o.telemetry_timeout:g} s); commanded "
+                               f"(> {self.o.telemetry_timeout:g} s){unsigned}; commanded "
                                f"{self.hold.name}")
-        sp = self.g.update(tel.t, tel.pos, tel.vel)
+        p = tel.pos
+        assert p is not None  # connect() waited for the first position
+        sp = self.g.update(tel.t, p, tel.vel)
         if self.o.fence is not None and sp.range > self.o.fence:
             self.streaming = False
             self._set_mode(self.hold)
@@ -217,7 +221,7 @@ class Bridge:
             st.first_setpoint_wall = sent
         st.last_setpoint_wall = sent
         st.latencies.append(sent - tel.wall)
-        p, vel = tel.pos, tel.vel
+        vel = tel.vel
         mode = "" if tel.custom_mode is None else modes.mode_name(self.o.autopilot,
                                                                     tel.custom_mode)
         self.rows.append((time.time(), tel.t, age, *p, *vel, tel.yaw, sp.course, sp.course_rate,
