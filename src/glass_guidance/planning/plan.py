@@ -261,9 +261,10 @@ def make_plan(
     e0 = float(curve.error(start[0], start[1]))
     sgn = 1 if direction == "ccw" else -1
     law = Glass(curve=curve, k=0.05, direction=sgn)
-    t_final = max(60.0, 40.0 * abs(e0) / speed)
+    # |ė| <= V: no gain enters before |e0|/V; the best ones enter within a few seconds more
+    t_final = 3.0 * abs(e0) / speed + 20.0
     tuned = tune_law(law, speed, omega_max, [start], tube=min(tube, 0.05), t_final=t_final,
-                     dt=0.01)
+                     dt=0.01, n_grid=17, n_refine=5)
     k = float(tuned.gain)
     if not tuned.feasible:
         status = "gain-infeasible" if status == "ok" else status
