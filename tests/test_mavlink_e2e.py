@@ -262,3 +262,24 @@ def test_fly_with_a_key_refuses_unsigned_telemetry(tmp_path):
     assert res.returncode == 1
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "only unsigned or wrongly signed messages arrived" in lines[0]
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_arm_takeoff_from_the_ground(tmp_path, autopilot):
+    log = tmp_path / "fly.parquet"
+    with sim_vehicle(tmp_path, "--autopilot", autopilot, "--landed") as (url, events, veh):
+        res = _fly(url, "--autopilot", autopilot, "--arm-takeoff", "5", "--duration", "1.5",
+                   "--log", str(log))
+        _wait_for(lambda: len(_modes(_events(events))) == 2, 5.0, "the hold")
+        ev = _events(events)
+    assert res.returncode == 0, res.stderr
+    kinds = [e["event"] if e["event"] != "mode" else e["mode"] for e in ev]
+    guided = "GUIDED" if autopilot == "ardupilot" else "OFFBOARD"
+    want = ["start", guided, "armed"] + (["takeoff"] if autopilot == "ardupilot" else [])
+    assert kinds[:len(want)] == want
+    df = pd.read_parquet(log)
+    # the guidance starts only once within 0.5 m of the take-off altitude, then holds it
+    assert -df.down_m.iloc[0] >= 4.5
+    assert abs(df.down_m.iloc[-1] + 5.0) < 0.3
+    start = df[["north_m", "east_m"]].iloc[0].to_numpy()
+    assert np.allclose(start, [-40.0, 60.0], atol=1e-6)  # no horizontal motion in the climb

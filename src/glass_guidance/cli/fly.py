@@ -45,19 +45,23 @@ __all__ = ["fly"]
 @click.option("--signing-key", type=click.Path(path_type=Path, dir_okay=False), default=None,
               help="MAVLink 2 signing key file (32 bytes, 64 hex digits or a passphrase): sign "
               "what is sent, refuse telemetry not signed with it.")
+@click.option("--arm-takeoff", "arm_takeoff", type=float, default=None, metavar="ALT",
+              help="Arm and climb to ALT [m, up] in the guided mode before the guidance starts "
+              "(default: arming and take-off stay with the operator).")
 def fly(scenario: Path, connect: str, autopilot: str, rate: float, duration: float | None,
         log: Path | None, tlog: Path | None, telemetry_timeout: float, fence: float | None,
         hold: str | None, altitude: float | None, yaw: str, heartbeat_timeout: float,
-        signing_key: Path | None) -> None:
+        signing_key: Path | None, arm_takeoff: float | None) -> None:
     """Fly SCENARIO's guidance law on a PX4 or ArduPilot vehicle over MAVLink.
 
     Streams SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED, position ignored: velocity,
     acceleration feed-forward, yaw and yaw rate) at --rate from LOCAL_POSITION_NED telemetry.
     FRAME: the scenario's curve is in the library frame about the autopilot's local NED
     origin, x = east, y = north (a centre at north 10 m, east 30 m is center = [30, 10]).
-    Arming and take-off stay with the operator. Exit 0: duration flown, Ctrl-C (the vehicle
-    is left in hold) or a pilot took over (streaming stopped); 1: a failsafe (telemetry lost,
-    geofence: hold commanded), a refused mode change or no vehicle; 2: a user mistake.
+    Arming and take-off stay with the operator unless --arm-takeoff ALT. Exit 0: duration
+    flown, Ctrl-C (the vehicle is left in hold) or a pilot took over (streaming stopped); 1: a
+    failsafe (telemetry lost, geofence: hold commanded), a refused mode change or no vehicle;
+    2: a user mistake.
     """
     from glass_guidance.mavlink.fly import Bridge, FlightEnd, FlyOptions
     from glass_guidance.mavlink.link import load_signing_key, open_link, require_pymavlink
@@ -76,10 +80,15 @@ def fly(scenario: Path, connect: str, autopilot: str, rate: float, duration: flo
                             ("--heartbeat-timeout", heartbeat_timeout)):
             if not value > 0.0:
                 raise ValueError(f"{name} must be > 0, got {value:g}")
+        if arm_takeoff is not None and not arm_takeoff > 0.0:
+            raise ValueError(f"--arm-takeoff must be > 0 m, got {arm_takeoff:g}")
         options: dict[str, Any] = {"yaw": yaw}
         if altitude is not None:
             options["altitude"] = altitude
         guidance = Guidance.from_scenario(scenario, frame="ned", **options)
+        if arm_takeoff is not None and guidance.altitude is None:  # hold the take-off height
+            guidance = Guidance.from_scenario(scenario, frame="ned", altitude=arm_takeoff,
+                                              **options)
         key = None if signing_key is None else load_signing_key(signing_key)
         link = open_link(connect, source_system=245, source_component=191, signing_key=key)
         if tlog is not None:
@@ -87,7 +96,7 @@ def fly(scenario: Path, connect: str, autopilot: str, rate: float, duration: flo
         bridge = Bridge(link, guidance, FlyOptions(
             autopilot=autopilot, rate=rate, duration=duration,
             telemetry_timeout=telemetry_timeout, heartbeat_timeout=heartbeat_timeout,
-            fence=fence, hold=hold))
+            fence=fence, hold=hold, arm_takeoff=arm_takeoff))
     try:
         try:
             bridge.connect()

@@ -37,6 +37,8 @@ __all__ = ["sim_vehicle"]
               "everything sent, ignore anything not signed with it.")
 @click.option("--events", type=click.Path(path_type=Path, dir_okay=False), default=None,
               help="Write one JSON line per event (mode changes, downlink cut, end).")
+@click.option("--landed", is_flag=True, help="Start disarmed on the ground (altitude 0): "
+              "`glass fly --arm-takeoff ALT` arms it and climbs.")
 @click.option("--refuse-mode", is_flag=True, help="Fault injection: deny the guided mode.")
 @click.option("--stop-telemetry-after", type=float, default=None,
               help="Fault injection: stop sending after this many seconds in the guided mode.")
@@ -44,7 +46,7 @@ __all__ = ["sim_vehicle"]
               help="Fault injection: a 'pilot' leaves the guided mode after this many seconds.")
 def sim_vehicle(listen: str, scenario: Path, model: str | None, autopilot: str, speedup: float,
                 altitude: float, duration: float | None, setpoint_timeout: float,
-                signing_key: Path | None, events: Path | None, refuse_mode: bool,
+                signing_key: Path | None, events: Path | None, landed: bool, refuse_mode: bool,
                 stop_telemetry_after: float | None, takeover_after: float | None) -> None:
     """A MAVLink TEST VEHICLE for trying `glass fly` without an autopilot (not an autopilot).
 
@@ -84,7 +86,7 @@ def sim_vehicle(listen: str, scenario: Path, model: str | None, autopilot: str, 
             sim = SimVehicle(link, vehicle, pos, course, altitude=altitude, autopilot=autopilot,
                              speedup=speedup, setpoint_timeout=setpoint_timeout,
                              refuse_mode=refuse_mode, stop_telemetry_after=stop_telemetry_after,
-                             takeover_after=takeover_after, events=ev)
+                             takeover_after=takeover_after, events=ev, landed=landed)
         except ValueError:
             link.close()
             raise

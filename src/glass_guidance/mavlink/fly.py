@@ -21,6 +21,12 @@ Failsafes (each ends the flight with a :class:`FlightEnd` naming why):
 * the vehicle leaves the guided mode (a pilot took over) → stop streaming at once, 0, no
   command sent;
 * ``duration`` reached → hold, 0.
+
+Arming and take-off stay with the operator unless ``arm_takeoff`` [m, up] is given: then, in
+the guided mode, the bridge arms (``MAV_CMD_COMPONENT_ARM_DISARM``) and climbs — ArduPilot with
+``MAV_CMD_NAV_TAKEOFF`` (param7 = the altitude above the local origin), PX4 with a
+velocity-only offboard setpoint at ``climb_rate`` — to within 0.5 m of it before the guidance
+starts (``duration`` counts from there).
 """
 
 from __future__ import annotations
@@ -69,6 +75,9 @@ class FlyOptions:
     prestream: float = 0.5
     ack_timeout: float = 3.0
     target_system: int | None = None
+    arm_takeoff: float | None = None
+    climb_rate: float = 1.0
+    takeoff_timeout: float = 60.0
 
 
 @dataclass
@@ -79,6 +88,7 @@ class _Telemetry:
     wall: float = -math.inf
     yaw: float = math.nan
     custom_mode: int | None = None
+    armed: bool = False
     heartbeat_wall: float = -math.inf
 
 
@@ -114,6 +124,10 @@ class Bridge:
         self._pending_ack: dict[int, float] = {}
         self._yaw_mask = modes.setpoint_type_mask(yaw=True, yaw_rate=True)
         self._free_yaw_mask = modes.setpoint_type_mask(yaw=False, yaw_rate=False)
+        self._climbing = options.arm_takeoff is not None
+        self._arm_sent = self._takeoff_sent = False
+        self._climb_start = time.monotonic()
+        self._climbed_at: float | None = None
 
     # ------------------------------------------------------------------ link helpers
     def _companion_heartbeat(self, wall: float) -> None:
@@ -126,6 +140,7 @@ class Bridge:
             if msg.get_srcSystem() == self.target[0] and msg.type not in (
                     self.m.MAV_TYPE_GCS, self.m.MAV_TYPE_ONBOARD_CONTROLLER):
                 self.tel.custom_mode = int(msg.custom_mode)
+                self.tel.armed = bool(msg.base_mode & self.m.MAV_MODE_FLAG_SAFETY_ARMED)
                 self.tel.heartbeat_wall = wall
         elif kind == "LOCAL_POSITION_NED":
             self.tel.pos = (float(msg.x), float(msg.y), float(msg.z))
@@ -137,10 +152,14 @@ class Bridge:
         elif kind == "COMMAND_ACK":
             if msg.command in self._pending_ack:
                 del self._pending_ack[msg.command]
-                if msg.result != self.m.MAV_RESULT_ACCEPTED and \
-                        msg.command == self.m.MAV_CMD_DO_SET_MODE:
+                if msg.result != self.m.MAV_RESULT_ACCEPTED and msg.command in (
+                        self.m.MAV_CMD_DO_SET_MODE, self.m.MAV_CMD_COMPONENT_ARM_DISARM,
+                        self.m.MAV_CMD_NAV_TAKEOFF):
+                    what = self._asked if msg.command == self.m.MAV_CMD_DO_SET_MODE else \
+                        {self.m.MAV_CMD_NAV_TAKEOFF: f"to {self.o.arm_takeoff:g} m"}.get(
+                            msg.command, "arm")
                     raise FlightEnd(1, f"{self.link.command_name(msg.command)} "
-                                       f"({self._asked}) refused by the vehicle: "
+                                       f"({what}) refused by the vehicle: "
                                        f"{RESULT_NAMES.get(msg.result, msg.result)}")
 
     def _drain(self, until: float) -> None:
@@ -176,6 +195,7 @@ class Bridge:
                 if self.o.target_system is None or msg.get_srcSystem() == self.o.target_system:
                     self.target = (msg.get_srcSystem(), msg.get_srcComponent())
                     self.tel.custom_mode = int(msg.custom_mode)
+                    self.tel.armed = bool(msg.base_mode & self.m.MAV_MODE_FLAG_SAFETY_ARMED)
                     self.tel.heartbeat_wall = time.monotonic()
                     break
         for msg_id in (self.m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, self.m.MAVLINK_MSG_ID_ATTITUDE):
@@ -200,6 +220,9 @@ class Bridge:
                                f"{self.hold.name}")
         p = tel.pos
         assert p is not None  # connect() waited for the first position
+        if self._climbing:
+            self._climb(wall, p)
+            return
         sp = self.g.update(tel.t, p, tel.vel)
         if self.o.fence is not None and sp.range > self.o.fence:
             self.streaming = False
@@ -228,6 +251,39 @@ class Bridge:
                           *v, a[0], a[1], sp.yaw, sp.yaw_rate, sp.error, sp.range, sp.status,
                           sent - tel.wall, mode))
 
+    def _climb(self, wall: float, p: tuple[float, float, float]) -> None:
+        """Take-off phase of ``--arm-takeoff``: arm, climb (ArduPilot: ``NAV_TAKEOFF``; PX4:
+        a vertical velocity setpoint), then hand over to the guidance."""
+        alt = self.o.arm_takeoff
+        assert alt is not None
+        m = self.m
+        guided = self.tel.custom_mode == self.guided.custom_mode
+        if guided and not self.tel.armed and not self._arm_sent:
+            self.link.command_long(*self.target, m.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+            self._pending_ack[m.MAV_CMD_COMPONENT_ARM_DISARM] = wall
+            self._arm_sent = True
+        if self.o.autopilot == "ardupilot":
+            if self.tel.armed and guided and not self._takeoff_sent:
+                self.link.command_long(*self.target, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0,
+                                       alt)
+                self._pending_ack[m.MAV_CMD_NAV_TAKEOFF] = wall
+                self._takeoff_sent = True
+        else:  # PX4 offboard: velocity only (3527 = position, acceleration, yaw ignored)
+            mask = (modes.setpoint_type_mask(yaw=False, yaw_rate=False)
+                    | m.POSITION_TARGET_TYPEMASK_AX_IGNORE | m.POSITION_TARGET_TYPEMASK_AY_IGNORE
+                    | m.POSITION_TARGET_TYPEMASK_AZ_IGNORE)
+            vd = -self.o.climb_rate if self.tel.armed else 0.0
+            self.link.mav.set_position_target_local_ned_send(
+                int(max(0.0, self.tel.t) * 1000.0) & 0xFFFFFFFF, *self.target,
+                m.MAV_FRAME_LOCAL_NED, mask, 0.0, 0.0, 0.0, 0.0, 0.0, vd, 0.0, 0.0, 0.0, 0.0, 0.0)
+        if self.tel.armed and -p[2] >= alt - 0.5:
+            self._climbing = False
+            self._climbed_at = wall
+        elif wall - self._climb_start > self.o.takeoff_timeout:
+            self._set_mode(self.hold)
+            raise FlightEnd(1, f"take-off: {-p[2]:.1f} m reached, not {alt:g} m, within "
+                               f"{self.o.takeoff_timeout:g} s; commanded {self.hold.name}")
+
     def fly(self) -> FlightEnd:
         """Stream setpoints, engage the guided mode and fly until a failsafe, the duration or
         an interrupt; returns the :class:`FlightEnd` (exit status 0 or 1 and its line).
@@ -237,6 +293,7 @@ class Bridge:
         """
         period = 1.0 / self.o.rate
         start = time.monotonic()
+        self._climb_start = start
         asked = False
         engaged_at: float | None = None
         nxt = start
@@ -266,8 +323,9 @@ class Bridge:
                 if asked and not self._was_guided and wall - start > self.o.prestream + \
                         self.o.ack_timeout + 2.0:
                     raise FlightEnd(1, f"the vehicle did not enter {self.guided.name}")
-                if (self.o.duration is not None and engaged_at is not None
-                        and wall - engaged_at >= self.o.duration):
+                since = engaged_at if self.o.arm_takeoff is None else self._climbed_at
+                if (self.o.duration is not None and since is not None
+                        and wall - since >= self.o.duration):
                     self.streaming = False
                     self._set_mode(self.hold)
                     return FlightEnd(0, f"duration {self.o.duration:g} s flown; commanded "

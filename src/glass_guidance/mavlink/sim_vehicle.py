@@ -21,7 +21,11 @@ uses, the way PX4 or ArduPilot Copter would:
   models fly at their constant speed V (the commanded speed is not followed); the altitude
   follows the commanded vertical velocity exactly;
 * hold (the vehicle stops where it is, as a multicopter holding position) when setpoints stop
-  for ``setpoint_timeout`` [s] in the guided mode (PX4's offboard-loss failsafe).
+  for ``setpoint_timeout`` [s] in the guided mode (PX4's offboard-loss failsafe);
+* with ``landed``: it starts disarmed on the ground (altitude 0) and moves only once armed
+  (``MAV_CMD_COMPONENT_ARM_DISARM``); it climbs with vertical velocity setpoints or, as
+  ArduPilot, with ``MAV_CMD_NAV_TAKEOFF`` in GUIDED (param7 = altitude [m], at
+  :data:`TAKEOFF_CLIMB_RATE`), and flies horizontally only above 0.5 m.
 
 With a signing key it signs what it sends and ignores everything not signed with that key.
 Fault injection for tests: ``refuse_mode`` (the guided mode is denied), ``stop_telemetry_after``
@@ -48,8 +52,10 @@ from glass_guidance.mavlink import modes
 from glass_guidance.mavlink.link import Link
 from glass_guidance.vehicles.base import U_CHI_D, U_LEN, U_RATE, Vehicle
 
-__all__ = ["SimVehicle", "SUPPORTED_MODELS", "rk4_step"]
+__all__ = ["SimVehicle", "SUPPORTED_MODELS", "TAKEOFF_CLIMB_RATE", "rk4_step"]
 
+#: climb rate of the emulated ArduPilot take-off [m/s]
+TAKEOFF_CLIMB_RATE = 1.5
 #: the models the test vehicle can fly (compiled planar models that need no curve geometry)
 SUPPORTED_MODELS: tuple[str, ...] = ("kinematic", "course-loop")
 
@@ -105,7 +111,7 @@ class SimVehicle:
                  altitude: float = 10.0, autopilot: str = "px4", speedup: float = 1.0,
                  setpoint_timeout: float = 0.5, refuse_mode: bool = False,
                  stop_telemetry_after: float | None = None, takeover_after: float | None = None,
-                 events: IO[str] | None = None) -> None:
+                 events: IO[str] | None = None, landed: bool = False) -> None:
         if vehicle.name not in SUPPORTED_MODELS or vehicle.rhs_kernel is None:
             raise ValueError(f"--model {vehicle.name}: the test vehicle flies "
                              f"{', '.join(SUPPORTED_MODELS)} only")
@@ -125,13 +131,14 @@ class SimVehicle:
         self._vp = vehicle.params()
         self._dt = vehicle.default_dt()
         self.state = vehicle.initial_state(np.asarray(position, float)[:2], course, course)
-        self.z = float(altitude)
+        self.z = 0.0 if landed else float(altitude)
+        self.armed = not landed
+        self._takeoff_to: float | None = None
         self.t = 0.0
         self.guided = modes.guided_mode(autopilot)
         self.hold = next(iter(modes.hold_modes(autopilot).values()))
         self.mode = self.hold
         self._guided_since: float | None = None
-        self._moving = False
         self.cmd = _Command()
         self.counters = _Counters()
         self.downlink = True
@@ -165,17 +172,16 @@ class SimVehicle:
             return
         self.mode = mode
         self._guided_since = self.t if mode == self.guided else None
-        self._moving = False
-        if mode == self.guided and not math.isnan(self.cmd.chi):
-            self._moving = True
+        self._takeoff_to = None
         self._event("mode", mode=mode.name, by=by)
         self._send_heartbeat()
 
     def _send_heartbeat(self) -> None:
         if not self.downlink:
             return
-        base = (self.m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | self.m.MAV_MODE_FLAG_SAFETY_ARMED
-                | self.m.MAV_MODE_FLAG_GUIDED_ENABLED)
+        base = self.m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | self.m.MAV_MODE_FLAG_GUIDED_ENABLED
+        if self.armed:
+            base |= self.m.MAV_MODE_FLAG_SAFETY_ARMED
         self.link.heartbeat(*self._hb, base_mode=base, custom_mode=self.mode.custom_mode)
 
     # ------------------------------------------------------------------ incoming messages
@@ -197,21 +203,18 @@ class SimVehicle:
             self.counters.setpoints_ignored += 1  # only local-NED velocity setpoints fly here
             return
         ve, vn, vu = enu_from_ned(msg.vx, msg.vy, msg.vz)
-        if math.hypot(ve, vn) < 1e-6:
-            self.counters.setpoints_ignored += 1
-            return
+        horizontal = math.hypot(ve, vn) >= 1e-6  # else: hold the horizontal position
         rate = 0.0
         acc_bits = (m.POSITION_TARGET_TYPEMASK_AX_IGNORE | m.POSITION_TARGET_TYPEMASK_AY_IGNORE
                     | m.POSITION_TARGET_TYPEMASK_FORCE_SET)
-        if not mask & acc_bits:
+        if horizontal and not mask & acc_bits:
             ae, an, _ = enu_from_ned(msg.afx, msg.afy, msg.afz)
             rate = (ve * an - vn * ae) / (ve * ve + vn * vn)
         yaw = math.nan if mask & m.POSITION_TARGET_TYPEMASK_YAW_IGNORE else float(msg.yaw)
         climb = 0.0 if mask & m.POSITION_TARGET_TYPEMASK_VZ_IGNORE else float(vu)
-        self.cmd = _Command(math.atan2(vn, ve), rate, self.t, climb, yaw, wall)
+        chi = math.atan2(vn, ve) if horizontal else math.nan
+        self.cmd = _Command(chi, rate, self.t, climb, yaw, wall)
         self.counters.setpoints += 1
-        if self.mode == self.guided:
-            self._moving = True
 
     def _command(self, msg: Any) -> None:
         m = self.m
@@ -229,6 +232,23 @@ class SimVehicle:
             self._ack(msg, result)
             if result == m.MAV_RESULT_ACCEPTED and mode is not None:
                 self.set_mode(mode, "command")
+            return
+        if msg.command == m.MAV_CMD_COMPONENT_ARM_DISARM:
+            arm = msg.param1 > 0.5
+            result = m.MAV_RESULT_ACCEPTED if arm or self.z <= 0.1 else m.MAV_RESULT_DENIED
+            self._ack(msg, result)
+            if result == m.MAV_RESULT_ACCEPTED and arm != self.armed:
+                self.armed = arm
+                self._event("armed" if arm else "disarmed")
+                self._send_heartbeat()
+            return
+        if msg.command == m.MAV_CMD_NAV_TAKEOFF and self.autopilot == "ardupilot":
+            # ArduCopter: in GUIDED and armed, climb to param7 [m] above the local origin
+            ok = self.armed and self.mode == self.guided and msg.param7 > self.z
+            if ok:
+                self._takeoff_to = float(msg.param7)
+                self._event("takeoff", altitude=self._takeoff_to)
+            self._ack(msg, m.MAV_RESULT_ACCEPTED if ok else m.MAV_RESULT_DENIED)
             return
         if msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL:
             name = {m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: "LOCAL_POSITION_NED",
@@ -256,20 +276,38 @@ class SimVehicle:
             if dt <= 1e-9:
                 self.t = t_target
                 break
-            if self._moving:
+            if self._takeoff_to is not None:  # ArduPilot take-off: straight up
+                self.z = min(self._takeoff_to, self.z + dt * TAKEOFF_CLIMB_RATE)
+                if self.z >= self._takeoff_to:
+                    self._takeoff_to = None
+            elif self._active():
+                self.z = max(0.0, self.z + dt * self.cmd.vz_up)
+            if self._active() and self._flying_horizontally():
                 self._u[U_CHI_D] = wrap_angle(self.cmd.chi + self.cmd.rate * (self.t - self.cmd.t))
                 self._u[U_RATE] = self.cmd.rate
                 self.state = rk4_step(self._rhs, self._vp, self.t, self.state, self._u,
                                       self._aux, dt)
-                self.z += dt * self.cmd.vz_up
             self.t += dt
+
+    def _active(self) -> bool:
+        # following setpoints: armed, in the guided mode, with a setpoint received
+        return self.armed and self.mode == self.guided and self.cmd.wall > -math.inf
+
+    def _flying_horizontally(self) -> bool:
+        # airborne (above 0.5 m) with a horizontal velocity setpoint
+        return self.z > 0.5 and not math.isnan(self.cmd.chi)
 
     def velocity_enu(self) -> tuple[float, float, float]:
         """Ground velocity (x, y, z up) [m/s]: zero in hold."""
-        if not self._moving:
+        if self._takeoff_to is not None:
+            return 0.0, 0.0, TAKEOFF_CLIMB_RATE
+        if not self._active():
             return 0.0, 0.0, 0.0
+        vz = self.cmd.vz_up if self.z > 0.0 or self.cmd.vz_up > 0.0 else 0.0
+        if not self._flying_horizontally():
+            return 0.0, 0.0, vz
         x, y, chi, v = type(self.vehicle).pose_kernel(self._vp, self.state)
-        return v * math.cos(chi), v * math.sin(chi), self.cmd.vz_up
+        return v * math.cos(chi), v * math.sin(chi), vz
 
     # ------------------------------------------------------------------ outgoing messages
     def telemetry(self, wall: float) -> None:
