@@ -157,3 +157,25 @@ def test_os4_layer_flies(tmp_path):
     pred = plan["layers"][0]["predicted_tube_entry_time_s"]
     assert pred <= s["tube_entry_time_s"] <= pred + 3.0
     assert abs(s["final_error_m"]) < 0.5
+
+
+@pytest.mark.slow
+def test_turn_limit_beyond_the_excess_bound_says_the_largest_feasible_radius(tmp_path):
+    import re
+
+    from glass_guidance.planning.fit import fit_standoff_curve
+
+    src = tmp_path / "r.wkt"
+    src.write_text("POLYGON ((-20 -10, 20 -10, 20 10, -20 10, -20 -10))")
+    out = tmp_path / "plan"
+    res = CliRunner().invoke(main, ["plan", str(src), "--standoff", "10", "--speed", "20",
+                                    "--omega-max", "1", "--max-excess", "1.5", "--out",
+                                    str(out)])
+    assert res.exit_code == 2 and not out.exists()
+    line = res.output.strip()
+    assert line.startswith("glass: error: --omega-max:") and "\n" not in line
+    r_ok = float(re.search(r"largest feasible V/omega_max is about ([0-9.]+) m", line)[1])
+    assert 5.0 < r_ok < 20.0  # the free fit's corners (6.5 m) are below it, 20 m is above
+    rect = np.array([[-20, -10], [20, -10], [20, 10], [-20, 10]], float)
+    assert fit_standoff_curve(rect, 10.0, r_ok).metrics.max_excess_m <= 1.5
+    assert fit_standoff_curve(rect, 10.0, 20.0).metrics.max_excess_m > 1.5

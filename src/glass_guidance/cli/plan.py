@@ -41,6 +41,9 @@ def _start(text: str | None) -> tuple[float, float] | None:
 @click.option("--direction", type=click.Choice(["ccw", "cw"]), default="ccw", show_default=True)
 @click.option("--tube", type=float, default=0.5, show_default=True,
               help="Tube half-width [m] of the predictions and scenarios.")
+@click.option("--max-excess", type=float, default=None,
+              help="Largest acceptable excess of distance over D [m]: refuse a turn-rate limit "
+              "that forces more (and say the largest feasible V/omega).")
 @click.option("--crs", type=click.Choice(["auto", "lonlat", "local"]), default="auto",
               show_default=True, help="GeoJSON coordinates: auto = lon/lat unless the file "
               "declares a local crs.")
@@ -50,7 +53,8 @@ def _start(text: str | None) -> tuple[float, float] | None:
 def plan_cmd(footprint: Path, standoff: float, speed: float, omega_max: float,
              layers: str | None, camera_vfov: float | None, overlap: float,
              height: float | None, start: str | None, vehicle: str, direction: str,
-             tube: float, crs: str, out: Path, no_figure: bool) -> None:
+             tube: float, max_excess: float | None, crs: str, out: Path,
+             no_figure: bool) -> None:
     """Plan an inspection of FOOTPRINT (GeoJSON, WKT, CSV of vertices, .xyz/.csv/.ply cloud).
 
     Writes plan.json (curve, best circle, metrics, layers, gain, predicted times), plan.png
@@ -76,7 +80,8 @@ def plan_cmd(footprint: Path, standoff: float, speed: float, omega_max: float,
         fp = read_footprint(footprint, crs=crs)
         plan = make_plan(fp, standoff=standoff, speed=speed, omega_max=omega_max, layers=alts,
                          camera_vfov_deg=camera_vfov, overlap=overlap, height=height,
-                         start=_start(start), vehicle=vehicle, direction=direction, tube=tube)
+                         start=_start(start), vehicle=vehicle, direction=direction, tube=tube,
+                         max_excess=max_excess)
         from glass_guidance.io.scenario import parse_scenario
 
         for name, data in plan.scenarios.items():

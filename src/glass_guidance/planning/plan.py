@@ -165,6 +165,7 @@ def make_plan(
     vehicle: str = "os4",
     direction: str = "ccw",
     tube: float = 0.5,
+    max_excess: float | None = None,
 ) -> Plan:
     """Plan an inspection of ``footprint`` (see the module docstring).
 
@@ -194,6 +195,11 @@ def make_plan(
         Orbit direction.
     tube : float
         Tube half-width ε [m] for the predicted tube-entry time and the scenarios.
+    max_excess : float, optional
+        Largest acceptable excess of the distance over D [m]. A larger turn radius V/ω_max
+        only ever allows a rounder, larger curve, so some curve always exists; with this bound
+        a turn-rate limit that forces the excess above it is refused (``ValueError``) with the
+        largest V/ω_max that meets it.
     """
     from glass_guidance.analysis.closed_form import tube_entry_time
     from glass_guidance.analysis.tuning import tune_law
@@ -215,9 +221,13 @@ def make_plan(
     notes = list(footprint.notes)
 
     # ---- curve
+    if max_excess is not None:
+        max_excess = _check("--max-excess", max_excess, ge=0)
     rmin = speed / omega_max
-    fit = fit_standoff_curve(np.asarray(footprint.polygon.exterior.coords)[:-1], standoff,
-                             rmin)
+    verts = np.asarray(footprint.polygon.exterior.coords)[:-1]
+    fit = fit_standoff_curve(verts, standoff, rmin)
+    if max_excess is not None and fit.metrics.max_excess_m > max_excess:
+        _refuse(verts, standoff, rmin, speed, max_excess, fit.metrics.max_excess_m)
     curve = fit.curve
     metrics = shapely_metrics(curve, footprint.polygon, standoff)
     cmetrics = shapely_metrics(fit.circle, footprint.polygon, standoff)
@@ -293,6 +303,28 @@ def make_plan(
                 initial_error_m=e0, gain=gain, layers=layer_rows, layer_source=source,
                 vehicle=vehicle, direction=direction, tube=tube, scenarios=scenarios,
                 notes=notes, status=status)
+
+
+def _refuse(verts: np.ndarray, standoff: float, rmin: float, speed: float, max_excess: float,
+            excess: float) -> None:
+    """Raise the one-line error of a turn-rate limit that no curve within the excess meets,
+    with the largest feasible V/ω_max found by bisection (to 1 %)."""
+    free = fit_standoff_curve(verts, standoff, 0.0).metrics.max_excess_m
+    if free > max_excess:
+        raise ValueError(f"--max-excess: no circle, ellipse or Lamé curve keeps the distance "
+                         f"within D + {max_excess:g} m even without a turn-rate limit (best "
+                         f"excess {free:.2f} m)")
+    lo, hi = 0.0, rmin
+    while hi - lo > 0.01 * hi:
+        mid = 0.5 * (lo + hi)
+        if fit_standoff_curve(verts, standoff, mid).metrics.max_excess_m <= max_excess:
+            lo = mid
+        else:
+            hi = mid
+    raise ValueError(f"--omega-max: no curve with radius of curvature >= V/omega_max = "
+                     f"{rmin:.2f} m keeps the distance within D + {max_excess:g} m (best excess "
+                     f"{excess:.2f} m); the largest feasible V/omega_max is about {lo:.2f} m, "
+                     f"i.e. omega_max >= {speed / max(lo, 1e-12):.3g} rad/s at {speed:g} m/s")
 
 
 def _scenario(curve: Curve, k: float, direction: str, vehicle: str, speed: float,
