@@ -199,6 +199,7 @@ def test_pilot_takeover_stops_streaming_at_once(tmp_path):
     assert df.wall_s.iloc[-1] - takeover["wall"] < 0.1  # at most one cycle after
 
 
+@pytest.mark.slow
 def test_ardupilot_guided_then_brake_and_the_geofence(tmp_path):
     with sim_vehicle(tmp_path, "--autopilot", "ardupilot") as (url, events, veh):
         res = _fly(url, "--autopilot", "ardupilot", "--duration", "1.5", "--hold", "BRAKE")
@@ -240,6 +241,7 @@ def test_signed_flight_works_and_the_key_is_never_logged(tmp_path):
     assert key not in log.read_bytes()
 
 
+@pytest.mark.slow
 def test_unsigned_setpoints_have_no_effect_on_a_signed_vehicle(tmp_path):
     path, _ = _key(tmp_path)
     with sim_vehicle(tmp_path, "--autopilot", "ardupilot", "--signing-key", str(path)) as (
@@ -264,6 +266,7 @@ def test_fly_with_a_key_refuses_unsigned_telemetry(tmp_path):
     assert len(lines) == 1 and "only unsigned or wrongly signed messages arrived" in lines[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
 def test_arm_takeoff_from_the_ground(tmp_path, autopilot):
     log = tmp_path / "fly.parquet"
