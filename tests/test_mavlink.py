@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -21,6 +22,8 @@ from glass_guidance.mavlink.sim_vehicle import SimVehicle, rk4_step  # noqa: E40
 from glass_guidance.vehicles import CourseLoop, Kinematic  # noqa: E402
 
 M = mavutil.mavlink
+SCENARIO = str(Path(__file__).resolve().parents[1] / "examples"
+               / "fly_circle.toml")
 
 
 def test_type_mask_bits_are_common_xml_values():
@@ -158,3 +161,69 @@ def test_sim_vehicle_refuses_models_it_cannot_fly():
 
     with pytest.raises(ValueError, match="--model os4"):
         _fake_vehicle(OS4())
+
+
+class _FakeMav:
+    def __init__(self):
+        self.sent = []
+
+    def set_position_target_local_ned_send(self, *args):
+        self.sent.append(args)
+
+
+def _bridge(yaw="face-curve"):
+    from glass_guidance.mavlink.fly import Bridge, FlyOptions
+    from glass_guidance.online import Guidance
+
+    mav = _FakeMav()
+    link = SimpleNamespace(m=M, mav=mav, unsigned_rejected=0)
+    g = Guidance.from_scenario(SCENARIO, frame="ned", yaw=yaw)
+    return Bridge(link, g, FlyOptions()), mav
+
+
+def test_bridge_sends_the_guidance_setpoint_in_local_ned():
+    from glass_guidance.online import Guidance
+
+    bridge, mav = _bridge()
+    # at north -40, east 60 (x = 60, y = -40 in our frame), flying north at 5 m/s
+    bridge.tel.pos, bridge.tel.vel, bridge.tel.t, bridge.tel.wall = (-40.0, 60.0, -10.0), (
+        5.0, 0.0, 0.0), 3.0, 100.0
+    bridge._cycle(100.01)
+    (tb, sysid, comp, frame, mask, x, y, z, vx, vy, vz, ax, ay, az, yaw, yaw_rate), = mav.sent
+    assert frame == M.MAV_FRAME_LOCAL_NED == 1 and mask == 7 and tb == 3000
+    enu = Guidance.from_scenario(SCENARIO, frame="enu").update(
+        3.0, (60.0, -40.0, 10.0), (0.0, 5.0, 0.0))
+    # the same command, seen in NED: (north, east, down) = (y, x, -z)
+    assert (vx, vy, vz) == pytest.approx((enu.velocity[1], enu.velocity[0], -enu.velocity[2]))
+    assert (ax, ay) == pytest.approx((enu.acceleration[1], enu.acceleration[0]))
+    assert yaw == pytest.approx(math.remainder(math.pi / 2 - enu.yaw, math.tau))
+    assert yaw_rate == pytest.approx(-enu.yaw_rate)
+    from glass_guidance.mavlink.fly import LOG_COLUMNS
+
+    row = dict(zip(LOG_COLUMNS, bridge.rows[-1], strict=True))
+    assert row["error_m"] == pytest.approx(enu.error) and row["status"] == "ok"
+    assert row["telemetry_age_s"] == pytest.approx(0.01)
+
+
+def test_bridge_yaw_hold_keeps_the_measured_heading():
+    bridge, mav = _bridge(yaw="hold")
+    bridge.tel.pos, bridge.tel.vel, bridge.tel.t, bridge.tel.wall = (-40.0, 60.0, -10.0), (
+        5.0, 0.0, 0.0), 3.0, 100.0
+    bridge.tel.yaw = 0.7  # NED heading [rad], not the course (0: north)
+    bridge.engage_guidance()
+    bridge._cycle(100.0)
+    assert mav.sent[-1][14] == pytest.approx(0.7) and mav.sent[-1][15] == 0.0
+
+
+def test_bridge_telemetry_timeout_commands_hold():
+    from glass_guidance.mavlink.fly import FlightEnd
+
+    bridge, mav = _bridge()
+    sent = []
+    bridge.link.command_long = lambda *a: sent.append(a)
+    bridge.tel.pos, bridge.tel.wall = (-40.0, 60.0, -10.0), 100.0
+    with pytest.raises(FlightEnd, match="telemetry lost") as exc:
+        bridge._cycle(100.0 + bridge.o.telemetry_timeout + 1e-3)
+    assert exc.value.status == 1 and mav.sent == []
+    (_, _, cmd, base, main, sub), = sent
+    assert cmd == M.MAV_CMD_DO_SET_MODE and (base, main, sub) == (1, 4, 3)  # AUTO_LOITER

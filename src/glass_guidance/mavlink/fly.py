@@ -251,6 +251,12 @@ class Bridge:
                           *v, a[0], a[1], sp.yaw, sp.yaw_rate, sp.error, sp.range, sp.status,
                           sent - tel.wall, mode))
 
+    def engage_guidance(self) -> None:
+        """Reset the guidance as the guided mode starts; yaw behaviour ``"hold"`` keeps the
+        vehicle's measured heading (``ATTITUDE.yaw``) when one has arrived."""
+        yaw = self.tel.yaw if self.g.yaw == "hold" and math.isfinite(self.tel.yaw) else None
+        self.g.reset(yaw=yaw)
+
     def _climb(self, wall: float, p: tuple[float, float, float]) -> None:
         """Take-off phase of ``--arm-takeoff``: arm, climb (ArduPilot: ``NAV_TAKEOFF``; PX4:
         a vertical velocity setpoint), then hand over to the guidance."""
@@ -308,6 +314,7 @@ class Bridge:
                 if in_guided and not self._was_guided:
                     self._was_guided = True
                     engaged_at = wall
+                    self.engage_guidance()
                 elif self._was_guided and not in_guided:
                     self.streaming = False
                     name = modes.mode_name(self.o.autopilot, self.tel.custom_mode or 0)
