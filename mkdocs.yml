@@ -43,6 +43,8 @@ nav:
       - sim: reference/sim.md
       - online: reference/online.md
       - analysis: reference/analysis.md
+      - planning: reference/planning.md
+      - mavlink: reference/mavlink.md
       - io: reference/io.md
       - run: reference/run.md
       - sweep: reference/sweep.md
