@@ -157,10 +157,32 @@ def test_missing_extra_is_one_line_exit_2(monkeypatch, args):
 
 
 def test_sim_vehicle_refuses_models_it_cannot_fly():
+    from glass_guidance.geometry import Circle
+    from glass_guidance.vehicles import OS4, RotorPy
+
+    with pytest.raises(ValueError, match="--model rotorpy: the test vehicle flies"):
+        _fake_vehicle(RotorPy())
+    with pytest.raises(ValueError, match="--model os4: its controller reads the standoff"):
+        _fake_vehicle(OS4())  # no curve given
+    link = SimpleNamespace(m=M, unsigned_rejected=0)
+    with pytest.raises(ValueError, match="--landed: not for the os4 model"):
+        SimVehicle(link, OS4(), (0.0, 0.0), 0.0, curve=Circle(radius=10.0), landed=True)
+
+
+def test_os4_test_vehicle_gets_the_standoff_geometry():
+    from glass_guidance.geometry import Ellipse
     from glass_guidance.vehicles import OS4
 
-    with pytest.raises(ValueError, match="--model os4"):
-        _fake_vehicle(OS4())
+    curve = Ellipse(a=20.0, b=10.0, center=(3.0, -2.0))
+    link = SimpleNamespace(m=M, unsigned_rejected=0)
+    sim = SimVehicle(link, OS4(), (30.0, 5.0, 2.0), 0.0, curve=curve)
+    assert sim.z == pytest.approx(2.0)
+    u = np.zeros(7)
+    sim._fill_geometry(np.array([30.0, 5.0]), u)
+    gamma = math.atan2(7.0, 27.0)
+    assert u[4] == pytest.approx(gamma) and u[5] == pytest.approx(math.hypot(27.0, 7.0))
+    assert u[3] == pytest.approx(float(curve.error(30.0, 5.0)))
+    assert u[6] == pytest.approx(float(curve.dr(gamma)))
 
 
 class _FakeMav:

@@ -57,13 +57,13 @@ def _kill(p: subprocess.Popen) -> None:
 
 
 @contextmanager
-def sim_vehicle(tmp_path: Path, *args: str, duration: float = 55.0
+def sim_vehicle(tmp_path: Path, *args: str, duration: float = 55.0, scenario: Path = SCENARIO
                 ) -> Iterator[tuple[str, Path, subprocess.Popen]]:
     """A test vehicle on a free loopback port; yields (fly's --connect URL, events, process)."""
     port = _free_udp_port()
     events = tmp_path / f"events-{port}.jsonl"
     p = subprocess.Popen([*GLASS, "sim-vehicle", "--listen", f"udpin:127.0.0.1:{port}",
-                          "--scenario", str(SCENARIO), "--events", str(events),
+                          "--scenario", str(scenario), "--events", str(events),
                           "--duration", str(duration), *args],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -75,8 +75,9 @@ def sim_vehicle(tmp_path: Path, *args: str, duration: float = 55.0
         _kill(p)
 
 
-def _fly(url: str, *args: str, timeout: float = 45.0) -> subprocess.CompletedProcess:
-    return subprocess.run([*GLASS, "fly", str(SCENARIO), "--connect", url, *args],
+def _fly(url: str, *args: str, timeout: float = 45.0, scenario: Path = SCENARIO
+         ) -> subprocess.CompletedProcess:
+    return subprocess.run([*GLASS, "fly", str(scenario), "--connect", url, *args],
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -84,11 +85,11 @@ def _modes(events: list[dict]) -> list[tuple[str, str]]:
     return [(e["mode"], e["by"]) for e in events if e["event"] == "mode"]
 
 
-def _glass_run_tube_entry() -> float:
+def _glass_run_tube_entry(scenario: Path = SCENARIO) -> float:
     from glass_guidance.io.scenario import load_scenario
     from glass_guidance.run import run_scenario
 
-    return float(run_scenario(load_scenario(SCENARIO)).summary["tube_entry_time_s"])
+    return float(run_scenario(load_scenario(scenario)).summary["tube_entry_time_s"])
 
 
 @pytest.mark.slow
@@ -286,3 +287,31 @@ def test_arm_takeoff_from_the_ground(tmp_path, autopilot):
     assert abs(df.down_m.iloc[-1] + 5.0) < 0.3
     start = df[["north_m", "east_m"]].iloc[0].to_numpy()
     assert np.allclose(start, [-40.0, 60.0], atol=1e-6)  # no horizontal motion in the climb
+
+
+@pytest.mark.slow
+def test_os4_over_mavlink_enters_the_tube_as_glass_run_does(tmp_path):
+    scenario = ROOT / "examples" / "os4_small_quad.toml"
+    log = tmp_path / "fly.parquet"
+    with sim_vehicle(tmp_path, scenario=scenario) as (url, events, veh):
+        fly = subprocess.Popen([*GLASS, "fly", str(scenario), "--connect", url, "--autopilot",
+                                "px4", "--duration", "11", "--log", str(log)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            want = _glass_run_tube_entry(scenario)  # meanwhile, in this process
+            out, err = fly.communicate(timeout=45)
+        finally:
+            _kill(fly)
+        ev = _events(events)
+    assert fly.returncode == 0, err
+    t_engaged = next(e for e in ev if e.get("mode") == "OFFBOARD")["time_boot_ms"] / 1000.0
+    df = pd.read_parquet(log)
+    flown = df[df.t_s >= t_engaged].drop_duplicates("t_s")
+    from glass_guidance.analysis.trajectory import evaluate_trajectory
+    from glass_guidance.io.scenario import load_scenario
+
+    curve = load_scenario(scenario).curve.build()
+    got = evaluate_trajectory(flown.t_s.to_numpy() - t_engaged,
+                              np.column_stack([flown.east_m, flown.north_m]), curve, tube=0.5)
+    assert got.tube_entry_time_s == pytest.approx(want, abs=0.5)
+    assert np.allclose(-flown.down_m.iloc[-10:], 2.0, atol=0.1)  # its own altitude hold

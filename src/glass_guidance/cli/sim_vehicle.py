@@ -21,7 +21,7 @@ __all__ = ["sim_vehicle"]
               "origin).")
 @click.option("--model", type=click.Choice(["kinematic", "course-loop", "os4", "rotorpy"]),
               default=None, help="Fly this model instead of the scenario's (its defaults, the "
-              "scenario's speed). Only kinematic and course-loop are supported.")
+              "scenario's speed). kinematic, course-loop and os4 are supported.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4",
               show_default=True, help="Whose modes and HEARTBEAT to emulate.")
 @click.option("--speedup", type=float, default=1.0, show_default=True,
@@ -50,7 +50,7 @@ def sim_vehicle(listen: str, scenario: Path, model: str | None, autopilot: str, 
                 stop_telemetry_after: float | None, takeover_after: float | None) -> None:
     """A MAVLink TEST VEHICLE for trying `glass fly` without an autopilot (not an autopilot).
 
-    Integrates the scenario's planar vehicle (kinematic or course-loop) in real time and
+    Integrates the scenario's vehicle (kinematic, course-loop or os4) in real time and
     answers as PX4 (OFFBOARD / AUTO_LOITER) or ArduPilot Copter (GUIDED / LOITER) would:
     HEARTBEAT, LOCAL_POSITION_NED, ATTITUDE, COMMAND_ACK, DO_SET_MODE, SET_MESSAGE_INTERVAL,
     and velocity + acceleration setpoints obeying type_mask. It starts in the hold mode,
@@ -86,7 +86,8 @@ def sim_vehicle(listen: str, scenario: Path, model: str | None, autopilot: str, 
             sim = SimVehicle(link, vehicle, pos, course, altitude=altitude, autopilot=autopilot,
                              speedup=speedup, setpoint_timeout=setpoint_timeout,
                              refuse_mode=refuse_mode, stop_telemetry_after=stop_telemetry_after,
-                             takeover_after=takeover_after, events=ev, landed=landed)
+                             takeover_after=takeover_after, events=ev, landed=landed,
+                             curve=law.curve)
         except ValueError:
             link.close()
             raise

@@ -1,9 +1,10 @@
 """A MAVLink **test vehicle** for trying ``glass fly`` without an autopilot. It is not an
 autopilot and flies nothing real.
 
-It integrates one of the library's planar vehicle models (``kinematic``, ``course-loop``: their
-compiled right-hand sides, stepped with classical RK4 from Python at the model's default step)
-in real time, or ``speedup`` times faster, and speaks the subset of MAVLink that ``glass fly``
+It integrates one of the library's vehicle models (``kinematic``, ``course-loop``, ``os4``:
+their compiled right-hand sides — fused, or controller and plant composed — stepped with
+classical RK4 from Python at the model's default step) in real time, or ``speedup`` times
+faster, and speaks the subset of MAVLink that ``glass fly``
 uses, the way PX4 or ArduPilot Copter would:
 
 * HEARTBEAT at 1 Hz (``MAV_TYPE_QUADROTOR``, ``MAV_AUTOPILOT_PX4`` or ``_ARDUPILOTMEGA``, armed,
@@ -18,8 +19,11 @@ uses, the way PX4 or ArduPilot Copter would:
   velocity gives the course command atan2(v_E... ) and, unless its bits are set, the
   acceleration gives the course-rate feed-forward (v × a)/|v|² and the yaw the reported
   heading; the course command is extrapolated with that rate between setpoints. The planar
-  models fly at their constant speed V (the commanded speed is not followed); the altitude
-  follows the commanded vertical velocity exactly;
+  models fly at their constant speed V (the commanded speed is not followed) and their
+  altitude follows the commanded vertical velocity exactly. ``os4`` is the paper's quadrotor
+  with its own cascade: it holds its own target altitude, and its controller reads the
+  standoff geometry (e, γ, d, r'), which the test vehicle computes from the scenario's curve
+  (no autopilot has such an input: this is what ``glass run`` flies, over MAVLink);
 * hold (the vehicle stops where it is, as a multicopter holding position) when setpoints stop
   for ``setpoint_timeout`` [s] in the guided mode (PX4's offboard-loss failsafe);
 * with ``landed``: it starts disarmed on the ground (altitude 0) and moves only once armed
@@ -50,24 +54,30 @@ from glass_guidance.core.angles import wrap_angle
 from glass_guidance.core.frames import course_ne_from_enu, enu_from_ned, ned_from_enu
 from glass_guidance.mavlink import modes
 from glass_guidance.mavlink.link import Link
-from glass_guidance.vehicles.base import U_CHI_D, U_LEN, U_RATE, Vehicle
+from glass_guidance.vehicles.base import U_CHI_D, U_D, U_E, U_GAMMA, U_LEN, U_R1, U_RATE, Vehicle
 
 __all__ = ["SimVehicle", "SUPPORTED_MODELS", "TAKEOFF_CLIMB_RATE", "rk4_step"]
 
 #: climb rate of the emulated ArduPilot take-off [m/s]
 TAKEOFF_CLIMB_RATE = 1.5
-#: the models the test vehicle can fly (compiled planar models that need no curve geometry)
-SUPPORTED_MODELS: tuple[str, ...] = ("kinematic", "course-loop")
+#: the models the test vehicle can fly (compiled models; os4 reads the standoff geometry)
+SUPPORTED_MODELS: tuple[str, ...] = ("kinematic", "course-loop", "os4")
 
 
 def rk4_step(rhs: Any, vp: np.ndarray, t: float, s: np.ndarray, u: np.ndarray,
-             aux: np.ndarray, dt: float) -> np.ndarray:
-    """One classical RK4 step of a vehicle's compiled ``rhs`` with the input ``u`` held."""
+             aux: np.ndarray, dt: float, geometry: Any = None) -> np.ndarray:
+    """One classical RK4 step of a vehicle's compiled ``rhs`` with the command in ``u`` held;
+    ``geometry(s, u)``, if given, refills the geometry entries of ``u`` at every stage."""
     k1, k2, k3, k4 = (np.empty_like(s) for _ in range(4))
-    rhs(vp, t, s, u, k1, aux)
-    rhs(vp, t + 0.5 * dt, s + 0.5 * dt * k1, u, k2, aux)
-    rhs(vp, t + 0.5 * dt, s + 0.5 * dt * k2, u, k3, aux)
-    rhs(vp, t + dt, s + dt * k3, u, k4, aux)
+    stages = ((0.0, s, k1), (0.5, None, k2), (0.5, None, k3), (1.0, None, k4))
+    prev = k1
+    for i, (c, si, k) in enumerate(stages):
+        if si is None:
+            si = s + (dt if i == 3 else 0.5 * dt) * prev
+        if geometry is not None:
+            geometry(si, u)
+        rhs(vp, t + c * dt, si, u, k, aux)
+        prev = k
     return s + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
@@ -111,10 +121,20 @@ class SimVehicle:
                  altitude: float = 10.0, autopilot: str = "px4", speedup: float = 1.0,
                  setpoint_timeout: float = 0.5, refuse_mode: bool = False,
                  stop_telemetry_after: float | None = None, takeover_after: float | None = None,
-                 events: IO[str] | None = None, landed: bool = False) -> None:
-        if vehicle.name not in SUPPORTED_MODELS or vehicle.rhs_kernel is None:
+                 events: IO[str] | None = None, landed: bool = False,
+                 curve: Any = None) -> None:
+        if vehicle.name not in SUPPORTED_MODELS or vehicle.external:
             raise ValueError(f"--model {vehicle.name}: the test vehicle flies "
                              f"{', '.join(SUPPORTED_MODELS)} only")
+        self._cp = None
+        if vehicle.uses_geometry:
+            if curve is None:
+                raise ValueError(f"--model {vehicle.name}: its controller reads the standoff "
+                                 "geometry; the test vehicle needs the scenario's curve")
+            if landed:
+                raise ValueError(f"--landed: not for the {vehicle.name} model (it starts at "
+                                 "its altitude)")
+            self._cp = curve.params()
         if not speedup > 0.0 or not math.isfinite(speedup):
             raise ValueError(f"--speedup must be a finite number > 0, got {speedup!r}")
         self.link = link
@@ -127,11 +147,19 @@ class SimVehicle:
         self.stop_telemetry_after = stop_telemetry_after
         self.takeover_after = takeover_after
         self.events = events
-        self._rhs = type(vehicle).rhs_kernel  # the dispatcher, not a bound method
+        from glass_guidance.sim.compose import vehicle_rhs
+
+        self._rhs = vehicle_rhs(type(vehicle))  # fused, or controller + plant composed
         self._vp = vehicle.params()
         self._dt = vehicle.default_dt()
-        self.state = vehicle.initial_state(np.asarray(position, float)[:2], course, course)
-        self.z = 0.0 if landed else float(altitude)
+        names = vehicle.state_names
+        # a vehicle with its own altitude (os4): z and vz are states; planar: z kept here
+        self._iz = names.index("z") if "z" in names else None
+        self._ivz = names.index("vz") if "vz" in names else None
+        pos = np.asarray(position, float)
+        self.state = vehicle.initial_state(pos if self._iz is not None else pos[:2], course,
+                                           course)
+        self._z = 0.0 if landed else float(altitude)
         self.armed = not landed
         self._takeoff_to: float | None = None
         self.t = 0.0
@@ -145,6 +173,7 @@ class SimVehicle:
         self._u = np.zeros(U_LEN)
         self._u[3:] = math.nan
         self._aux = np.zeros(max(1, len(vehicle.aux_names)))
+        self._geometry = self._fill_geometry if self._cp is not None else None
         self._rates = {"LOCAL_POSITION_NED": 10.0, "ATTITUDE": 10.0}
         self._next_send = {k: 0.0 for k in self._rates}
         self._gcs: tuple[int, int] = (0, 0)
@@ -153,9 +182,32 @@ class SimVehicle:
         self._hb = (self.m.MAV_TYPE_QUADROTOR, mav_autopilot)
         # compile (or load) the kernels now, not on the first guided step (a telemetry stall)
         self._u[U_CHI_D] = course
-        rk4_step(self._rhs, self._vp, 0.0, self.state.copy(), self._u, self._aux, self._dt)
+        rk4_step(self._rhs, self._vp, 0.0, self.state.copy(), self._u, self._aux, self._dt,
+                 self._geometry)
         type(vehicle).pose_kernel(self._vp, self.state)
         wrap_angle(0.0)
+
+    @property
+    def z(self) -> float:
+        """Altitude [m, up]."""
+        return float(self.state[self._iz]) if self._iz is not None else self._z
+
+    @z.setter
+    def z(self, value: float) -> None:
+        if self._iz is None:
+            self._z = value
+
+    def _fill_geometry(self, s: np.ndarray, u: np.ndarray) -> None:
+        # the standoff geometry a geometry-reading controller (os4) takes: e, gamma, d, r'
+        from glass_guidance.geometry.kernels import curve_polar
+
+        cp = self._cp
+        assert cp is not None
+        px, py = s[0] - cp[1], s[1] - cp[2]
+        gamma = math.atan2(py, px)
+        r, r1, _ = curve_polar(cp, gamma)
+        d = math.hypot(px, py)
+        u[U_E], u[U_GAMMA], u[U_D], u[U_R1] = d - r, gamma, d, r1
 
     # ------------------------------------------------------------------ events and modes
     def _event(self, event: str, **fields: Any) -> None:
@@ -286,7 +338,7 @@ class SimVehicle:
                 self._u[U_CHI_D] = wrap_angle(self.cmd.chi + self.cmd.rate * (self.t - self.cmd.t))
                 self._u[U_RATE] = self.cmd.rate
                 self.state = rk4_step(self._rhs, self._vp, self.t, self.state, self._u,
-                                      self._aux, dt)
+                                      self._aux, dt, self._geometry)
             self.t += dt
 
     def _active(self) -> bool:
@@ -304,6 +356,8 @@ class SimVehicle:
         if not self._active():
             return 0.0, 0.0, 0.0
         vz = self.cmd.vz_up if self.z > 0.0 or self.cmd.vz_up > 0.0 else 0.0
+        if self._ivz is not None:
+            vz = float(self.state[self._ivz])
         if not self._flying_horizontally():
             return 0.0, 0.0, vz
         x, y, chi, v = type(self.vehicle).pose_kernel(self._vp, self.state)
