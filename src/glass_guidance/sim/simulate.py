@@ -14,6 +14,7 @@ from glass_guidance.geometry.kernels import CENTRE_FRACTION
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.sim import integrator as _integrator
 from glass_guidance.sim import kernel as _k
+from glass_guidance.sim import vector as _vector
 from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES
 from glass_guidance.sim.result import STATUS_NAMES, AuxStat, SimInfo, SimResult
 from glass_guidance.vehicles.base import Vehicle
@@ -243,10 +244,10 @@ def simulate_packed(
     stateful = law_type.stateful_kernel is not None
     key = _integrator.integrator_key(law_type.stateful_kernel if stateful else law_type.kernel,
                                      vehicle_type, stage_rate=stage_rate, stateful=stateful)
-    _integrator.call_run_batch(key, ideal, 1.0 if rate_native else 0.0, lp, cp, vp, s0, eps,
-                               n_steps, h, rec_every, record, rec, float(steady_window), naux,
-                               met, amax, amin, amean, ass, done, nstd, nseed, v_max,
-                               threads=threads)
+    ran = _vector.call_batch(key, ideal, 1.0 if rate_native else 0.0, lp, cp, vp, s0, eps,
+                             n_steps, h, rec_every, record, rec, float(steady_window), naux,
+                             met, amax, amin, amean, ass, done, nstd, nseed, v_max,
+                             threads=threads)  # the vector path when the batch allows it
     import pandas as pd  # imported where used: `import glass_guidance` stays light
 
     metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
@@ -264,6 +265,7 @@ def simulate_packed(
     meta.t_final = float(t_final)
     meta.speed = speeds
     meta.steady_window = float(steady_window)
+    meta.extra.update(ran)  # "path": "vector" | "scalar" (sim/vector.py)
     return SimResult(
         metrics=metrics,
         time=np.arange(n_rec, dtype=np.float64) * (h * rec_every) if record else None,

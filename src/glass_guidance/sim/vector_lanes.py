@@ -1,0 +1,201 @@
+"""Lane kernels of the vectorised batch integrator: one run's law, curve and vehicle on scalars.
+
+The scalar kernels (``glass_kernel``, ``curve_polar``, ``course_loop_rhs`` ...) read packed
+arrays and call the C library's maths, so a loop over runs built from them stays scalar. The
+lane kernels below compute the same quantities **with the same operations in the same order**
+from scalars and tuples of scalars (a lane's packed parameters, padded to
+:data:`PARAM_SLOTS` entries; no arrays, whose reference counting would stay a call inside the
+loop), using the call-free maths of :mod:`glass_guidance.sim.fastmath`, so the loop over a
+block's runs vectorises. Their results differ from the scalar kernels only by the elementary
+functions' last-bit differences (``tests/test_vector_path.py`` compares whole batches, event
+times and metrics, against the scalar path).
+
+Signatures (``lp``, ``cp``, ``vp``: the lane's law, curve and vehicle parameters)::
+
+    polar(cp, x, y) -> (d, gamma, e, r1, r2)
+    law(lp, d, gamma, e, r1, r2, chi, speed, ideal) -> (chi_d, rate)
+    pose(vp, s0, s1, s2, s3) -> (x, y, chi, speed)
+    rhs(vp, s0, s1, s2, s3, chi_d, rate) -> (ds0, ds1, ds2, ds3, turn_rate, saturated)
+
+The block has room for four state variables; a vehicle with three ignores the fourth.
+:data:`LANES` maps a scalar kernel (by its importable name) to its lane kernel:
+:mod:`glass_guidance.sim.vector` vectorises a law × vehicle pair only when all its kernels
+have one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+from glass_guidance.sim.fastmath import (
+    atan,
+    atan2,
+    sincos,
+    tanh_exp,
+    wrap_angle_small,
+)
+from glass_guidance.sim.fastmath import (
+    saturate_small as saturate,
+)
+
+__all__ = ["LANES", "POLAR_LANES", "BLOCK", "PARAM_SLOTS"]
+
+#: runs per block (lanes); a multiple of the widest SIMD register's 8 doubles
+BLOCK = 32
+#: packed parameters a lane kernel may read per law, curve and vehicle
+PARAM_SLOTS = 8
+
+_CIRCLE, _ELLIPSE = 0, 1  # geometry.kernels.CIRCLE, ELLIPSE (checked in tests)
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _range(px, py):
+    # polar_state's range; NaN where it would fall back to hypot (the run goes scalar)
+    d = math.sqrt(px * px + py * py)
+    return d if (d > 1e-150) & (d < 1e150) else math.nan
+
+
+@nb.njit(inline="always", error_model="numpy")
+def circle_polar(cp, x, y):
+    """``polar_state`` of a circle (cp rows: kind, cx, cy, rotation, a, b, n)."""
+    px = x - cp[1]
+    py = y - cp[2]
+    d = _range(px, py)
+    g = atan2(py, px)
+    r = cp[4]
+    return d, g, d - r, 0.0, 0.0
+
+
+@nb.njit(inline="always", error_model="numpy")
+def ellipse_polar(cp, x, y):
+    """``polar_state`` of an ellipse (``curve_polar``'s ellipse branch)."""
+    px = x - cp[1]
+    py = y - cp[2]
+    d = _range(px, py)
+    g = atan2(py, px)
+    th = g - cp[3]
+    a = cp[4]
+    b = cp[5]
+    s, c = sincos(th)
+    dd = b * b * c * c + a * a * s * s
+    d1 = (a * a - b * b) * 2.0 * s * c
+    d2 = 2.0 * (a * a - b * b) * (c * c - s * s)
+    r = a * b / math.sqrt(dd)
+    r1 = -0.5 * r * d1 / dd
+    r2 = r * (0.75 * d1 * d1 / (dd * dd) - 0.5 * d2 / dd)
+    return d, g, d - r, r1, r2
+
+
+@nb.njit(inline="always", error_model="numpy")
+def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal):
+    """``glass_kernel`` on one lane (lp rows: k_G, s, sign)."""
+    k = lp[0]
+    s = lp[1]
+    sgn = lp[2]
+    a = r1 / d
+    th, big_e = tanh_exp(k * e)
+    # sech² as the scalar law takes it: 1 − th² near the curve, else 1/cosh² = 4E/(1 + E)²
+    # (E = e^(−2|k e|)), 0 where cosh >= 1e150
+    far = 4.0 * big_e / ((1.0 + big_e) * (1.0 + big_e)) if big_e > 2.5e-301 else 0.0
+    sech2 = 1.0 - th * th if abs(th) < 0.5 else far
+    sig = -th * sgn
+    onea = 1.0 + a * a
+    den = math.sqrt(a * a + sech2)
+    lam_d = -atan(a) + s * atan2(den, sig)
+    chi_d = g + lam_d
+    if ideal:
+        chi = chi_d
+    sl, cl = sincos(chi - g)
+    ddot = speed * cl
+    gdot = speed * sl / d
+    edot = ddot - r1 * gdot
+    adot = (r2 * gdot * d - r1 * ddot) / (d * d)
+    sigdot = -k * sech2 * edot * sgn
+    num = sigdot - sig * a * adot / onea
+    dacos = 0.0 if den == 0.0 else -num / den
+    rate = gdot - adot / onea + s * dacos
+    return wrap_angle_small(chi_d), rate
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _ground(x, y, chi, v, wx, wy):
+    # _ground_pose: the ground course and speed through the wind triangle
+    sn, cs = sincos(chi)
+    gx = v * cs + wx
+    gy = v * sn + wy
+    calm = (wx == 0.0) & (wy == 0.0)
+    return x, y, (chi if calm else atan2(gy, gx)), (v if calm else math.sqrt(gx * gx + gy * gy))
+
+
+@nb.njit(inline="always", error_model="numpy")
+def course_loop_pose(vp, s0, s1, s2, s3):
+    """``course_loop_pose`` of a batch without wind."""
+    return s0, s1, s2, vp[0]
+
+
+@nb.njit(inline="always", error_model="numpy")
+def course_loop_pose_wind(vp, s0, s1, s2, s3):
+    """``course_loop_pose`` with wind (vp rows 5, 6)."""
+    return _ground(s0, s1, s2, vp[0], vp[5],
+                   vp[6])
+
+
+@nb.njit(inline="always", error_model="numpy")
+def course_loop_lane(vp, s0, s1, s2, s3, chi_d, rate):
+    """``course_loop_rhs`` driven by a course law (vp rows: V, k_chi, omega_max, tau,
+    feedforward, w_x, w_y)."""
+    v = vp[0]
+    k = vp[1]
+    wmax = vp[2]
+    tau = vp[3]
+    filtered = tau > 0.0
+    fdot = wrap_angle_small(chi_d - s3) / tau
+    ds3 = fdot if filtered else 0.0
+    cmd = s3 if filtered else chi_d
+    ff = fdot if filtered else rate
+    raw = vp[4] * ff + k * wrap_angle_small(cmd - s2)
+    w = saturate(raw, wmax)
+    sn, cs = sincos(s2)
+    ds0 = v * cs + vp[5]
+    ds1 = v * sn + vp[6]
+    return ds0, ds1, w, ds3, w, (1.0 if abs(raw) >= wmax else 0.0)
+
+
+@nb.njit(inline="always", error_model="numpy")
+def kinematic_pose(vp, s0, s1, s2, s3):
+    """``kinematic_pose`` of a batch without wind."""
+    return s0, s1, s2, vp[0]
+
+
+@nb.njit(inline="always", error_model="numpy")
+def kinematic_pose_wind(vp, s0, s1, s2, s3):
+    """``kinematic_pose`` with wind (vp rows 1, 2)."""
+    return _ground(s0, s1, s2, vp[0], vp[1],
+                   vp[2])
+
+
+@nb.njit(inline="always", error_model="numpy")
+def kinematic_lane(vp, s0, s1, s2, s3, chi_d, rate):
+    """``kinematic_rhs`` driven by a course law (vp rows: V, w_x, w_y)."""
+    v = vp[0]
+    sn, cs = sincos(chi_d)
+    return (v * cs + vp[1], v * sn + vp[2], rate, 0.0,
+            rate, 0.0)
+
+
+#: lane kernels by the importable name of the scalar kernel they stand for: a law kernel maps
+#: to its lane; a vehicle's rhs kernel to (the pose kernel it must come with, rhs lane, pose
+#: lane, pose lane with wind, the packed rows of the wind)
+LANES = {
+    "glass_guidance.laws.glass.glass_kernel": glass_lane,
+    "glass_guidance.vehicles.planar.course_loop_rhs": (
+        "glass_guidance.vehicles.planar.course_loop_pose", course_loop_lane, course_loop_pose,
+        course_loop_pose_wind, (5, 6)),
+    "glass_guidance.vehicles.planar.kinematic_rhs": (
+        "glass_guidance.vehicles.planar.kinematic_pose", kinematic_lane, kinematic_pose,
+        kinematic_pose_wind, (1, 2)),
+}
+#: polar lanes by curve kind (``geometry.kernels``); Lamé curves run on the scalar path
+POLAR_LANES = {_CIRCLE: circle_polar, _ELLIPSE: ellipse_polar}

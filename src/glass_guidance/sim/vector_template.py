@@ -1,0 +1,331 @@
+"""The vectorised batch run loop, as a template instantiated per law × vehicle × curve kind.
+
+:mod:`glass_guidance.sim.vector` binds it (through :func:`glass_guidance.core.specialise.
+specialise`, so it is compiled once per machine like the scalar integrator) to one law's,
+one vehicle's and one curve kind's lane kernels (:mod:`glass_guidance.sim.vector_lanes`) and
+the pair's compile-time flags. Runs advance in blocks of ``BLOCK`` lanes; every per-lane
+quantity lives in one flat scratch array ``blk`` as rows of ``BLOCK`` values (structure of
+arrays, row offsets compile-time multiples of ``BLOCK``), so each loop over the lanes of a
+block — the step end, each inner Runge–Kutta stage, the update — is free of calls and of
+possible aliasing, and LLVM turns it into SIMD code.
+
+It integrates exactly what :mod:`glass_guidance.sim.integrator_template` integrates (RK4, the
+same operations in the same order, the tube events by
+:func:`glass_guidance.sim.events.tube_step`, the same metrics), but only for runs that end
+``ok``: a lane that meets any stopping condition of the scalar loop (or an argument outside the
+supported range of the call-free maths, which gives NaN) is marked in ``redo`` and its metrics
+are not written; the caller runs those again on the scalar path, which assigns the status.
+No recording, no measurement noise, no auxiliary outputs, course laws only.
+"""
+
+# >>> bindings (generated per kernel; see glass_guidance.sim.vector)
+LAW = POSE = RHS = POLAR = None
+STAGE_RATE = True
+IDEAL = False
+NL = 3
+NV = 7
+CACHE = False
+# <<< bindings
+
+import math  # noqa: E402
+
+import numba as nb  # noqa: E402
+import numpy as np  # noqa: E402
+
+from glass_guidance.sim.events import tube_step  # noqa: E402
+from glass_guidance.sim.kernel import (  # noqa: E402
+    CENTRE_FRACTION,
+    M_E0,
+    M_EF,
+    M_EFFORT,
+    M_ESS,
+    M_FIRST,
+    M_LAST_EXIT,
+    M_MAXR,
+    M_MINR,
+    M_PATH,
+    M_PEAK,
+    M_SATFRAC,
+    M_SETTLE,
+    M_STATUS,
+    M_TEND,
+    STATUS_OK,
+)
+from glass_guidance.sim.vector_lanes import BLOCK, PARAM_SLOTS  # noqa: E402
+
+B = BLOCK
+# rows of the block scratch (each BLOCK values)
+R_S = 0          # state s0..s3
+R_K = 4          # stage derivatives k1..k4, 4 rows each
+R_E = 20         # e and ė at the last step end
+R_ED = 21
+R_EOLD = 22      # ... and at the one before
+R_EDOLD = 23
+R_IN = 24        # inside the tube (1.0/0.0)
+R_FIRST = 25
+R_LAST = 26
+R_SETTLE = 27
+R_PEAK = 28
+R_NSAT = 29
+R_PATH = 30
+R_EFFORT = 31
+R_SS = 32
+R_MINR = 33
+R_MAXR = 34
+R_E0 = 35
+R_SP = 36        # the step's speed and ω² sums (RK weights)
+R_W2 = 37
+R_BAD = 38       # the lane left the ok path: rerun on the scalar path
+R_FLAG = 39      # a tube event may lie in the last step
+R_EPS = 40
+R_VMAX = 41
+R_LP = 42        # the law's, the curve's and the vehicle's parameters, PARAM_SLOTS rows each
+R_CP = R_LP + PARAM_SLOTS
+R_VP = R_CP + PARAM_SLOTS
+N_ROWS = R_VP + PARAM_SLOTS
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _eval(lpv, cpv, vpv, s0, s1, s2, s3, inner):
+    # law and vehicle at state (s0..s3) of one lane (scalars and tuples only: no array may
+    # cross an inlined call in a lane loop, its reference count would stay a call)
+    x, y, chi, spd = POSE(vpv, s0, s1, s2, s3)
+    d, g, e, r1, r2 = POLAR(cpv, x, y)
+    chi_d, rate = LAW(lpv, d, g, e, r1, r2, chi, spd, IDEAL)
+    if inner and not STAGE_RATE:  # compile-time: the unread rate is dead code
+        rate = 0.0
+    k0, k1, k2, k3, w, sat = RHS(vpv, s0, s1, s2, s3, chi_d, rate)
+    return x, y, d, e, r1, chi_d, rate, k0, k1, k2, k3, w, sat
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _finite(v):
+    return (v - v) == 0.0
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _step_end(blk, dt, in_ss):
+    # the step end of every lane: derivative k1, e and ė, the stop conditions, the metrics
+    # and whether the tube events need the exact (scalar) update
+    for j in range(B):
+        s0 = blk[R_S * B + j]
+        s1 = blk[(R_S + 1) * B + j]
+        s2 = blk[(R_S + 2) * B + j]
+        s3 = blk[(R_S + 3) * B + j]
+        # the lane's parameters (PARAM_SLOTS each)
+        lpv = (blk[R_LP * B + j], blk[(R_LP + 1) * B + j], blk[(R_LP + 2) * B + j],
+               blk[(R_LP + 3) * B + j], blk[(R_LP + 4) * B + j], blk[(R_LP + 5) * B + j],
+               blk[(R_LP + 6) * B + j], blk[(R_LP + 7) * B + j])
+        cpv = (blk[R_CP * B + j], blk[(R_CP + 1) * B + j], blk[(R_CP + 2) * B + j],
+               blk[(R_CP + 3) * B + j], blk[(R_CP + 4) * B + j], blk[(R_CP + 5) * B + j],
+               blk[(R_CP + 6) * B + j], blk[(R_CP + 7) * B + j])
+        vpv = (blk[R_VP * B + j], blk[(R_VP + 1) * B + j], blk[(R_VP + 2) * B + j],
+               blk[(R_VP + 3) * B + j], blk[(R_VP + 4) * B + j], blk[(R_VP + 5) * B + j],
+               blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
+        x, y, d, e, r1, chi_d, rate, k0, k1, k2, k3, w, sat = _eval(lpv, cpv, vpv, s0, s1, s2,
+                                                                    s3, False)
+        blk[R_K * B + j] = k0
+        blk[(R_K + 1) * B + j] = k1
+        blk[(R_K + 2) * B + j] = k2
+        blk[(R_K + 3) * B + j] = k3
+        px = x - blk[(R_CP + 1) * B + j]
+        py = y - blk[(R_CP + 2) * B + j]
+        ddot = (px * k0 + py * k1) / d if d > 0.0 else math.nan
+        gdot = (px * k1 - py * k0) / (d * d) if d > 0.0 else math.nan
+        ed = ddot - r1 * gdot
+        e_old = blk[R_E * B + j]
+        ed_old = blk[R_ED * B + j]
+        blk[R_EOLD * B + j] = e_old
+        blk[R_EDOLD * B + j] = ed_old
+        blk[R_E * B + j] = e
+        blk[R_ED * B + j] = ed
+        gspeed = math.sqrt(k0 * k0 + k1 * k1)
+        ok = (_finite(chi_d) & _finite(rate) & _finite(s0) & _finite(s1) & _finite(s2)
+              & _finite(s3) & _finite(e) & (gspeed <= blk[R_VMAX * B + j])
+              & (d > CENTRE_FRACTION * (d - e)) & (d >= 2.0 * dt * gspeed))
+        blk[R_BAD * B + j] = blk[R_BAD * B + j] if ok else 1.0
+        blk[R_SP * B + j] = gspeed
+        blk[R_W2 * B + j] = w * w
+        aw = abs(w)
+        ae = abs(e)
+        peak = blk[R_PEAK * B + j]  # the running statistics start at 0, 0, 0, +inf, -inf
+        blk[R_PEAK * B + j] = aw if aw > peak else peak
+        blk[R_NSAT * B + j] = blk[R_NSAT * B + j] + sat
+        ss = blk[R_SS * B + j]
+        blk[R_SS * B + j] = ss + ae if in_ss else ss
+        minr = blk[R_MINR * B + j]
+        maxr = blk[R_MAXR * B + j]
+        blk[R_MINR * B + j] = d if d < minr else minr
+        blk[R_MAXR * B + j] = d if d > maxr else maxr
+        # tube_step's own conditions: the tube state changed, or both ends are outside and the
+        # step crossed the tube or may have grazed it (dip_into_tube)
+        eps = blk[R_EPS * B + j]
+        now_in = ae <= eps
+        was_in = blk[R_IN * B + j] > 0.5
+        dip = ((e_old * e < 0.0)
+               | (not (min(abs(e_old), ae) > eps + 0.5 * dt * (abs(ed_old) + abs(ed)))))
+        flag = (now_in != was_in) | ((not was_in) & dip)
+        blk[R_FLAG * B + j] = 1.0 if (flag & ok) else 0.0
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _start(blk):
+    # the statistics before the first step end, and the tube state at the start after it
+    for j in range(B):
+        blk[R_MINR * B + j] = math.inf
+        blk[R_MAXR * B + j] = -math.inf
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _started(blk):
+    for j in range(B):
+        now_in = abs(blk[R_E * B + j]) <= blk[R_EPS * B + j]
+        blk[R_IN * B + j] = 1.0 if now_in else 0.0
+        blk[R_FIRST * B + j] = 0.0 if now_in else math.nan
+        blk[R_SETTLE * B + j] = 0.0 if now_in else math.nan
+        blk[R_LAST * B + j] = math.nan
+        blk[R_E0 * B + j] = blk[R_E * B + j]
+        blk[R_FLAG * B + j] = 0.0
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _events(blk, i, dt):
+    # the rare lanes whose last step may hold a tube event: the shared scalar update
+    alive = 0
+    for j in range(B):
+        if blk[R_BAD * B + j] == 0.0:
+            alive += 1
+        if blk[R_FLAG * B + j] != 0.0:
+            inside, first, last, settle = tube_step(
+                blk[R_IN * B + j] > 0.5, blk[R_FIRST * B + j], blk[R_LAST * B + j],
+                blk[R_SETTLE * B + j], (i - 1) * dt, dt, blk[R_EOLD * B + j],
+                blk[R_EDOLD * B + j], blk[R_E * B + j], blk[R_ED * B + j], blk[R_EPS * B + j])
+            blk[R_IN * B + j] = 1.0 if inside else 0.0
+            blk[R_FIRST * B + j] = first
+            blk[R_LAST * B + j] = last
+            blk[R_SETTLE * B + j] = settle
+    return alive
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _inner_stages(blk, dt):
+    # stages 2..4 at t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1
+    for q in range(3):
+        c = 1.0 if q == 2 else 0.5
+        wt = 1.0 if q == 2 else 2.0
+        cdt = c * dt
+        kq = (R_K + 4 * q) * B
+        kn = kq + 4 * B
+        for j in range(B):
+            s0 = blk[R_S * B + j] + cdt * blk[kq + j]
+            s1 = blk[(R_S + 1) * B + j] + cdt * blk[kq + B + j]
+            s2 = blk[(R_S + 2) * B + j] + cdt * blk[kq + 2 * B + j]
+            s3 = blk[(R_S + 3) * B + j] + cdt * blk[kq + 3 * B + j]
+            # the lane's parameters (PARAM_SLOTS each)
+            lpv = (blk[R_LP * B + j], blk[(R_LP + 1) * B + j], blk[(R_LP + 2) * B + j],
+                   blk[(R_LP + 3) * B + j], blk[(R_LP + 4) * B + j], blk[(R_LP + 5) * B + j],
+                   blk[(R_LP + 6) * B + j], blk[(R_LP + 7) * B + j])
+            cpv = (blk[R_CP * B + j], blk[(R_CP + 1) * B + j], blk[(R_CP + 2) * B + j],
+                   blk[(R_CP + 3) * B + j], blk[(R_CP + 4) * B + j], blk[(R_CP + 5) * B + j],
+                   blk[(R_CP + 6) * B + j], blk[(R_CP + 7) * B + j])
+            vpv = (blk[R_VP * B + j], blk[(R_VP + 1) * B + j], blk[(R_VP + 2) * B + j],
+                   blk[(R_VP + 3) * B + j], blk[(R_VP + 4) * B + j], blk[(R_VP + 5) * B + j],
+                   blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
+            x, y, d, e, r1, chi_d, rate, k0, k1, k2, k3, w, sat = _eval(lpv, cpv, vpv, s0, s1,
+                                                                        s2, s3, True)
+            blk[kn + j] = k0
+            blk[kn + B + j] = k1
+            blk[kn + 2 * B + j] = k2
+            blk[kn + 3 * B + j] = k3
+            blk[R_SP * B + j] = blk[R_SP * B + j] + wt * math.sqrt(k0 * k0 + k1 * k1)
+            blk[R_W2 * B + j] = blk[R_W2 * B + j] + wt * w * w
+            ok = _finite(chi_d) & _finite(rate)
+            blk[R_BAD * B + j] = blk[R_BAD * B + j] if ok else 1.0
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _update(blk, dt):
+    h6 = dt / 6.0
+    for m in range(4):
+        for j in range(B):
+            blk[(R_S + m) * B + j] = blk[(R_S + m) * B + j] + h6 * (
+                blk[(R_K + m) * B + j] + 2.0 * blk[(R_K + 4 + m) * B + j]
+                + 2.0 * blk[(R_K + 8 + m) * B + j] + blk[(R_K + 12 + m) * B + j])
+    for j in range(B):
+        blk[R_PATH * B + j] = blk[R_PATH * B + j] + h6 * blk[R_SP * B + j]
+        blk[R_EFFORT * B + j] = blk[R_EFFORT * B + j] + h6 * blk[R_W2 * B + j]
+
+
+@nb.njit(error_model="numpy", cache=CACHE)
+def run_block(blk, n_steps, dt, t_ss):
+    """Integrate the ``BLOCK`` lanes loaded in ``blk``; returns (samples, steady samples)."""
+    t_final = n_steps * dt
+    nsamp = 0.0
+    ss_n = 0.0
+    i = 0
+    _start(blk)
+    while True:
+        if i == 0:
+            in_ss = t_final - t_ss <= 0.0
+        else:
+            in_ss = i * dt >= t_final - t_ss - 1e-12
+        _step_end(blk, dt, in_ss)
+        if i == 0:
+            _started(blk)
+        nsamp += 1.0
+        if in_ss:
+            ss_n += 1.0
+        if _events(blk, i, dt) == 0 or i >= n_steps:
+            break
+        _inner_stages(blk, dt)
+        _update(blk, dt)
+        i += 1
+    return nsamp, ss_n
+
+
+@nb.njit(nogil=True, error_model="numpy", cache=CACHE)
+def run_blocks(lp, cp, vp, s0, eps, v_max, n_steps, dt, t_ss, met, n_done, redo):
+    """Integrate ``s0.shape[0]`` runs in blocks of ``BLOCK`` lanes (releases the GIL).
+
+    Fills ``met`` and ``n_done`` of the runs that end ``ok``; sets ``redo`` (1) for the others,
+    whose rows are left to the scalar path.
+    """
+    n = s0.shape[0]
+    ns = s0.shape[1]
+    blk = np.zeros(N_ROWS * B)
+    for a in range(0, n, B):
+        blk[:] = 0.0
+        for j in range(B):
+            r = min(a + j, n - 1)  # a short last block repeats its last run
+            for m in range(ns):
+                blk[(R_S + m) * B + j] = s0[r, m]
+            for m in range(NL):
+                blk[(R_LP + m) * B + j] = lp[r, m]
+            for m in range(7):
+                blk[(R_CP + m) * B + j] = cp[r, m]
+            for m in range(NV):
+                blk[(R_VP + m) * B + j] = vp[r, m]
+            blk[R_EPS * B + j] = eps[r]
+            blk[R_VMAX * B + j] = v_max[r]
+        nsamp, ss_n = run_block(blk, n_steps, dt, t_ss)
+        for j in range(min(B, n - a)):
+            r = a + j
+            if blk[R_BAD * B + j] != 0.0:
+                redo[r] = 1
+                continue
+            redo[r] = 0
+            met[r, M_FIRST] = blk[R_FIRST * B + j]
+            met[r, M_LAST_EXIT] = blk[R_LAST * B + j]
+            met[r, M_SETTLE] = blk[R_SETTLE * B + j]
+            met[r, M_PEAK] = blk[R_PEAK * B + j]
+            met[r, M_SATFRAC] = blk[R_NSAT * B + j] / nsamp
+            met[r, M_PATH] = blk[R_PATH * B + j]
+            met[r, M_EFFORT] = blk[R_EFFORT * B + j]
+            met[r, M_E0] = blk[R_E0 * B + j]
+            met[r, M_EF] = blk[R_E * B + j]
+            met[r, M_ESS] = blk[R_SS * B + j] / ss_n if ss_n > 0 else math.nan
+            met[r, M_STATUS] = STATUS_OK
+            met[r, M_TEND] = n_steps * dt
+            met[r, M_MINR] = blk[R_MINR * B + j]
+            met[r, M_MAXR] = blk[R_MAXR * B + j]
+            n_done[r] = n_steps

@@ -1,0 +1,174 @@
+"""The vector batch path against the scalar path: same statuses, same events, same metrics.
+
+Every case runs the same random batch twice through :func:`simulate` (``record=False``), once
+on the vector path and once with ``GLASS_GUIDANCE_VECTOR=off``, and compares every metric
+column. The two differ only by the last bits of the elementary functions, so event times agree
+to ~1e-12 s and the other metrics to ~1e-12 relative.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from glass_guidance import Circle, Glass, Kinematic, simulate
+from glass_guidance.geometry import Ellipse, Lame
+from glass_guidance.geometry.kernels import CIRCLE, ELLIPSE
+from glass_guidance.sim import simulate_packed
+from glass_guidance.sim import vector as vec
+from glass_guidance.sim.layout import METRIC_NAMES
+from glass_guidance.sim.vector_lanes import _CIRCLE, _ELLIPSE
+from glass_guidance.vehicles import CourseLoop
+
+TIME_TOL = 1e-9  # s; measured ~5e-13
+REL_TOL = 1e-9
+
+
+def _starts(n, seed, r_min=20.0, r_max=600.0):
+    rng = np.random.default_rng(seed)
+    r = np.sqrt(rng.uniform(r_min**2, r_max**2, n))
+    a = rng.uniform(-math.pi, math.pi, n)
+    return np.c_[r * np.cos(a), r * np.sin(a)], rng.uniform(-math.pi, math.pi, n)
+
+
+def _both(monkeypatch, law, veh, n=600, seed=1, t_final=40.0, dt=0.05, tube=0.5, **kw):
+    pos, crs = _starts(n, seed)
+    monkeypatch.delenv("GLASS_GUIDANCE_VECTOR", raising=False)
+    fast = simulate(law, veh, pos, crs, t_final=t_final, dt=dt, tube=tube, record=False, **kw)
+    monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", "off")
+    slow = simulate(law, veh, pos, crs, t_final=t_final, dt=dt, tube=tube, record=False, **kw)
+    monkeypatch.delenv("GLASS_GUIDANCE_VECTOR")
+    return fast, slow
+
+
+def _assert_same(fast, slow):
+    assert fast.info.extra["path"] == "vector"
+    assert slow.info.extra["path"] == "scalar"
+    a, b = fast.metrics, slow.metrics
+    assert list(a["status"]) == list(b["status"])
+    for col in METRIC_NAMES:
+        x, y = a[col].to_numpy(), b[col].to_numpy()
+        assert np.array_equal(np.isnan(x), np.isnan(y)), col
+        ok = ~np.isnan(x)
+        tol = TIME_TOL if col.endswith("time_s") else REL_TOL * np.maximum(1.0, np.abs(y[ok]))
+        assert np.all(np.abs(x[ok] - y[ok]) <= tol), (col, np.max(np.abs(x[ok] - y[ok])))
+    return a
+
+
+def test_the_lane_kernels_know_the_curve_kinds():
+    assert (_CIRCLE, _ELLIPSE) == (CIRCLE, ELLIPSE)
+
+
+def test_benchmark_course_loop_matches_the_scalar_path(monkeypatch):
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    fast, slow = _both(monkeypatch, law, veh, n=2000, t_final=60.0)
+    a = _assert_same(fast, slow)
+    assert fast.info.extra["scalar_runs"] == int((a["status"] != "ok").sum())
+    assert np.isfinite(a["tube_entry_time_s"]).mean() > 0.9  # the comparison has events
+
+
+def test_results_do_not_depend_on_threads_or_batching(monkeypatch):
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    pos, crs = _starts(101, 3)  # not a multiple of the block
+    kw = dict(t_final=20.0, dt=0.05, tube=0.5, record=False)
+    whole = simulate(law, veh, pos, crs, **kw).metrics
+    s0 = np.array([veh.initial_state(p, c, c) for p, c in zip(pos, crs, strict=True)])
+    parts = [simulate_packed(Glass, CourseLoop, law.params(), law.curve.params(), veh.params(),
+                             s0[a:b], 0.5, 20.0, 0.05, speed=20.0, threads=t).metrics
+             for a, b, t in ((0, 7, 1), (7, 101, 2))]
+    joined = np.vstack([p[list(METRIC_NAMES)].to_numpy() for p in parts])
+    assert np.array_equal(whole[list(METRIC_NAMES)].to_numpy(), joined, equal_nan=True)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("options", [
+    dict(feedforward=True),
+    dict(feedforward=True, tau_filter=0.1),
+    dict(wind=(3.0, -2.0)),
+], ids=["feedforward", "filter", "wind"])
+def test_course_loop_variants_match(monkeypatch, options):
+    law = Glass(Circle(radius=150.0, center=(10.0, -20.0)), k=0.03, direction=-1)
+    veh = CourseLoop(speed=18.0, k_chi=20.0, omega_max=0.6, **options)
+    _assert_same(*_both(monkeypatch, law, veh, dt=0.02))
+
+
+@pytest.mark.slow
+def test_kinematic_on_an_ellipse_matches(monkeypatch):
+    law = Glass(Ellipse(a=250.0, b=120.0, rotation=math.radians(30.0)), k=0.02)
+    _assert_same(*_both(monkeypatch, law, Kinematic(speed=15.0), dt=0.02))
+
+
+@pytest.mark.slow
+def test_course_loop_on_an_ellipse_matches(monkeypatch):
+    law = Glass(Ellipse(a=250.0, b=120.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    _assert_same(*_both(monkeypatch, law, veh))
+
+
+def test_runs_that_stop_early_get_the_scalar_status(monkeypatch):
+    # the paper's printed sign diverges: the runs end on the vector path's stop conditions and
+    # are handed to the scalar path, which names the status
+    law = Glass(Circle(radius=200.0), k=0.02, paper_sign=True)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    fast, slow = _both(monkeypatch, law, veh, n=64, t_final=200.0)
+    a = _assert_same(fast, slow)
+    assert fast.info.extra["scalar_runs"] == int((a["status"] != "ok").sum()) > 0
+
+
+@pytest.mark.parametrize("why, make", [
+    ("recording", lambda: dict(record=True)),
+    ("measurement noise", lambda: dict(record=False, noise_std=0.1, noise_seed=1)),
+])
+def test_options_the_vector_path_does_not_cover_run_scalar(why, make):
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    res = simulate(law, veh, [[400.0, 0.0], [0.0, 300.0]], t_final=2.0, **make())
+    assert res.info.extra["path"] == "scalar" and res.info.extra["why_scalar"] == why
+
+
+def test_a_lame_curve_runs_scalar():
+    law = Glass(Lame(a=200.0, b=150.0, n=4.0), k=0.02)
+    res = simulate(law, Kinematic(speed=20.0), [[400.0, 0.0], [0.0, 300.0]], t_final=2.0,
+                   record=False)
+    assert res.info.extra["path"] == "scalar"
+    assert "Lam" in res.info.extra["why_scalar"]
+
+
+def test_a_law_without_a_lane_kernel_runs_scalar():
+    from glass_guidance.laws import Lyapunov
+
+    law = Lyapunov(Circle(radius=200.0))
+    res = simulate(law, Kinematic(speed=20.0), [[400.0, 0.0], [0.0, 300.0]], t_final=2.0,
+                   record=False)
+    assert res.info.extra["path"] == "scalar"
+
+
+def test_the_block_loops_are_simd():
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    simulate(law, veh, [[400.0, 0.0], [0.0, 300.0]], t_final=1.0, record=False)
+    run_blocks = vec.block_kernel(vec.VectorKey(
+        *_lanes_of(law, veh), stage_rate=False, ideal=False, n_law=3, n_vehicle=7))
+    module = run_blocks.py_func.__globals__
+    run_block = module["run_block"]
+    from numba import types
+
+    sig = (types.float64[::1], types.int64, types.float64, types.float64)
+    run_block.compile(sig)
+    asm = run_block.inspect_asm(sig)
+    # the law's square roots and divisions run on packed registers
+    assert re.search(r"vsqrtpd\s[^\n]*%[yz]mm", asm)
+    assert re.search(r"vdivpd\s[^\n]*%[yz]mm", asm)
+
+
+def _lanes_of(law, veh):
+    from glass_guidance.sim import vector_lanes as vl
+
+    rhs = vl.LANES["glass_guidance.vehicles.planar.course_loop_rhs"]
+    return (vl.LANES["glass_guidance.laws.glass.glass_kernel"], rhs[2], rhs[1],
+            vl.POLAR_LANES[CIRCLE])
