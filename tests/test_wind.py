@@ -150,3 +150,19 @@ def test_scenario_wind_sets_vehicle_and_law():
 def test_scenario_wind_errors(extra, match):
     with pytest.raises(ScenarioError, match=match):
         parse_scenario({**BASE, **extra})
+
+
+def test_a_batch_flies_the_same_corrected_law_as_one_run():
+    """Every simulator path (one recorded run, an unrecorded batch) flies the wind-corrected
+    law: a batch's metrics equal the single runs'."""
+    w = (6.0, -4.0)
+    law = Glass(curve=CIRCLE, k=0.02, wind=w)
+    veh = CourseLoop(speed=V, wind=w, feedforward=True)
+    starts = np.array([[450.0, -250.0], [60.0, 30.0], [-300.0, 120.0]])
+    batch = simulate(law, veh, starts, t_final=80.0, tube=TUBE, record=False).metrics
+    for j in range(len(starts)):
+        one = simulate(law, veh, starts[j:j + 1], t_final=80.0, tube=TUBE, record=True
+                       ).metrics.iloc[0]
+        assert batch["steady_state_error_m"][j] < 1e-3
+        assert math.isclose(batch["tube_entry_time_s"][j], one["tube_entry_time_s"],
+                            rel_tol=1e-9)

@@ -8,6 +8,7 @@ message in ``message``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,7 +32,8 @@ from glass_guidance.laws.registry import (
 from glass_guidance.sim.result import SimResult
 from glass_guidance.sim.simulate import simulate
 
-__all__ = ["CompareResult", "run_compare", "write_compare", "select_gains", "TABLE_COLUMNS"]
+__all__ = ["CompareResult", "run_compare", "write_compare", "select_gains", "TABLE_COLUMNS",
+           "WIND_COLUMNS", "wind_summary_table", "wind_summary_markdown", "in_wind"]
 
 TABLE_COLUMNS = (
     "law", "gain_mode", "gain_name", "gain", "near_orbit_rate_1_s", "vehicle", "start",
@@ -40,6 +42,8 @@ TABLE_COLUMNS = (
     "path_length_m", "turn_effort_rad2_s", "steady_state_error_m", "final_error_m", "status",
     "sim_status", "message",
 )
+#: columns a comparison with a ``[wind]`` section adds after ``vehicle``
+WIND_COLUMNS = ("wind_case", "wind_speed_m_s", "wind_direction_deg", "wind_correction")
 
 
 @dataclass
@@ -206,40 +210,85 @@ def _simulate(law, vehicle, starts, spec, record=False, idx=None):
     return res
 
 
+def in_wind(law: GuidanceLaw, vehicle: Any, wind: tuple[float, float],
+            correction: bool = True) -> tuple[GuidanceLaw, Any]:
+    """The law and vehicle in a known steady wind ``wind`` (w_x, w_y) [m/s].
+
+    The vehicle drifts with it (its ``wind`` field, added to any drift it already has); a law
+    with a ``wind`` field (GLASS) is told the wind when the vehicle flies a heading through the
+    air mass (``air_relative``), with its correction on or off per ``correction``. Baselines and
+    multirotors (whose course is the ground velocity) are left as they are.
+    """
+    drift = tuple(float(v) for v in vehicle.wind)
+    vehicle = dataclasses.replace(vehicle, wind=(drift[0] + wind[0], drift[1] + wind[1],
+                                                 *drift[2:]))
+    names = {f.name for f in dataclasses.fields(law)}
+    if "wind" in names and getattr(type(vehicle), "air_relative", False):
+        law = dataclasses.replace(law, wind=tuple(wind), wind_correction=bool(correction))
+    return law, vehicle
+
+
 def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
     """Run the comparison described by ``spec`` (see :mod:`glass_guidance.compare.spec`).
+
+    With a ``[wind]`` section every law flies every start in every wind case (gains chosen in
+    calm air); the table then has the :data:`WIND_COLUMNS` and the showcase is flown in the
+    last (strongest) wind case.
 
     Raises
     ------
     StudySizeError
-        More than 10^7 runs (starts × laws), before any start is made.
+        More than 10^7 runs (starts × laws × wind cases), before any start is made.
     """
-    check_compare_size(spec.starts, len(spec.laws.names), spec.source)
-    vehicle = spec.vehicle.build()  # type: ignore[attr-defined]
+    cases = spec.wind_cases()
+    check_compare_size(spec.starts, len(spec.laws.names) * len(cases), spec.source)
+    calm = spec.vehicle.build()  # type: ignore[attr-defined]
     starts = spec.starts_table()
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        n_work = 2 * len(spec.laws.names)  # gain selection + simulation per law
+        n_work = len(spec.laws.names) * (1 + len(cases))  # gain selection + simulations
         bar = tqdm(total=n_work, desc="compare", unit="step")
     tick = (lambda label: (bar.set_postfix_str(label), bar.update(1))) if bar else None
     laws, gains, info = select_gains(spec, tick)
     frames = []
     showcase: dict[str, SimResult] = {}
-    for name, law in laws.items():
-        try:
-            res = _simulate(law, vehicle, starts, spec)
-            frames.append(_rows_for(name, law, spec, vehicle, starts, res, None))
-            showcase[name] = _simulate(law, vehicle, starts, spec, record=True,
-                                       idx=spec.starts.showcase)
-        except Exception as exc:  # noqa: BLE001 - becomes a row with status "error"
-            frames.append(_rows_for(name, law, spec, vehicle, starts, None,
-                                    f"{type(exc).__name__}: {str(exc).splitlines()[0]}"))
-        if tick:
-            tick(f"simulate {name}")
+    correction = spec.wind.correction if spec.wind is not None else True
+    for icase, (wspeed, wdir) in enumerate(cases):
+        last = icase == len(cases) - 1
+        for name, calm_law in laws.items():
+            law, vehicle = calm_law, calm
+            if spec.wind is not None:
+                law, vehicle = in_wind(calm_law, calm, spec.wind.velocity(wspeed, wdir),
+                                       correction)
+            try:
+                res = _simulate(law, vehicle, starts, spec)
+                rows = _rows_for(name, law, spec, vehicle, starts, res, None)
+                if last:
+                    showcase[name] = _simulate(law, vehicle, starts, spec, record=True,
+                                               idx=spec.starts.showcase)
+            except Exception as exc:  # noqa: BLE001 - becomes a row with status "error"
+                rows = _rows_for(name, law, spec, vehicle, starts, None,
+                                 f"{type(exc).__name__}: {str(exc).splitlines()[0]}")
+            if spec.wind is not None:
+                at = list(rows.columns).index("vehicle") + 1
+                knows = bool(getattr(law, "wind_correction", False)
+                             and "wind" in {f.name for f in dataclasses.fields(law)}
+                             and tuple(law.wind) != (0.0, 0.0))  # type: ignore[attr-defined]
+                for j, (col, val) in enumerate(zip(WIND_COLUMNS,
+                                                   (icase, wspeed, wdir, knows), strict=True)):
+                    rows.insert(at + j, col, val)
+            frames.append(rows)
+            if tick:
+                tick(f"simulate {name}" + (f" in wind {wspeed:g} m/s {wdir:g} deg"
+                                           if spec.wind is not None else ""))
+    vehicle = calm
     if bar is not None:
         bar.close()
+    if spec.wind is not None:
+        info["wind_cases"] = [{"speed_m_s": v, "direction_deg": a} for v, a in cases]
+        info["wind_correction"] = correction
     info.update({"vehicle": vehicle.describe(), "ideal_course": bool(vehicle.ideal_course),
                  "tube_m": spec.run.tube,
                  "t_final_s": spec.run.t_final, "n_starts": len(starts["x"]),
@@ -277,5 +326,54 @@ def write_compare(result: CompareResult, out_dir: str | Path, figures: bool = Tr
                                      out / "distributions.png")]
         files += [f for f in drawn if f is not None]
         figures = all(f is not None for f in drawn)
-    files.append(write_text(summary_markdown(result, figures=figures), out / "summary.md"))
+    text = summary_markdown(result, figures=figures)
+    if result.spec.wind is not None:
+        files.append(write_csv(wind_summary_table(result.table), out / "wind_summary.csv"))
+        text += "\n" + wind_summary_markdown(result)
+    files.append(write_text(text, out / "summary.md"))
     return files
+
+
+def wind_summary_table(table: pd.DataFrame) -> pd.DataFrame:
+    """Per law and wind case (a table with :data:`WIND_COLUMNS`): runs, tube entries, median
+    tube-entry time [s] over the runs that entered, and median and largest steady error [m]
+    over the runs that ran to the end."""
+    rows = []
+    keys = ["law", "wind_case", "wind_speed_m_s", "wind_direction_deg", "wind_correction"]
+    for key, grp in table.groupby(keys, sort=False):
+        entry = grp["tube_entry_time_s"].to_numpy(float)
+        ran = grp[grp["status"].isin(("ok", "no-tube-entry"))]
+        ess = ran["steady_state_error_m"].to_numpy(float)
+        ess = ess[np.isfinite(ess)]
+        fin = entry[np.isfinite(entry)]
+        rows.append({**dict(zip(keys, key, strict=True)), "runs": len(grp),
+                     "entered": int(fin.size),
+                     "tube_time_median_s": float(np.median(fin)) if fin.size else math.nan,
+                     "steady_error_median_m": float(np.median(ess)) if ess.size else math.nan,
+                     "steady_error_max_m": float(np.max(ess)) if ess.size else math.nan})
+    return pd.DataFrame(rows)
+
+
+def wind_summary_markdown(result: CompareResult) -> str:
+    """A Markdown section: tube time and steady error per law and wind case."""
+    tab = wind_summary_table(result.table)
+    corr = result.info.get("wind_correction", True)
+    lines = ["## In wind", "",
+             "Each law from every start in each steady wind case (direction: where the wind "
+             "blows toward, CCW from East), gains as chosen in calm air. GLASS "
+             + ("corrects for the known wind (heading through the wind triangle)" if corr
+                else "is flown uncorrected (wind_correction = false)")
+             + "; the baselines see only the ground velocity. Steady error: mean |e| over the "
+             "final window.", "",
+             "| law | wind [m/s] | toward [deg] | entered | tube time median [s] | "
+             "steady error median [m] | max [m] |", "|---|---|---|---|---|---|---|"]
+
+    def f(v: float, fmt: str) -> str:
+        return "–" if not math.isfinite(v) else format(v, fmt)
+
+    for _, r in tab.iterrows():
+        lines.append(f"| {r['law']} | {r['wind_speed_m_s']:g} | {r['wind_direction_deg']:g} | "
+                     f"{r['entered']}/{r['runs']} | {f(r['tube_time_median_s'], '.3f')} | "
+                     f"{f(r['steady_error_median_m'], '.3g')} | "
+                     f"{f(r['steady_error_max_m'], '.3g')} |")
+    return "\n".join(lines) + "\n"

@@ -23,10 +23,16 @@ field)::
                out, 180: straight at the centre); omit it to start every law on its own
                commanded course. showcase = index of the start drawn in the trajectory figure.
     [run]      t_final, tube, dt (optional), steady_window
+    [wind]     optional: speed_m_s = [0, 5, 10], direction_deg = [0, 90] (the direction the
+               wind blows toward, CCW from +x = East); every speed × direction is a wind case
+               (speed 0 once). The vehicle drifts with it; GLASS knows it and corrects for it
+               unless correction = false (planar vehicles: the heading through the air mass; a
+               multirotor compensates in its own loop). Gains are chosen in calm air.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from dataclasses import dataclass
@@ -54,7 +60,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     pass
 
-__all__ = ["CompareSpec", "LawsSpec", "GainsSpec", "StartsSpec", "CompareRunSpec",
+__all__ = ["CompareSpec", "LawsSpec", "GainsSpec", "StartsSpec", "CompareRunSpec", "WindCasesSpec",
            "load_compare", "parse_compare"]
 
 Pos = Annotated[float, Field(gt=0)]
@@ -130,7 +136,7 @@ class StartsSpec(Spec):
     bearing_deg: Annotated[list[float], Field(min_length=1)] = [-29.0]
     heading_deg: Annotated[list[float], Field(min_length=1)] | None = None
     n: Annotated[int, Field(gt=0, le=100000)] | None = None
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0)] = 0
     showcase: Annotated[int, Field(ge=0)] = 0
 
     @model_validator(mode="after")
@@ -145,6 +151,28 @@ class StartsSpec(Spec):
         elif self.n is not None:
             raise ValueError("n: only used in random mode")
         return self
+
+
+class WindCasesSpec(Spec):
+    speed_m_s: Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)]
+    direction_deg: Annotated[list[float], Field(min_length=1)] = [0.0]
+    correction: bool = True
+
+    def cases(self) -> list[tuple[float, float]]:
+        """The wind cases ``(speed [m/s], direction [deg])``: speed × direction, a zero speed
+        once (direction 0)."""
+        out: list[tuple[float, float]] = []
+        for v in self.speed_m_s:
+            for a in ([0.0] if v == 0.0 else self.direction_deg):
+                if (float(v), float(a)) not in out:
+                    out.append((float(v), float(a)))
+        return out
+
+    @staticmethod
+    def velocity(speed: float, direction_deg: float) -> tuple[float, float]:
+        """Wind vector (w_x, w_y) [m/s] of one case (math frame)."""
+        a = math.radians(direction_deg)
+        return (speed * math.cos(a), speed * math.sin(a))
 
 
 class CompareRunSpec(Spec):
@@ -165,6 +193,11 @@ class CompareSpec:
     starts: StartsSpec
     run: CompareRunSpec
     source: str = "<compare>"
+    wind: WindCasesSpec | None = None
+
+    def wind_cases(self) -> list[tuple[float, float]]:
+        """Wind cases ``(speed [m/s], direction [deg])``; ``[(0, 0)]`` without ``[wind]``."""
+        return [(0.0, 0.0)] if self.wind is None else self.wind.cases()
 
     def starts_table(self) -> dict[str, np.ndarray]:
         """Start states: ``x, y`` [m], ``range_m``, ``bearing_deg``, ``heading_deg`` (look
@@ -192,8 +225,11 @@ class CompareSpec:
 
     def to_dict(self) -> dict[str, Any]:
         """Resolved compare file (defaults filled in), TOML-ready."""
-        return {name: getattr(self, name).model_dump(exclude_none=True)
-                for name in ("curve", "vehicle", "laws", "gains", "starts", "run")}
+        out = {name: getattr(self, name).model_dump(exclude_none=True)
+               for name in ("curve", "vehicle", "laws", "gains", "starts", "run")}
+        if self.wind is not None:
+            out["wind"] = self.wind.model_dump()
+        return out
 
 
 def _section_error(exc: ValidationError, source: str, section: str) -> str:
@@ -223,7 +259,7 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
     """
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: must be a TOML table")
-    allowed = {"curve", "vehicle", *_SECTIONS}
+    allowed = {"curve", "vehicle", "wind", *_SECTIONS}
     for key in data:
         if key not in allowed:
             raise ScenarioError(f"{source}: [{key}]: unknown section")
@@ -236,6 +272,8 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
         "vehicle": _pick(data["vehicle"], "model", VEHICLE_SPECS, "vehicle", source),
         **_SECTIONS,  # type: ignore[dict-item]
     }
+    if "wind" in data:
+        classes["wind"] = WindCasesSpec
     for name, cls in classes.items():
         table = data.get(name, {})
         if not isinstance(table, dict):
@@ -259,7 +297,16 @@ def parse_compare(data: dict[str, Any], source: str = "<compare>") -> CompareSpe
         if kind not in LAW_INFO[n].curves:
             raise ScenarioError(f"{source}: laws.names: {n!r} does not support curve.type = "
                                 f"{kind!r} (supported: {', '.join(LAW_INFO[n].curves)})")
-    check_compare_size(spec.starts, len(spec.laws.names), source)  # before making any start
+    if spec.wind is not None:
+        if "wind" not in {f.name for f in dataclasses.fields(vehicle)}:
+            raise ScenarioError(f"{source}: wind: vehicle model {vehicle.name!r} has no wind "
+                                "model")
+        fast = max(spec.wind.speed_m_s)
+        if fast >= vehicle.speed:
+            raise ScenarioError(f"{source}: wind.speed_m_s: {fast:g} m/s must be below the "
+                                f"vehicle's speed {vehicle.speed:g} m/s")
+    n_cases = len(spec.wind_cases())  # every wind case flies every law from every start
+    check_compare_size(spec.starts, len(spec.laws.names) * n_cases, source)  # before any start
     n_starts = len(spec.starts_table()["x"])
     if spec.starts.showcase >= n_starts:
         raise ScenarioError(f"{source}: starts.showcase: index {spec.starts.showcase} out of "

@@ -109,6 +109,14 @@ class OS4(Vehicle):
     initial_altitude : float
         z0 [m] used when a start position has only (x, y) (Python API; scenario files give
         ``[initial] position = [x, y, z]``).
+    linear_drag : float
+        Linear drag coefficient c [N s/m], ≥ 0: the force −c (v − w) on the velocity relative
+        to the air (:mod:`~glass_guidance.vehicles.os4_model`); 0 (default): no drag, no wind.
+    wind : tuple of float
+        Constant horizontal wind (w_x, w_y) [m/s]; acts through ``linear_drag`` (> 0 needed).
+        Scenario files set it from ``[wind] velocity``.
+    wind_compensation : bool
+        The velocity loop cancels the drag it predicts from the known wind (both modes).
 
     Notes
     -----
@@ -171,6 +179,11 @@ class OS4(Vehicle):
         doc="filter time constant of the command-rate derivatives (improved mode)")
     initial_altitude: float = param(2.0, unit="m", scenario=False,
                                     doc="start altitude when a start has only (x, y)")
+    linear_drag: float = param(0.0, unit="N s/m", ge=0,
+                               doc="linear drag c on the air-relative velocity (0: none)")
+    wind: tuple[float, float] = param((0.0, 0.0), unit="m/s", length=2,
+                                      doc="constant horizontal wind (w_x, w_y)")
+    wind_compensation: bool = param(True, doc="the velocity loop cancels the predicted drag")
 
     name: ClassVar[str] = "os4"
     position_dim: ClassVar[int] = 3
@@ -197,6 +210,9 @@ class OS4(Vehicle):
             raise ValueError(f"omega_min must be < omega_max, got {self.omega_min!r}")
         if self.v_min > self.v_max:
             raise ValueError(f"v_min must be <= v_max, got {self.v_min!r}")
+        if self.linear_drag == 0.0 and any(w != 0.0 for w in self.wind):
+            raise ValueError("wind: the OS4 feels wind only through its linear drag; set "
+                             "linear_drag > 0 (e.g. 0.3 * mass N s/m), or wind = [0, 0]")
         t_max = 4.0 * self.thrust_factor * self.omega_max ** 2
         weight = self.mass * self.gravity
         if t_max <= weight:
@@ -249,7 +265,8 @@ class OS4(Vehicle):
                    self.v_max, self.k_z, self.k_vz, kpp, kdp, kpt, kdt, self.kp_psi,
                    self.kd_psi, 1.0 if self.mode == "improved" else 0.0, self.az_max,
                    self.yaw_accel_max, self.tau_derivative]
-        out = np.array(plant + control, dtype=float)
+        wind = [self.linear_drag, *self.wind, 1.0 if self.wind_compensation else 0.0]
+        out = np.array(plant + control + wind, dtype=float)
         assert len(plant) == N_PLANT_PARAMS and out.size == N_PARAMS
         return out
 

@@ -45,6 +45,13 @@ reads the plant's entries. :func:`os4_controller` is the compiled kernel,
   then thrust, then yaw) whose rotor speeds, every one inside [Ω_min, Ω_max], are the command.
 
 The direction s is read from the command: for GLASS sin(χ_d − γ) has the sign of s.
+
+Wind (both modes, with ``wind_compensation`` on and a linear drag c > 0 in the plant): the
+velocity loop adds the acceleration the drag takes away, (c/m)(v − w) with the known wind w,
+so the commanded acceleration is what the body gets; in improved mode the attitude
+feed-forward's jet carries its derivatives too ((c/m) v̇ ≈ (c/m) V_t χ̇ n̂ and the next). The
+course the law commands is the ground velocity's direction, so the law itself needs no wind
+correction on this vehicle.
 """
 
 from __future__ import annotations
@@ -67,6 +74,7 @@ from glass_guidance.vehicles.os4_model import (
     N_PLANT_AUX,
     N_PLANT_PARAMS,
     P_B,
+    P_CDRAG,
     P_D,
     P_G,
     P_IX,
@@ -75,8 +83,11 @@ from glass_guidance.vehicles.os4_model import (
     P_JR,
     P_L,
     P_M,
+    P_WCOMP,
     P_WMAX,
     P_WMIN,
+    P_WX,
+    P_WY,
     PLANT_AUX_NAMES,
     PLANT_PARAM_NAMES,
     S_CHI,
@@ -95,6 +106,7 @@ from glass_guidance.vehicles.os4_model import (
     S_VZ,
     S_XI,
     S_Z,
+    WIND_PARAM_NAMES,
     allocate,
     clip,
     residual_speed,
@@ -113,8 +125,8 @@ CONTROL_PARAM_NAMES = ("target_altitude", "k_chi", "omega_course_max", "tau_filt
 (C_ZD, C_KCHI, C_OMAX, C_TAU, C_V0, C_KV, C_AMAX, C_KRAD, C_PHIMAX, C_THMAX, C_PL, C_KGAM,
  C_VMIN, C_VMAX, C_KZ, C_KVZ, C_KPPHI, C_KDPHI, C_KPTH, C_KDTH, C_KPPSI, C_KDPSI, C_MODE,
  C_AZMAX, C_YAWACC, C_TAUD) = range(N_PLANT_PARAMS, N_PLANT_PARAMS + 26)
-#: names of every packed OS4 parameter, in order (plant block, then controller block)
-PARAM_NAMES = PLANT_PARAM_NAMES + CONTROL_PARAM_NAMES
+#: names of every packed OS4 parameter, in order (plant block, controller block, wind block)
+PARAM_NAMES = PLANT_PARAM_NAMES + CONTROL_PARAM_NAMES + WIND_PARAM_NAMES
 N_PARAMS = len(PARAM_NAMES)
 
 #: auxiliary outputs of the controller (after the plant's block): roll/pitch/yaw commands [rad],
@@ -296,6 +308,12 @@ def os4_controller(vp, t, s, u, sdot, aux):
         edot = cg * vx + sg * vy - u[U_R1] * gdot  # ė = ḋ − r'(γ) γ̇
         ax += vtdot * ct - vt * chi_dot * st - krad * (edot * cg - e * gdot * sg)
         ay += vtdot * st + vt * chi_dot * ct - krad * (edot * sg + e * gdot * cg)
+    # the drag the plant will feel on the air velocity, cancelled with the known wind
+    beta = 0.0
+    if vp[vp.size + P_WCOMP] > 0.5 and vp[vp.size + P_CDRAG] > 0.0:
+        beta = vp[vp.size + P_CDRAG] / m
+        ax += beta * (vx - vp[vp.size + P_WX])
+        ay += beta * (vy - vp[vp.size + P_WY])
     an = math.hypot(ax, ay)
     amax = vp[C_AMAX]
     limited = an > amax
@@ -340,6 +358,11 @@ def os4_controller(vp, t, s, u, sdot, aux):
             day = vt * (chidd * ct - ct2 * st)
             ddax = vt * (-chiddd * st - 3.0 * chi_dot * chidd * ct + ct2 * chi_dot * st)
             dday = vt * (chiddd * ct - 3.0 * chi_dot * chidd * st - ct2 * chi_dot * ct)
+            if beta > 0.0:  # the drag compensation's own derivatives, β v̇ and β v̈
+                ddax += beta * dax
+                dday += beta * day
+                dax += -beta * vt * chi_dot * st
+                day += beta * vt * chi_dot * ct
             hj = _JET_H
             hh = 0.5 * hj * hj
             pp, tp = _tilt(ax + hj * dax + hh * ddax, ay + hj * day + hh * dday, gz,

@@ -37,6 +37,17 @@ Equations of motion::
     ψ̈ = φ̇θ̇ (I_x − I_y)/I_z + U4/I_z
     ẍ = (cφ sθ cψ + sφ sψ) U1/m,  ÿ = (cφ sθ sψ − sφ cψ) U1/m,  z̈ = −g + cφ cθ U1/m
 
+Wind (:data:`WIND_PARAM_NAMES`, the last block of the packed vector): a linear drag force on
+the velocity relative to the air, with a constant horizontal wind w = (w_x, w_y) [m/s]::
+
+    ẍ += −(c/m)(ẋ − w_x),   ÿ += −(c/m)(ẏ − w_y),   z̈ += −(c/m) ż
+
+c [N s/m] is the linear drag coefficient (``linear_drag``; 0, the default, is the paper's
+drag-free model and the wind then has no effect). A linear drag of this kind is what rotor
+drag (blade flapping and induced drag) gives a multirotor at low speed; mass-normalised
+coefficients c/m of a few tenths per second are the order reported for small quadrotors, and
+``examples/os4_small_quad_wind.toml`` assumes c/m = 0.3 1/s (c = 0.072 N s/m for m = 0.24 kg).
+
 Rotor forces (thrust factor b, drag factor d)::
 
     U1 = b ΣΩ_i²,  U2 = b (Ω4² − Ω2²),  U3 = b (Ω3² − Ω1²),  U4 = d (Ω2² + Ω4² − Ω1² − Ω3²)
@@ -68,6 +79,11 @@ PLANT_PARAM_NAMES = ("mass", "ixx", "iyy", "izz", "arm", "thrust_factor", "drag_
                      "rotor_inertia", "gravity", "omega_min", "omega_max", "rotor_saturated")
 P_M, P_IX, P_IY, P_IZ, P_L, P_B, P_D, P_JR, P_G, P_WMIN, P_WMAX, P_ROTOR = range(12)
 N_PLANT_PARAMS = len(PLANT_PARAM_NAMES)
+#: the wind block, the LAST entries of the packed vector (after the controller's): linear drag
+#: c [N s/m], wind (w_x, w_y) [m/s], and 1.0 when the controller compensates the drag
+WIND_PARAM_NAMES = ("linear_drag", "wind_x", "wind_y", "wind_compensation")
+#: their indices counted from the end of the packed vector
+P_CDRAG, P_WX, P_WY, P_WCOMP = -4, -3, -2, -1
 
 # --- state indices -------------------------------------------------------------------------
 (S_X, S_Y, S_Z, S_VX, S_VY, S_VZ, S_PHI, S_TH, S_PSI, S_P, S_Q, S_R, S_CHI, S_CHIF, S_XI,
@@ -90,7 +106,7 @@ N_PLANT_AUX = 9
 
 __all__ = ["os4_plant", "plant_rhs", "rotor_forces", "allocate", "residual_speed",
            "rotor_plant_rhs", "clip", "STATE_NAMES", "N_STATE", "N_PLANT_STATE", "N_ACT",
-           "PLANT_AUX_NAMES", "PLANT_PARAM_NAMES"]
+           "PLANT_AUX_NAMES", "PLANT_PARAM_NAMES", "WIND_PARAM_NAMES"]
 
 
 @nb.njit(cache=True)
@@ -181,6 +197,11 @@ def plant_rhs(vp, s, u1, u2, u3, u4, omega_r, sdot):
     sdot[S_VX] = (cphi * sth * cpsi + sphi * spsi) * f
     sdot[S_VY] = (cphi * sth * spsi - sphi * cpsi) * f
     sdot[S_VZ] = -g + cphi * cth * f
+    if vp.size > N_PLANT_PARAMS and vp[vp.size + P_CDRAG] > 0.0:  # drag on the air velocity
+        beta = vp[vp.size + P_CDRAG] / m
+        sdot[S_VX] -= beta * (s[S_VX] - vp[vp.size + P_WX])
+        sdot[S_VY] -= beta * (s[S_VY] - vp[vp.size + P_WY])
+        sdot[S_VZ] -= beta * s[S_VZ]
     sdot[S_PHI] = p
     sdot[S_TH] = q
     sdot[S_PSI] = r
