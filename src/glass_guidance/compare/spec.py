@@ -154,6 +154,9 @@ class StartsSpec(Spec):
 
 
 class WindCasesSpec(Spec):
+    """``[wind]`` of a compare file: wind speeds [m/s] × directions [deg, where the wind blows
+    toward, CCW from East], and whether GLASS corrects for the known wind."""
+
     speed_m_s: Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)]
     direction_deg: Annotated[list[float], Field(min_length=1)] = [0.0]
     correction: bool = True
