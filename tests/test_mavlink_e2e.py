@@ -315,3 +315,11 @@ def test_os4_over_mavlink_enters_the_tube_as_glass_run_does(tmp_path):
                               np.column_stack([flown.east_m, flown.north_m]), curve, tube=0.5)
     assert got.tube_entry_time_s == pytest.approx(want, abs=0.5)
     assert np.allclose(-flown.down_m.iloc[-10:], 2.0, atol=0.1)  # its own altitude hold
+
+
+def test_no_vehicle_is_one_line_exit_1():
+    res = _fly(f"udpout:127.0.0.1:{_free_udp_port()}", "--autopilot", "px4",
+               "--heartbeat-timeout", "1")
+    assert res.returncode == 1
+    assert res.stderr.strip().splitlines() == [
+        "glass: error: no HEARTBEAT from a vehicle within 1 s; no setpoints sent"]

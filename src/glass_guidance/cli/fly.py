@@ -109,8 +109,11 @@ def fly(scenario: Path, connect: str, autopilot: str, rate: float, duration: flo
         if log is not None:
             bridge.write_log(log)
     s = bridge.summary()
-    stats = (f"{s['setpoints']} setpoints at {s['rate_hz']:.1f} Hz, latency telemetry->setpoint "
-             f"median {1e3 * s['latency_median_s']:.1f} ms (p95 {1e3 * s['latency_p95_s']:.1f} ms)")
+    stats = "no setpoints sent"
+    if s["setpoints"]:
+        stats = (f"{s['setpoints']} setpoints at {s['rate_hz']:.1f} Hz, latency "
+                 f"telemetry->setpoint median {1e3 * s['latency_median_s']:.1f} ms "
+                 f"(p95 {1e3 * s['latency_p95_s']:.1f} ms)")
     if end.status == 0:
         click.echo(f"glass fly: {end.message}; {stats}")
         return

@@ -68,6 +68,9 @@ def open_link(url: str, *, source_system: int, source_component: int,
         conn = mavutil.mavlink_connection(url, source_system=source_system,
                                           source_component=source_component, dialect="common",
                                           autoreconnect=False)
+    except ImportError as exc:  # a serial port without pyserial
+        raise ValueError(f"--connect {url}: needs the missing module {exc.name!r} (a serial "
+                         "port needs pyserial: pip install pyserial)") from None
     except (OSError, ValueError) as exc:
         raise ValueError(f"--connect {url}: cannot open ({exc})") from None
     return Link(conn, mavutil, signing_key)
