@@ -43,12 +43,15 @@ from glass_guidance.online import Guidance
 
 __all__ = ["FlightEnd", "FlyOptions", "Bridge", "LOG_COLUMNS"]
 
-#: columns of the Parquet cycle log
+#: columns of the Parquet cycle log (one row per setpoint sent): wall clock [s], the vehicle's
+#: time_boot [s], telemetry age, received NED state, setpoint (course, rate, velocity, NED
+#: acceleration, yaw, yaw rate), e, range, status, latency (telemetry arrival -> setpoint
+#: sent) and compute (cycle start -> setpoint sent) [s], the vehicle's mode
 LOG_COLUMNS: tuple[str, ...] = (
     "wall_s", "t_s", "telemetry_age_s", "north_m", "east_m", "down_m", "vn_m_s", "ve_m_s",
     "vd_m_s", "yaw_rad", "course_sp_rad", "course_rate_sp_rad_s", "vn_sp_m_s", "ve_sp_m_s",
     "vd_sp_m_s", "an_sp_m_s2", "ae_sp_m_s2", "yaw_sp_rad", "yaw_rate_sp_rad_s", "error_m",
-    "range_m", "status", "latency_s", "mode")
+    "range_m", "status", "latency_s", "compute_s", "mode")
 
 
 class FlightEnd(Exception):
@@ -209,6 +212,7 @@ class Bridge:
 
     def _cycle(self, wall: float) -> None:
         tel = self.tel
+        t_start = time.monotonic()
         age = wall - tel.wall
         if age > self.o.telemetry_timeout:
             self.streaming = False
@@ -249,7 +253,7 @@ class Bridge:
                                                                     tel.custom_mode)
         self.rows.append((time.time(), tel.t, age, *p, *vel, tel.yaw, sp.course, sp.course_rate,
                           *v, a[0], a[1], sp.yaw, sp.yaw_rate, sp.error, sp.range, sp.status,
-                          sent - tel.wall, mode))
+                          sent - tel.wall, sent - t_start, mode))
 
     def engage_guidance(self) -> None:
         """Reset the guidance as the guided mode starts; yaw behaviour ``"hold"`` keeps the
