@@ -17,7 +17,15 @@ from numpy.typing import ArrayLike, NDArray
 from glass_guidance.core.plugin import Registry, check_params, param
 from glass_guidance.geometry import kernels as _k
 
-__all__ = ["Curve", "CURVES", "Circle", "Ellipse", "Lame", "curve_from_params"]
+__all__ = ["Curve", "CURVES", "Circle", "Ellipse", "Lame", "curve_from_params", "MAX_LENGTH",
+           "MIN_LENGTH"]
+
+#: largest radius, semi-axis or centre coordinate [m] (10,000 km: beyond any standoff
+#: inspection, and squares of such lengths stay far from overflow)
+MAX_LENGTH = 1e7
+#: smallest radius or semi-axis [m] (1 mm: squares stay far from underflow and the ratio of the
+#: semi-axes below 1e10)
+MIN_LENGTH = 1e-3
 
 
 #: standoff curves by name (``[curve] type = ...``)
@@ -32,8 +40,8 @@ class Curve:
     :func:`glass_guidance.geometry.kernels.curve_polar`, the same one the simulator uses.
     """
 
-    center: tuple[float, float] = param((0.0, 0.0), unit="m", length=2,
-                                        doc="centre (x, y) of the curve")
+    center: tuple[float, float] = param((0.0, 0.0), unit="m", length=2, ge=-MAX_LENGTH,
+                                        le=MAX_LENGTH, doc="centre (x, y) of the curve")
     rotation: float = param(0.0, unit="rad", scenario_deg=True,
                             doc="rotation of the curve's axes, CCW")
 
@@ -43,6 +51,9 @@ class Curve:
 
     def __post_init__(self) -> None:
         check_params(self)
+        if not all(abs(c) <= MAX_LENGTH for c in self.center):
+            raise ValueError(f"center must be 2 numbers within ±{MAX_LENGTH:g} m, "
+                             f"got {self.center!r}")
 
     def params(self) -> NDArray[np.float64]:
         """Packed parameter vector ``[kind, cx, cy, rotation, a, b, n]`` for compiled kernels."""
@@ -103,13 +114,33 @@ class Curve:
         py = y - self.center[1]
         return np.hypot(px, py) - self.r(np.arctan2(py, px))
 
+    def at_centre(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
+        """Whether points (x, y) [m] are at the centre: range ``d <= CENTRE_FRACTION · r(γ)``.
+
+        There (:data:`~glass_guidance.geometry.kernels.CENTRE_FRACTION` = 1e-6 of the curve's
+        range) the LOS angle and γ̇ = V sin λ / d are unresolvable: the simulator stops a run
+        as ``reached-centre``, a start there is rejected and a law's command is NaN.
+        """
+        px, py = np.broadcast_arrays(np.asarray(x, dtype=float) - self.center[0],
+                                     np.asarray(y, dtype=float) - self.center[1])
+        d = np.hypot(px, py)
+        cp = self.params()
+        # r(γ) <= hypot(a, b) for every curve kind: only candidates need r(γ)
+        with np.errstate(invalid="ignore"):
+            near = d <= _k.CENTRE_FRACTION * math.hypot(cp[4], cp[5])
+        out = np.zeros(d.shape, dtype=bool)
+        if np.any(near):
+            out[near] = d[near] <= _k.CENTRE_FRACTION * self.r(np.arctan2(py[near], px[near]))
+        return out
+
 
 @CURVES.register
 @dataclass(frozen=True)
 class Circle(Curve):
     """Circle of ``radius`` [m] about ``center``."""
 
-    radius: float = param(1.0, unit="m", gt=0, required=True, doc="radius r_d")
+    radius: float = param(1.0, unit="m", ge=MIN_LENGTH, le=MAX_LENGTH, required=True,
+                          doc="radius r_d")
 
     name: ClassVar[str] = "circle"
 
@@ -126,8 +157,10 @@ class Ellipse(Curve):
     ``rotation`` [rad, CCW] turns the curve's axes about ``center``.
     """
 
-    a: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's x axis")
-    b: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's y axis")
+    a: float = param(1.0, unit="m", ge=MIN_LENGTH, le=MAX_LENGTH, required=True,
+                     doc="semi-axis along the curve's x axis")
+    b: float = param(1.0, unit="m", ge=MIN_LENGTH, le=MAX_LENGTH, required=True,
+                     doc="semi-axis along the curve's y axis")
 
     name: ClassVar[str] = "ellipse"
 
@@ -144,11 +177,16 @@ class Lame(Curve):
 
     ``a``, ``b`` are the semi-axes [m] along the curve's own axes; ``rotation`` [rad, CCW].
     For n >= 2 the polar form ``r = (|cos θ/a|^n + |sin θ/b|^n)^(-1/n)`` is twice
-    differentiable, so r'' exists in closed form everywhere.
+    differentiable, so r'' exists in closed form everywhere. It is evaluated factored by its
+    larger term, so every finite n is exact to a few ulp (no underflow of the powers); as n grows
+    the curve tends to the rectangle |x| = a, |y| = b, whose corners it rounds over an angle
+    ~1/n, with r'' ~ n there.
     """
 
-    a: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's x axis")
-    b: float = param(1.0, unit="m", gt=0, required=True, doc="semi-axis along the curve's y axis")
+    a: float = param(1.0, unit="m", ge=MIN_LENGTH, le=MAX_LENGTH, required=True,
+                     doc="semi-axis along the curve's x axis")
+    b: float = param(1.0, unit="m", ge=MIN_LENGTH, le=MAX_LENGTH, required=True,
+                     doc="semi-axis along the curve's y axis")
     n: float = param(4.0, ge=2, required=True, doc="exponent n >= 2")
 
     name: ClassVar[str] = "lame"

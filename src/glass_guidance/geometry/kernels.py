@@ -20,28 +20,53 @@ CIRCLE = 0
 ELLIPSE = 1
 LAME = 2
 CURVE_PARAM_LEN = 7
+#: a point whose range is at most this fraction of the curve's range r(γ) is at the centre:
+#: the LOS angle, γ̇ = V sin λ / d and every law are unresolvable there (the simulator stops such
+#: a run as ``reached-centre``; the API rejects such a start and returns NaN commands there)
+CENTRE_FRACTION = 1e-6
 
 
-@nb.njit(cache=True, inline="always")
-def _lame_terms(u, du, n):
-    # |u|^n, d|u|^n/dθ, d²|u|^n/dθ² with u'' = -u  (u = cosθ/a or sinθ/b)
-    au = abs(u)
-    if au == 0.0:
-        p_nm2 = 1.0 if n == 2.0 else 0.0
-        return 0.0, 0.0, n * (n - 1.0) * p_nm2 * du * du
-    p_n = au**n
-    p_nm1 = p_n / au
-    p_nm2 = p_nm1 / au
-    sgn = 1.0 if u > 0.0 else -1.0
-    f = p_n
-    f1 = n * p_nm1 * sgn * du
-    f2 = n * (n - 1.0) * p_nm2 * du * du - n * p_n
-    return f, f1, f2
+@nb.njit(cache=True)
+def _superellipse(c, s, a, b, n):
+    # r, r', r'' of r = (|c/a|^n + |s/b|^n)^(-1/n) with c = cos θ, s = sin θ, n >= 2, in a form
+    # that neither underflows nor cancels for any n: with u = c/a, w = s/b, m = max(|u|, |w|)
+    # and q = min(|u|, |w|)/m <= 1,
+    #   r = m^-1 (1 + q^n)^(-1/n),
+    #   r'/r = -l,  l = (sum_i (|u_i|/m)^(n-1) sgn(u_i) u_i' / m) / (1 + q^n)  (weighted mean of
+    #                   the log-derivatives u_i'/u_i with weights (|u_i|/m)^n),
+    #   r''/r = 1 + 2 l^2 - (n-1) Var,  Var = q^(n-2) / ((1 + q^n) a b m^2)^2
+    # (the weighted variance of u'/u, w'/w, using u'w - w'u = -1/(ab)). Only q^(n-2) is a power;
+    # it underflows to 0 harmlessly where the curve is the rectangle |x| = a or |y| = b.
+    ac = abs(c) * b  # |u| a b
+    aw = abs(s) * a  # |w| a b
+    if ac >= aw:  # the x term leads: m = |c|/a (> 0: cos and sin are not both 0)
+        q = aw / ac
+        inv_m = a / abs(c)
+        lead = -s / c  # sgn(u) u'/m
+        cross = a / b if s * c >= 0.0 else -a / b  # sgn(w) w'/m over q^(n-1)
+        abm2 = b * c * c / a  # a b m^2
+    else:  # the y term leads: m = |s|/b
+        q = ac / aw
+        inv_m = b / abs(s)
+        lead = c / s
+        cross = -b / a if s * c >= 0.0 else b / a
+        abm2 = a * s * s / b
+    v = 1.0 if n == 2.0 else q ** (n - 2.0)  # 0^0 = 1: the ellipse's second term at q = 0
+    t = v * q
+    f = 1.0 + t * q
+    r = inv_m * f ** (-1.0 / n)
+    el = (lead + t * cross) / f
+    var = v / (f * abm2) ** 2
+    return r, -r * el, r * (1.0 + 2.0 * el * el - (n - 1.0) * var)
 
 
 @nb.njit(cache=True)
 def curve_polar(cp, gamma):
-    """Return (r, dr/dγ, d²r/dγ²) of the packed curve ``cp`` at global polar angle ``gamma``."""
+    """Return (r, dr/dγ, d²r/dγ²) of the packed curve ``cp`` at global polar angle ``gamma``.
+
+    The Lamé form is evaluated factored by its larger term (no underflow of ``|cos θ/a|^n``,
+    no cancellation in r''), accurate to a few ulp for every exponent ``n >= 2``.
+    """
     kind = int(cp[0])
     if kind == CIRCLE:
         return cp[4], 0.0, 0.0
@@ -59,17 +84,7 @@ def curve_polar(cp, gamma):
         r1 = -0.5 * r * d1 / dd
         r2 = r * (0.75 * d1 * d1 / (dd * dd) - 0.5 * d2 / dd)
         return r, r1, r2
-    n = cp[6]
-    fu, fu1, fu2 = _lame_terms(c / a, -s / a, n)
-    fw, fw1, fw2 = _lame_terms(s / b, c / b, n)
-    f = fu + fw
-    f1 = fu1 + fw1
-    f2 = fu2 + fw2
-    inv_n = 1.0 / n
-    r = f**-inv_n
-    r1 = -inv_n * r * f1 / f
-    r2 = inv_n * (inv_n + 1.0) * r * f1 * f1 / (f * f) - inv_n * r * f2 / f
-    return r, r1, r2
+    return _superellipse(c, s, a, b, cp[6])
 
 
 @nb.njit(cache=True, inline="always")
@@ -80,7 +95,9 @@ def polar_state(cp, x, y):
     """
     px = x - cp[1]
     py = y - cp[2]
-    d = math.sqrt(px * px + py * py)  # not hypot: ~4x faster, and |p| < 1e150 m here
+    d = math.sqrt(px * px + py * py)  # not hypot: ~4x faster where the squares are exact
+    if not 1e-150 < d < 1e150:  # the squares under/overflow: a start 1e-300 m off the centre
+        d = math.hypot(px, py)
     g = math.atan2(py, px)
     r, r1, r2 = curve_polar(cp, g)
     return d, g, d - r, r, r1, r2

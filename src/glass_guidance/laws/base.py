@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.checks import check_numbers
 from glass_guidance.core.plugin import Registry, check_params, param_fields
 from glass_guidance.core.specialise import specialise
 from glass_guidance.geometry.curves import CURVES, Curve
@@ -180,7 +181,7 @@ class GuidanceLaw:
     def command(
         self, x: ArrayLike, y: ArrayLike, course: ArrayLike | None = None, speed: ArrayLike = 1.0
     ) -> LawCommand:
-        """Evaluate the law on arrays of positions.
+        """Evaluate the law on arrays of positions (arrays broadcast).
 
         Parameters
         ----------
@@ -190,19 +191,47 @@ class GuidanceLaw:
             Actual course χ [rad]; ``None`` evaluates the rate along the commanded course
             (ideal kinematics).
         speed : array_like
-            Ground speed V [m/s] used for the rate.
+            Ground speed V [m/s] used for the rate, > 0.
+
+        Returns
+        -------
+        LawCommand
+            NaN course and rate where the law is undefined: at the curve centre (see
+            :meth:`Curve.at_centre`, where the LOS angle is undefined), where an input is NaN
+            and where the law itself is (e.g. the arcsine law beyond its feasibility bound).
+
+        Raises
+        ------
+        TypeError, ValueError
+            An argument is not numbers, is infinite, a speed is not > 0, or the shapes do not
+            broadcast (the message names the argument).
         """
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        shape = np.broadcast_shapes(x.shape, y.shape, np.shape(speed),
-                                    () if course is None else np.shape(course))
+        x = check_numbers("x", x, allow_nan=True)
+        y = check_numbers("y", y, allow_nan=True)
         ideal = course is None
-        chi = np.zeros(shape) if ideal else np.broadcast_to(np.asarray(course, float), shape)
-        xs = np.broadcast_to(x, shape).ravel().astype(float)
-        ys = np.broadcast_to(y, shape).ravel().astype(float)
-        vs = np.broadcast_to(np.asarray(speed, float), shape).ravel().astype(float)
+        chi = np.zeros(()) if ideal else check_numbers("course", course, allow_nan=True)
+        vs = check_numbers("speed", speed, gt=0.0, allow_nan=True)
+        try:
+            shape = np.broadcast_shapes(x.shape, y.shape, vs.shape, chi.shape)
+        except ValueError:
+            raise ValueError(f"x, y, course, speed: shapes {x.shape}, {y.shape}, "
+                             f"{'None' if ideal else chi.shape}, {vs.shape} do not broadcast"
+                             ) from None
+        xs, ys, cs, vs = (np.array(np.broadcast_to(a, shape), dtype=float).ravel()
+                          for a in (x, y, chi, vs))
+        # undefined points get NaN, evaluated at a harmless point instead (no division by 0)
+        undefined = ~(np.isfinite(xs) & np.isfinite(ys) & np.isfinite(cs) & np.isfinite(vs))
+        undefined |= self.curve.at_centre(np.where(undefined, np.inf, xs), ys)
+        if np.any(undefined):
+            cp = self.curve.params()
+            xs[undefined] = cp[1] + 2.0 * max(cp[4], cp[5])
+            ys[undefined] = cp[2]
+            cs[undefined] = 0.0
+            vs[undefined] = 1.0
         cd, rt = evaluate_kernel(self.kernel, self.params(), self.curve.params(), xs, ys,
-                                 np.ascontiguousarray(chi, dtype=float).ravel(), vs, ideal)
+                                 cs, vs, ideal)
+        cd[undefined] = np.nan
+        rt[undefined] = np.nan
         return LawCommand(cd.reshape(shape), rt.reshape(shape))
 
     def initial_course(self, x: float, y: float, speed: float = 1.0) -> float:

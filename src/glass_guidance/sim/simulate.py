@@ -222,7 +222,8 @@ def simulate_packed(
                          f"{MAX_STEPS:.0e} steps")
     n_steps = max(1, int(math.ceil(t_final / dt - 1e-9)))
     h = t_final / n_steps
-    rec_every = 1 if record_dt is None else max(1, int(round(record_dt / h)))
+    # a record_dt beyond t_final records the start and the end
+    rec_every = 1 if record_dt is None else max(1, int(round(min(record_dt / h, n_steps))))
     naux = len(vehicle_type.aux_names)
     ns = s0.shape[1]
     nch = _k.N_BASE_CHANNELS + ns + naux
