@@ -215,16 +215,18 @@ def in_wind(law: GuidanceLaw, vehicle: Any, wind: tuple[float, float],
     """The law and vehicle in a known steady wind ``wind`` (w_x, w_y) [m/s].
 
     The vehicle drifts with it (its ``wind`` field, added to any drift it already has); a law
-    with a ``wind`` field (GLASS) is told the wind when the vehicle flies a heading through the
-    air mass (``air_relative``), with its correction on or off per ``correction``. Baselines and
-    multirotors (whose course is the ground velocity) are left as they are.
+    with a ``wind`` field (GLASS, NPFG) is told the wind when the vehicle flies a heading through
+    the air mass (``air_relative``), GLASS with its correction on or off per ``correction``.
+    Laws without one (L1 and the other baselines: ground velocity only) and multirotors (whose
+    course is the ground velocity) are left as they are.
     """
     drift = tuple(float(v) for v in vehicle.wind)
     vehicle = dataclasses.replace(vehicle, wind=(drift[0] + wind[0], drift[1] + wind[1],
                                                  *drift[2:]))
     names = {f.name for f in dataclasses.fields(law)}
     if "wind" in names and getattr(type(vehicle), "air_relative", False):
-        law = dataclasses.replace(law, wind=tuple(wind), wind_correction=bool(correction))
+        extra = {"wind_correction": bool(correction)} if "wind_correction" in names else {}
+        law = dataclasses.replace(law, wind=tuple(wind), **extra)
     return law, vehicle
 
 
@@ -273,7 +275,7 @@ def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
                                  f"{type(exc).__name__}: {str(exc).splitlines()[0]}")
             if spec.wind is not None:
                 at = list(rows.columns).index("vehicle") + 1
-                knows = bool(getattr(law, "wind_correction", False)
+                knows = bool(getattr(law, "wind_correction", True)
                              and "wind" in {f.name for f in dataclasses.fields(law)}
                              and tuple(law.wind) != (0.0, 0.0))  # type: ignore[attr-defined]
                 for j, (col, val) in enumerate(zip(WIND_COLUMNS,
@@ -363,8 +365,9 @@ def wind_summary_markdown(result: CompareResult) -> str:
              "blows toward, CCW from East), gains as chosen in calm air. GLASS "
              + ("corrects for the known wind (heading through the wind triangle)" if corr
                 else "is flown uncorrected (wind_correction = false)")
-             + "; the baselines see only the ground velocity. Steady error: mean |e| over the "
-             "final window.", "",
+             + "; NPFG knows the wind (PX4's wind triangle and bearing feasibility); the other "
+             "baselines (L1 as ArduPlane has it) see only the ground velocity. Steady error: "
+             "mean |e| over the final window.", "",
              "| law | wind [m/s] | toward [deg] | entered | tube time median [s] | "
              "steady error median [m] | max [m] |", "|---|---|---|---|---|---|---|"]
 

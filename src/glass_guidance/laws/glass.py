@@ -197,7 +197,7 @@ class Glass(GuidanceLaw):
         return super().command(x, y, course, speed)
 
     def describe(self) -> dict[str, Any]:
-        """:meth:`GuidanceLaw.describe`, with the wind as a list [w_x, w_y] [m/s]."""
+        """:meth:`GuidanceLaw.describe`, with the wind as a list ``[w_x, w_y]`` (m/s)."""
         out: dict[str, Any] = {"law": self.name,
                                "direction": "ccw" if self.direction == 1 else "cw"}
         for pf in param_fields(type(self)):
