@@ -36,6 +36,7 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, create_model
 
+from glass_guidance.core.limits import MAX_LENGTH
 from glass_guidance.core.plugin import ParamField, Registry, param_fields
 from glass_guidance.geometry import CURVES, Curve
 from glass_guidance.laws import LAWS, GuidanceLaw
@@ -137,6 +138,10 @@ def _nonzero(v: float | None) -> float | None:
     return v
 
 
+def _bounds(info: Any) -> dict[str, float]:
+    return {k: getattr(info, k) for k in ("gt", "ge", "lt", "le") if getattr(info, k) is not None}
+
+
 def _annotation(pf: ParamField) -> tuple[Any, Any]:
     """Pydantic annotation and default of one declared parameter."""
     info = pf.info
@@ -151,12 +156,12 @@ def _annotation(pf: ParamField) -> tuple[Any, Any]:
     elif base is str:
         ann = str
     elif info.length is not None:
-        ann = Annotated[list[float], Field(min_length=info.length, max_length=info.length)]
+        item = Annotated[float, Field(**_bounds(info))]
+        ann = Annotated[list[item], Field(min_length=info.length,  # type: ignore[valid-type]
+                                          max_length=info.length)]
         default = list(default)
     else:
-        bounds = {k: getattr(info, k) for k in ("gt", "ge", "lt", "le")
-                  if getattr(info, k) is not None}
-        ann = Annotated[float, Field(**bounds)]
+        ann = Annotated[float, Field(**_bounds(info))]
         if info.nonzero:
             ann = Annotated[ann, AfterValidator(_nonzero)]
         if info.scenario_deg:
@@ -225,7 +230,8 @@ class WindSpec(Spec):
 
 
 class InitialSpec(Spec):
-    position: Annotated[list[float], Field(min_length=2, max_length=3)]
+    position: Annotated[list[Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]],
+                        Field(min_length=2, max_length=3)]
     course_deg: float | None = None
 
 
@@ -297,8 +303,10 @@ class Scenario:
         if "wind" in law_names and getattr(type(vehicle), "air_relative", False):
             law = dataclasses.replace(law, wind=(wx, wy))  # type: ignore[arg-type]
             if getattr(law, "wind_correction", False) and math.hypot(wx, wy) >= vehicle.speed:
-                raise ValueError(f"{where}: the wind relative to the centre, "
-                                 f"|w| = {math.hypot(wx, wy):.4g} m/s, must be below the "
+                what = ("the wind relative to the moving centre, |w - v_c|"
+                        if self.curve.velocity is not None else "the wind, |w|")
+                raise ValueError(f"{where}: {what} = {math.hypot(wx, wy):.4g} m/s must be "
+                                 "below the "
                                  f"vehicle's air speed {vehicle.speed:g} m/s (no heading flies "
                                  "every course)")
         return law, vehicle
@@ -355,7 +363,7 @@ def _pick(table: dict[str, Any], key: str, specs: Mapping[str, type[PluginSpec]]
         raise ScenarioError(f"{source}: {section}.{key}: missing required field "
                             f"(one of {', '.join(sorted(specs))})")
     name = table[key]
-    if name not in specs:
+    if not isinstance(name, str) or name not in specs:
         raise ScenarioError(f"{source}: {section}.{key}: unknown value {name!r} "
                             f"(expected one of {', '.join(sorted(specs))})")
     return specs[name]
