@@ -18,6 +18,11 @@ headings uniform, tube 0.5 m), seeded through the sweep engine:
 5. optionally (``--memory N``), a streamed N-run sweep through ``run_sweep`` into a temporary
    directory with its peak resident memory (run it alone: ``--memory 1000000 --only-memory``).
 
+Items 2-4 are measured for both batch paths in the same run: the vector path (runs in SIMD
+blocks, :mod:`glass_guidance.sim.vector`; what ``simulate_packed`` takes for this problem) and
+the scalar path (``GLASS_GUIDANCE_VECTOR=off``); each line names the path that ran
+(``SimResult.info.extra["path"]``). The fine-step reference is always the scalar path's.
+
 Usage::
 
     python benchmarks/bench_sweep.py [--dt 0.05] [--ref-runs 10000] [--ivp-runs 40]
@@ -70,12 +75,26 @@ def packed_inputs(spec, idx):
     return law, veh, initial_states(law, veh, pos, crs), pos, crs
 
 
-def kernel_run(law, veh, s0, dt, t_final=T_F, threads=None):
+PATHS = ("vector", "scalar")
+
+
+def use_path(path: str) -> None:
+    """Select the batch path for the following calls (``GLASS_GUIDANCE_VECTOR``)."""
+    import os
+
+    os.environ["GLASS_GUIDANCE_VECTOR"] = "auto" if path == "vector" else "off"
+
+
+def kernel_run(law, veh, s0, dt, t_final=T_F, threads=None, path="vector"):
+    """Tube-entry times of ``simulate_packed`` on ``path``; checks that path ran."""
     from glass_guidance.sim import simulate_packed
 
-    return simulate_packed(type(law), type(veh), law.params(),
-                           law.curve.params(), veh.params(), s0, TUBE, t_final, dt,
-                           speed=V, threads=threads).metrics["tube_entry_time_s"].to_numpy()
+    use_path(path)
+    res = simulate_packed(type(law), type(veh), law.params(), law.curve.params(), veh.params(),
+                          s0, TUBE, t_final, dt, speed=V, threads=threads)
+    ran = res.info.extra.get("path", "scalar")
+    assert ran == path, f"asked for the {path} path, {ran} ran ({res.info.extra})"
+    return res.metrics["tube_entry_time_s"].to_numpy()
 
 
 def ivp_loop(pos, crs, rtol: float, atol: float):
@@ -167,54 +186,71 @@ def main() -> None:
 
     idx = np.arange(a.runs)
     law, veh, s0, pos, crs = packed_inputs(spec, idx)
-    kt, rt = [], []
-    for _ in range(a.repeat):
+    for path in PATHS:  # compile both (excluded from the timings)
         t0 = time.perf_counter()
-        t_kernel = kernel_run(law, veh, s0, a.dt)
-        kt.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        table = compute_runs(spec, idx).table
-        rt.append(time.perf_counter() - t0)
-    t_sweep = table["tube_entry_time_s"].to_numpy()
-    assert np.array_equal(t_sweep, t_kernel, equal_nan=True), "runner and kernel disagree"
-    k_best, r_best = min(kt), min(rt)
-    ks = ", ".join(f"{x:.2f}" for x in kt)
-    rs = ", ".join(f"{x:.2f}" for x in rt)
-    print(f"wall time, {a.runs} runs (best of {a.repeat}): kernel {k_best:.2f} s ({ks}), "
-          f"sweep runner {r_best:.2f} s ({rs}); target <= 5 s")
-    print(f"  status: {table['status'].value_counts().to_dict()}, entered the tube: "
-          f"{np.isfinite(t_sweep).sum()} of {a.runs}")
+        kernel_run(law, veh, s0[:4], a.dt, path=path)
+        print(f"  {path} path compile/warm-up: {time.perf_counter() - t0:.2f} s")
+    k_best, r_best, t_kernel, per_stage = {}, {}, {}, {}
     n1 = min(2000, a.runs)
-    t1 = []
-    for _ in range(a.repeat):
-        t0 = time.perf_counter()
-        kernel_run(law, veh, s0[:n1], a.dt, threads=1)
-        t1.append(time.perf_counter() - t0)
     n_stages = n1 * 4 * math.ceil(T_F / a.dt - 1e-9)
-    print(f"  one thread, {n1} runs (best of {a.repeat}): {min(t1):.2f} s = "
-          f"{min(t1) / n_stages * 1e9:.0f} ns per RK4 stage")
+    for path in PATHS:
+        kt, rt = [], []
+        for _ in range(a.repeat):
+            t0 = time.perf_counter()
+            t_kernel[path] = kernel_run(law, veh, s0, a.dt, path=path)
+            kt.append(time.perf_counter() - t0)
+            use_path(path)
+            t0 = time.perf_counter()
+            table = compute_runs(spec, idx).table
+            rt.append(time.perf_counter() - t0)
+        t_sweep = table["tube_entry_time_s"].to_numpy()
+        assert np.array_equal(t_sweep, t_kernel[path], equal_nan=True), \
+            "runner and kernel disagree"
+        k_best[path], r_best[path] = min(kt), min(rt)
+        ks = ", ".join(f"{x:.2f}" for x in kt)
+        rs = ", ".join(f"{x:.2f}" for x in rt)
+        print(f"{path} path: wall time, {a.runs} runs (best of {a.repeat}): kernel "
+              f"{k_best[path]:.3f} s ({ks}), sweep runner {r_best[path]:.3f} s ({rs})")
+        print(f"  status: {table['status'].value_counts().to_dict()}, entered the tube: "
+              f"{np.isfinite(t_sweep).sum()} of {a.runs}")
+        t1, c1 = [], []
+        for _ in range(a.repeat):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            kernel_run(law, veh, s0[:n1], a.dt, threads=1, path=path)
+            t1.append(time.perf_counter() - t0)
+            c1.append(time.thread_time() - c0)
+        per_stage[path] = min(c1) / n_stages * 1e9
+        print(f"  one thread, {n1} runs (best of {a.repeat}): {min(t1):.3f} s wall = "
+              f"{min(t1) / n_stages * 1e9:.1f} ns per RK4 stage; CPU time {min(c1):.3f} s = "
+              f"{per_stage[path]:.1f} ns per stage (the CPU figure is immune to other load)")
+    d = np.abs(t_kernel["vector"] - t_kernel["scalar"])
+    same_nan = np.array_equal(np.isnan(t_kernel["vector"]), np.isnan(t_kernel["scalar"]))
+    print(f"vector vs scalar path, {a.runs} runs: max |dT entry| "
+          f"{np.nanmax(d) if np.isfinite(d).any() else 0.0:.1e} s, the same runs enter: "
+          f"{same_nan}")
 
     nref = min(a.ref_runs, a.runs)
     t0 = time.perf_counter()
-    ref = kernel_run(law, veh, s0[:nref], a.dt / a.ref_factor)
+    ref = kernel_run(law, veh, s0[:nref], a.dt / a.ref_factor, path="scalar")
     tref = time.perf_counter() - t0
-    err, neither = entry_error(t_kernel[:nref], ref)
-    print(f"accuracy vs dt/{a.ref_factor} = {a.dt / a.ref_factor:g} s reference over {nref} "
-          f"runs ({neither} never enter in either; ref took {tref:.1f} s):")
-    print("  " + pct_line(err))
+    print(f"accuracy vs dt/{a.ref_factor} = {a.dt / a.ref_factor:g} s reference (scalar path) "
+          f"over {nref} runs (ref took {tref:.1f} s):")
+    within, err = {}, {}
+    for path in PATHS:
+        err[path], neither = entry_error(t_kernel[path][:nref], ref)
+        within[path] = 100.0 * np.mean(err[path] <= 1e-3)
+        print(f"  {path}: " + pct_line(err[path]) + f" ({neither} never enter in either)")
     nconv = min(500, nref)
-    ref2 = kernel_run(law, veh, s0[:nconv], a.dt / (2 * a.ref_factor))
+    ref2 = kernel_run(law, veh, s0[:nconv], a.dt / (2 * a.ref_factor), path="scalar")
     cerr, _ = entry_error(ref[:nconv], ref2)
     print(f"  reference convergence (dt/{a.ref_factor} vs dt/{2 * a.ref_factor}, {nconv} runs):"
           f" max {np.max(cerr):.1e} s")
 
     m = min(a.ivp_runs, a.runs, nref)
-    per_kernel = k_best / a.runs
-    per_runner = r_best / a.runs
-    within = 100.0 * np.mean(err <= 1e-3)
     print(f"solve_ivp (RK45, pure-Python RHS, event |e| = eps, 60 s) over the first {m} runs, "
-          f"against the same reference (kernel: p90 {np.percentile(err, 90):.1e} s):")
-    runner_ratio = {}
+          f"against the same reference (vector kernel: p90 "
+          f"{np.percentile(err['vector'], 90):.1e} s):")
+    ratio: dict[tuple[str, float], float] = {}
     for rtol in a.ivp_rtol:
         t0 = time.perf_counter()
         t_ivp = ivp_loop(pos[:m], crs[:m], rtol, rtol)
@@ -222,26 +258,36 @@ def main() -> None:
         ierr, _ = entry_error(t_ivp, ref[:m])
         fin = ierr[np.isfinite(ierr)]
         missed = int(np.sum(ierr > 1e-3))
-        runner_ratio[rtol] = per_ivp / per_runner
+        parts = []
+        for path in PATHS:
+            ratio[path, rtol] = per_ivp / (k_best[path] / a.runs)
+            parts.append(f"{path} {ratio[path, rtol]:.0f}x kernel, "
+                         f"{per_ivp / (r_best[path] / a.runs):.0f}x sweep runner")
         print(f"  rtol = atol = {rtol:g}: {per_ivp * 1e3:.1f} ms/run; |dT| p50 "
               f"{np.median(fin):.1e} s, p90 {np.percentile(fin, 90):.1e} s; misses 1 ms on "
-              f"{missed} of {m}; ratio {per_ivp / per_kernel:.0f}x kernel, "
-              f"{per_ivp / per_runner:.0f}x sweep runner")
+              f"{missed} of {m}; ratio " + "; ".join(parts))
     print("  (solve_ivp's misses are grazing entries inside one of its steps: its sign-change "
           "event detection cannot see them)")
-    tight = min(a.ivp_rtol)
     # the issue's targets are for its 10,000 runs; other --runs print the figures only
     full = a.runs == 10_000 and nref == a.runs
 
     def verdict(ok: bool) -> str:
         return ("met" if ok else "NOT met") if full else "n/a, not the 10,000-run benchmark"
 
-    print(f"summary: sweep runner {r_best:.2f} s for {a.runs} runs (target <= 5 s: "
-          f"{verdict(r_best <= 5.0)}); {within:.2f} % within 1 ms (target 99 %: "
-          f"{verdict(within >= 99.0)}); ratio {runner_ratio[tight]:.0f}x against rtol {tight:g} "
-          f"(target >= 300x: {verdict(runner_ratio[tight] >= 300)})"
-          + "".join(f", {runner_ratio[r]:.0f}x against rtol {r:g}"
-                    for r in a.ivp_rtol if r != tight))
+    loose = max(a.ivp_rtol)
+    tight = min(a.ivp_rtol)
+    v = "vector"
+    print(f"summary (vector path; scalar path in brackets): kernel {k_best[v]:.3f} s "
+          f"[{k_best['scalar']:.2f} s] for {a.runs} runs (target <= 0.5 s: "
+          f"{verdict(k_best[v] <= 0.5)}); sweep runner {r_best[v]:.3f} s "
+          f"[{r_best['scalar']:.2f} s]; {within[v]:.2f} % [{within['scalar']:.2f} %] within 1 ms "
+          f"(target 99 %: {verdict(within[v] >= 99.0)}); one thread {per_stage[v]:.1f} ns "
+          f"[{per_stage['scalar']:.0f} ns] per stage (target <= 15 ns: "
+          f"{verdict(per_stage[v] <= 15.0)}); ratio {ratio[v, loose]:.0f}x "
+          f"[{ratio['scalar', loose]:.0f}x] against rtol {loose:g} (target >= 1000x: "
+          f"{verdict(ratio[v, loose] >= 1000)}), {ratio[v, tight]:.0f}x "
+          f"[{ratio['scalar', tight]:.0f}x] against rtol {tight:g} (target >= 2000x: "
+          f"{verdict(ratio[v, tight] >= 2000)})")
     if a.memory:
         memory_run(a.memory, a.dt, a.memory_t_final, a.memory_chunk)
 

@@ -20,9 +20,9 @@ Supported ranges and special values:
   to the scalar path). ``sin(±0) = ±0``.
 * ``atan``, ``atan2``, ``tanh``, ``acos``: every float, with the IEEE special values (signed
   zeros, ``atan2`` of infinities, ``tanh(±inf) = ±1``); NaN in, NaN out.
-* ``wrap_angle_small(a)``: the formula of :func:`glass_guidance.core.angles.wrap_angle` for
-  |a| ≤ 1e6 (bit-identical there); NaN beyond (where that helper switches to the float
-  remainder, a library call).
+* ``wrap_angle_small(a)``: :func:`glass_guidance.core.angles.wrap_angle` for |a| ≤ 1e6
+  (bit-identical except within an ulp of the branch cut); NaN beyond (where that helper
+  switches to the float remainder, a library call).
 """
 
 from __future__ import annotations
@@ -43,6 +43,7 @@ WRAP_LIMIT = 1e6
 
 _MAGIC = 6755399441055744.0  # 1.5 · 2^52: x + MAGIC − MAGIC rounds |x| < 2^51 to an integer
 _TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
 _PI = math.pi
 _PI_LO = 1.2246467991473531772e-16  # π − fl(π)
 _PIO2_HI = 1.57079632679489655800e+00
@@ -253,16 +254,17 @@ def cos(x):
 
 
 @nb.njit(inline="always", error_model="numpy")
-def _atan_abs(ax):
-    # atan(|x|) for ax >= 0 (fdlibm's five intervals, chosen by selects, one division)
-    i3 = ax >= 2.4375
-    i2 = ax >= 1.1875
-    i1 = ax >= 0.6875
-    i0 = ax >= 0.4375
-    num = -1.0 if i3 else (ax - 1.5 if i2 else (ax - 1.0 if i1 else (2.0 * ax - 1.0 if i0
-                                                                        else ax)))
-    den = ax if i3 else (1.0 + 1.5 * ax if i2 else (ax + 1.0 if i1 else (2.0 + ax if i0
-                                                                         else 1.0)))
+def _atan_ratio(p, q):
+    # atan(p/q) for 0 <= p, 0 < q (q = inf allowed), with one division: fdlibm's five
+    # intervals of t = p/q are chosen by comparisons of p and q (a choice off by an ulp at a
+    # boundary is harmless: each reduction is accurate beyond its interval) and its reduced
+    # argument is formed from p and q directly
+    i3 = p >= 2.4375 * q
+    i2 = p >= 1.1875 * q
+    i1 = p >= 0.6875 * q
+    i0 = p >= 0.4375 * q
+    num = -q if i3 else (p - 1.5 * q if i2 else (p - q if i1 else (2.0 * p - q if i0 else p)))
+    den = p if i3 else (q + 1.5 * p if i2 else (p + q if i1 else (2.0 * q + p if i0 else q)))
     hi = _ATAN_HI3 if i3 else (_ATAN_HI2 if i2 else (_ATAN_HI1 if i1 else (_ATAN_HI0 if i0
                                                                           else 0.0)))
     lo = _ATAN_LO3 if i3 else (_ATAN_LO2 if i2 else (_ATAN_LO1 if i1 else (_ATAN_LO0 if i0
@@ -273,6 +275,12 @@ def _atan_abs(ax):
     s1 = z * (_AT0 + w * (_AT2 + w * (_AT4 + w * (_AT6 + w * (_AT8 + w * _AT10)))))
     s2 = w * (_AT1 + w * (_AT3 + w * (_AT5 + w * (_AT7 + w * _AT9))))
     return hi - ((xr * (s1 + s2) - lo) - xr)
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _atan_abs(ax):
+    # atan(|x|) for ax >= 0 (ax = inf gives π/2 through −1/ax = −0)
+    return _atan_ratio(ax, 1.0)
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -290,9 +298,12 @@ def atan2(y, x):
     swap = ay > ax
     num = ax if swap else ay
     den = ay if swap else ax
-    t = num / den
-    t = t if t == t else (0.0 if den == 0.0 else 1.0)  # 0/0 and inf/inf
-    a = _atan_abs(t)
+    both_inf = (num == math.inf) & (den == math.inf)
+    # exact power-of-two scaling keeps 2·den finite and the reductions out of the subnormals
+    scale = 2.0**-600 if den > 1e300 else (2.0**600 if den < 1e-290 else 1.0)
+    p = 1.0 if both_inf else num * scale
+    q = 1.0 if (both_inf | (den == 0.0)) else den * scale
+    a = _atan_ratio(p, q)
     a = (_PIO2_HI - (a - _PIO2_LO)) if swap else a
     a = (_PI - (a - _PI_LO)) if math.copysign(1.0, x) < 0.0 else a
     a = math.copysign(a, y)
@@ -308,9 +319,11 @@ def acos(x):
 
 @nb.njit(inline="always", error_model="numpy")
 def wrap_angle_small(angle):
-    """:func:`~glass_guidance.core.angles.wrap_angle` for |angle| ≤ :data:`WRAP_LIMIT`
-    (the same operations, bit-identical), branch-free; NaN beyond."""
-    w = angle - _TWO_PI * math.floor((angle + math.pi) / _TWO_PI)
+    """:func:`~glass_guidance.core.angles.wrap_angle` for |angle| ≤ :data:`WRAP_LIMIT`,
+    branch-free and without its division (a multiplication by 1/2π), NaN beyond. The result
+    is the same to the bit except where (angle + π)/2π is within an ulp of an integer (angle
+    at the branch cut ±π mod 2π): then both lie in [−π, π) and differ by at most 1 ulp of 2π."""
+    w = angle - _TWO_PI * math.floor((angle + math.pi) * _INV_TWO_PI)
     w = w - _TWO_PI if w >= math.pi else (w + _TWO_PI if w < -math.pi else w)
     return w if abs(angle) <= WRAP_LIMIT else math.nan
 

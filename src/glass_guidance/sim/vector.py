@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.core.specialise import importable_name, specialise
+from glass_guidance.geometry.kernels import CIRCLE
 from glass_guidance.sim import integrator as _integrator
 from glass_guidance.sim.vector_lanes import BLOCK, LANES, POLAR_LANES
 
@@ -59,7 +60,7 @@ def block_kernel(key: VectorKey) -> Any:
     """The compiled ``run_blocks`` for ``key`` (built once per process, cached per machine)."""
     kernels = {"LAW": key.law, "POSE": key.pose, "RHS": key.rhs, "POLAR": key.polar}
     header = (f"STAGE_RATE = {key.stage_rate}\nIDEAL = {key.ideal}\nNL = {key.n_law}\n"
-              f"NV = {key.n_vehicle}\n")
+              f"NV = {key.n_vehicle}\nROUND = {key.polar is POLAR_LANES[CIRCLE]}\n")
     return specialise(_TEMPLATE, kernels, header)["run_blocks"]
 
 

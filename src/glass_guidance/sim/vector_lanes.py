@@ -13,7 +13,7 @@ times and metrics, against the scalar path).
 Signatures (``lp``, ``cp``, ``vp``: the lane's law, curve and vehicle parameters)::
 
     polar(cp, x, y) -> (d, gamma, e, r1, r2)
-    law(lp, d, gamma, e, r1, r2, chi, speed, ideal) -> (chi_d, rate)
+    law(lp, d, gamma, e, r1, r2, chi, speed, ideal, round_curve) -> (chi_d, rate)
     pose(vp, s0, s1, s2, s3) -> (x, y, chi, speed)
     rhs(vp, s0, s1, s2, s3, chi_d, rate) -> (ds0, ds1, ds2, ds3, turn_rate, saturated)
 
@@ -89,21 +89,29 @@ def ellipse_polar(cp, x, y):
 
 
 @nb.njit(inline="always", error_model="numpy")
-def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal):
-    """``glass_kernel`` on one lane (lp rows: k_G, s, sign)."""
+def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal, round_curve):
+    """``glass_kernel`` on one lane (lp: k_G, s, sign). ``round_curve`` (compile-time): the
+    curve is a circle, r' = r'' = 0, and the terms in a = r'/d drop out (exactly: they are
+    zeros in the scalar kernel)."""
     k = lp[0]
     s = lp[1]
     sgn = lp[2]
-    a = r1 / d
+    if round_curve:
+        a = 0.0
+        at = 0.0
+    else:
+        a = r1 / d
+        at = atan(a)
     th, big_e = tanh_exp(k * e)
-    # sech² as the scalar law takes it: 1 − th² near the curve, else 1/cosh² = 4E/(1 + E)²
-    # (E = e^(−2|k e|)), 0 where cosh >= 1e150
-    far = 4.0 * big_e / ((1.0 + big_e) * (1.0 + big_e)) if big_e > 2.5e-301 else 0.0
+    # sech² as the scalar law takes it: 1 − th² near the curve, else 1/cosh², here
+    # 4E/(1 + E)² = E (1 + |th|)² (E = e^(−2|k e|)), 0 where cosh >= 1e150
+    one_th = 1.0 + abs(th)
+    far = big_e * one_th * one_th if big_e > 2.5e-301 else 0.0
     sech2 = 1.0 - th * th if abs(th) < 0.5 else far
     sig = -th * sgn
     onea = 1.0 + a * a
     den = math.sqrt(a * a + sech2)
-    lam_d = -atan(a) + s * atan2(den, sig)
+    lam_d = -at + s * atan2(den, sig)
     chi_d = g + lam_d
     if ideal:
         chi = chi_d
@@ -111,11 +119,15 @@ def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal):
     ddot = speed * cl
     gdot = speed * sl / d
     edot = ddot - r1 * gdot
-    adot = (r2 * gdot * d - r1 * ddot) / (d * d)
     sigdot = -k * sech2 * edot * sgn
-    num = sigdot - sig * a * adot / onea
-    dacos = 0.0 if den == 0.0 else -num / den
-    rate = gdot - adot / onea + s * dacos
+    if round_curve:
+        dacos = 0.0 if den == 0.0 else -sigdot / den
+        rate = gdot + s * dacos
+    else:
+        adot = (r2 * gdot * d - r1 * ddot) / (d * d)
+        num = sigdot - sig * a * adot / onea
+        dacos = 0.0 if den == 0.0 else -num / den
+        rate = gdot - adot / onea + s * dacos
     return wrap_angle_small(chi_d), rate
 
 

@@ -22,6 +22,7 @@ No recording, no measurement noise, no auxiliary outputs, course laws only.
 LAW = POSE = RHS = POLAR = None
 STAGE_RATE = True
 IDEAL = False
+ROUND = False
 NL = 3
 NV = 7
 CACHE = False
@@ -32,9 +33,9 @@ import math  # noqa: E402
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
+from glass_guidance.geometry.kernels import CENTRE_FRACTION  # noqa: E402
 from glass_guidance.sim.events import tube_step  # noqa: E402
 from glass_guidance.sim.kernel import (  # noqa: E402
-    CENTRE_FRACTION,
     M_E0,
     M_EF,
     M_EFFORT,
@@ -91,7 +92,7 @@ def _eval(lpv, cpv, vpv, s0, s1, s2, s3, inner):
     # cross an inlined call in a lane loop, its reference count would stay a call)
     x, y, chi, spd = POSE(vpv, s0, s1, s2, s3)
     d, g, e, r1, r2 = POLAR(cpv, x, y)
-    chi_d, rate = LAW(lpv, d, g, e, r1, r2, chi, spd, IDEAL)
+    chi_d, rate = LAW(lpv, d, g, e, r1, r2, chi, spd, IDEAL, ROUND)
     if inner and not STAGE_RATE:  # compile-time: the unread rate is dead code
         rate = 0.0
     k0, k1, k2, k3, w, sat = RHS(vpv, s0, s1, s2, s3, chi_d, rate)
