@@ -110,6 +110,27 @@ def test_course_loop_on_an_ellipse_matches(monkeypatch):
     _assert_same(*_both(monkeypatch, law, veh))
 
 
+@pytest.mark.slow
+def test_a_batch_of_circles_and_ellipses_runs_by_kind(monkeypatch):
+    circle = Glass(Circle(radius=200.0), k=0.02)
+    ellipse = Glass(Ellipse(a=250.0, b=120.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    pos, crs = _starts(90, 5)
+    s0 = np.array([veh.initial_state(p, c, c) for p, c in zip(pos, crs, strict=True)])
+    cp = np.array([(circle if i % 3 else ellipse).curve.params() for i in range(90)])
+    out = {}
+    for mode in ("auto", "off"):
+        monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", mode)
+        out[mode] = simulate_packed(Glass, CourseLoop, circle.params(), cp, veh.params(), s0,
+                                    0.5, 30.0, 0.05, speed=20.0)
+    _assert_same(out["auto"], out["off"])
+    alone = simulate(ellipse, veh, pos[::3], crs[::3], t_final=30.0, dt=0.05, tube=0.5,
+                     record=False).metrics
+    assert np.allclose(out["auto"].metrics["tube_entry_time_s"].to_numpy()[::3],
+                       alone["tube_entry_time_s"].to_numpy(), rtol=0, atol=1e-12,
+                       equal_nan=True)
+
+
 def test_runs_that_stop_early_get_the_scalar_status(monkeypatch):
     # the paper's printed sign diverges: the runs end on the vector path's stop conditions and
     # are handed to the scalar path, which names the status
