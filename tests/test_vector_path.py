@@ -152,6 +152,14 @@ def test_options_the_vector_path_does_not_cover_run_scalar(why, make):
     assert res.info.extra["path"] == "scalar" and res.info.extra["why_scalar"] == why
 
 
+def test_glass_correcting_a_known_wind_runs_scalar():
+    # the lane kernel is the calm-air GLASS: a law that corrects for a wind must not use it
+    law = Glass(Circle(radius=200.0), k=0.02, wind=(3.0, 1.0))
+    res = simulate(law, CourseLoop(speed=20.0), [[400.0, 0.0], [0.0, 300.0]], t_final=2.0,
+                   record=False)
+    assert res.info.extra["path"] == "scalar" and "wind" in res.info.extra["why_scalar"]
+
+
 def test_a_lame_curve_runs_scalar():
     law = Glass(Lame(a=200.0, b=150.0, n=4.0), k=0.02)
     res = simulate(law, Kinematic(speed=20.0), [[400.0, 0.0], [0.0, 300.0]], t_final=2.0,

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from glass_guidance.core.specialise import importable_name, specialise
 from glass_guidance.geometry.kernels import CIRCLE
 from glass_guidance.sim import integrator as _integrator
-from glass_guidance.sim.vector_lanes import BLOCK, LANES, POLAR_LANES
+from glass_guidance.sim.vector_lanes import BLOCK, LANES, PARAM_SLOTS, POLAR_LANES
 
 __all__ = ["VectorKey", "vector_plan", "block_kernel", "call_batch"]
 
@@ -86,6 +86,10 @@ def vector_plan(key: _integrator.IntegratorKey, ideal: bool, rate_native: float,
     veh = LANES.get(_name(key.rhs) or "")
     if law is None or veh is None or _name(key.pose) != veh[0]:
         return None, "law or vehicle without lane kernels"
+    if lp.shape[1] > 3 and np.any(lp[:, 3:] != 0.0):
+        return None, "law parameters the lane kernel does not read (GLASS's known wind)"
+    if max(lp.shape[1], vp.shape[1], cp.shape[1]) > PARAM_SLOTS:
+        return None, "more packed parameters than the lane kernels' slots"
     kinds = np.unique(cp[:, 0])
     if not all(float(k) in POLAR_LANES for k in kinds):
         return None, "curve without a lane kernel (Lamé)"
