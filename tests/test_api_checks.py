@@ -439,26 +439,8 @@ _BASES = {"run": [("circle", _SCENARIO, None), ("lame", _SCENARIO_LAME, ("curve"
 
 #: holes in files this test does not own, each reported to their owner (strict: a fix turns the
 #: case into an XPASS failure, so the entry is removed with the fix)
-_KNOWN = {
-    # io/scenario.py _pick and the sweep's distribution names: an unhashable tag is a TypeError
-    **{f"{cmd}:{base}:{f}={v}": "unhashable discriminator"
-       for cmd, base, fields in (("run", "circle", ("curve.type", "guidance.law", "vehicle.model")),
-                                 ("run", "lame", ("curve.type", "vehicle.model")),
-                                 ("run", "arcsine", ("guidance.law",)),
-                                 ("run", "l1", ("guidance.law",)),
-                                 ("compare", "grid", ("curve.type", "vehicle.model")))
-       for f in fields for v in ("list", "table")},
-    **{f"sweep:mc:monte_carlo.guidance.k.dist={v}": "unhashable distribution name"
-       for v in ("list", "table")},
-    # the schema does not bound vector components (curve.center) yet
-    "run:circle:curve.center=elem-huge": "vector component bounds",
-    # parse_scenario and the sweep do not apply the simulator's start and step checks yet
-    **{f"run:circle:initial.position={v}": "start checks at validation"
-       for v in ("elem-huge", "elem-tiny")},
-    **{f"run:circle:run.{f}": "step checks at validation"
-       for f in ("t_final=tiny", "t_final=huge", "dt=tiny", "dt=huge")},
-    **{f"sweep:grid:run.t_final={v}": "step checks at validation" for v in ("tiny", "huge")},
-}
+#: cases known to fail, by id, with the reason (none: each kind is closed)
+_KNOWN: dict[str, str] = {}
 
 
 def _paths(d: dict[str, Any], pre: tuple[str, ...] = ()) -> Iterator[tuple[tuple[str, ...], Any]]:

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from glass_guidance.core import frames
+from glass_guidance.geometry import Circle
 from glass_guidance.laws.l1_loiter import l1_loiter_accel_ne, l1_loiter_kernel
-from glass_guidance.laws.npfg import npfg_kernel, npfg_loiter_ne
+from glass_guidance.laws.npfg import Npfg, npfg_kernel, npfg_loiter_ne
 
 RNG = np.random.default_rng(4)
 
@@ -74,6 +75,14 @@ def test_l1_on_orbit_gives_centripetal_accel_in_ne(direction):
     assert capture == 0.0
 
 
+def _packed(kern, period, damping, s):
+    """The kernel's packed parameters in calm air (NPFG's layout carries its wind and limits)."""
+    if kern is npfg_kernel:
+        law = Npfg(curve=Circle(radius=1.0), direction=int(s), period=period, damping=damping)
+        return law.params()
+    return np.array([period, damping, s])
+
+
 @pytest.mark.parametrize("s", [1.0, -1.0])
 def test_l1_and_npfg_kernels_convert_at_the_edge(s):
     # library frame: on the circle at polar angle 0.7, flying tangentially in direction s
@@ -82,7 +91,7 @@ def test_l1_and_npfg_kernels_convert_at_the_edge(s):
     x, y = 5.0 + R * math.cos(g), -3.0 + R * math.sin(g)
     chi = g + s * math.pi / 2
     for kern in (l1_loiter_kernel, npfg_kernel):
-        c, w = kern(np.array([17.0, 0.75, s]), cp, x, y, chi, V, False)
+        c, w = kern(_packed(kern, 17.0, 0.75, s), cp, x, y, chi, V, False)
         assert c == chi
         assert w == pytest.approx(s * V / R, rel=1e-9)   # CCW-positive turn rate
 
@@ -106,5 +115,5 @@ def test_autopilot_kernels_equal_their_ne_core_at_random_states(s):
         a_l1, _ = l1_loiter_accel_ne(lp[0], lp[1], -s, cp[4], an, ae, vn, ve)
         a_np, _, _ = npfg_loiter_ne(lp[0], lp[1], -s, cp[4], an, ae, v, vn, ve)
         for kern, a in ((l1_loiter_kernel, a_l1), (npfg_kernel, a_np)):
-            c, w = kern(lp, cp, x, y, chi, v, False)
+            c, w = kern(_packed(kern, *lp), cp, x, y, chi, v, False)
             assert c == chi and w == pytest.approx(-a / v, rel=1e-12, abs=1e-15)

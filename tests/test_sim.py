@@ -286,11 +286,11 @@ def test_statuses_are_decided_from_what_they_name():
     from glass_guidance.sim.layout import STATUSES
 
     law = Glass(curve=CIRCLE, k=0.02)
-    fast = simulate(law, Kinematic(speed=20000.0), [[900.0, 0.0]], t_final=1.0, tube=0.05,
+    fast = simulate(law, Kinematic(speed=9000.0), [[900.0, 0.0]], t_final=1.0, tube=0.05,
                     dt=0.02)
     m = fast.metrics.iloc[0]
     assert m["status"] in STATUSES and m["status"] != "reached-centre"
-    assert m["status"] == "ok" or m["min_range_m"] < 2 * 20000.0 * 0.02
+    assert m["status"] == "ok" or m["min_range_m"] < 2 * 9000.0 * 0.02
     # an RK4 step far past the course loop's stability bound is refused, naming run.dt
     with pytest.raises(ValueError, match=r"run\.dt: .* dt <= 0\.00262 s"):
         simulate(law, CourseLoop(speed=20.0, k_chi=1000.0, omega_max=float("inf")),

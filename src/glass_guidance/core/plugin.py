@@ -127,19 +127,24 @@ class Param:
                 raise TypeError(f"{name} must be {self.length} numbers, got {value!r}") from None
             if len(vals) != self.length or not all(math.isfinite(v) for v in vals):
                 raise ValueError(f"{name} must be {self.length} finite numbers, got {value!r}")
+            if any(self._out_of_range(v) for v in vals):
+                raise ValueError(f"{name} must be {self.length} numbers, each "
+                                 f"{self.describe_range()}, got {value!r}")
             return vals
         v = _number(name, value)
         if math.isnan(v) or (math.isinf(v) and not (self.allow_inf and v > 0)):
             raise ValueError(f"{name} must be a finite number, got {value!r}")
-        bad = ((self.gt is not None and not v > self.gt)
-               or (self.ge is not None and not v >= self.ge)
-               or (self.lt is not None and not v < self.lt)
-               or (self.le is not None and not v <= self.le)
-               or (self.nonzero and v == 0.0))
-        if bad:
+        if self._out_of_range(v):
             raise ValueError(f"{name} must be a finite number {self.describe_range()}, "
                              f"got {value!r}")
         return value
+
+    def _out_of_range(self, v: float) -> bool:
+        return ((self.gt is not None and not v > self.gt)
+                or (self.ge is not None and not v >= self.ge)
+                or (self.lt is not None and not v < self.lt)
+                or (self.le is not None and not v <= self.le)
+                or (self.nonzero and v == 0.0))
 
 
 def _number(name: str, value: Any) -> float:

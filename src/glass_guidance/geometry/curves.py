@@ -14,15 +14,13 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from glass_guidance.core.limits import MAX_LENGTH
 from glass_guidance.core.plugin import Registry, check_params, param
 from glass_guidance.geometry import kernels as _k
 
 __all__ = ["Curve", "CURVES", "Circle", "Ellipse", "Lame", "curve_from_params", "MAX_LENGTH",
            "MIN_LENGTH"]
 
-#: largest radius, semi-axis or centre coordinate [m] (10,000 km: beyond any standoff
-#: inspection, and squares of such lengths stay far from overflow)
-MAX_LENGTH = 1e7
 #: smallest radius or semi-axis [m] (1 mm: squares stay far from underflow and the ratio of the
 #: semi-axes below 1e10)
 MIN_LENGTH = 1e-3
@@ -51,9 +49,6 @@ class Curve:
 
     def __post_init__(self) -> None:
         check_params(self)
-        if not all(abs(c) <= MAX_LENGTH for c in self.center):
-            raise ValueError(f"center must be 2 numbers within ±{MAX_LENGTH:g} m, "
-                             f"got {self.center!r}")
 
     def params(self) -> NDArray[np.float64]:
         """Packed parameter vector ``[kind, cx, cy, rotation, a, b, n]`` for compiled kernels."""

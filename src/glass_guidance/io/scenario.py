@@ -39,7 +39,9 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 from glass_guidance.core.limits import MAX_LENGTH
 from glass_guidance.core.plugin import ParamField, Registry, param_fields
 from glass_guidance.geometry import CURVES, Curve
+from glass_guidance.geometry.kernels import CENTRE_FRACTION
 from glass_guidance.laws import LAWS, GuidanceLaw
+from glass_guidance.sim.simulate import MAX_STEPS
 from glass_guidance.vehicles import VEHICLES, Vehicle
 
 if sys.version_info >= (3, 11):
@@ -423,16 +425,25 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     scn = Scenario(source=source, **parts)  # type: ignore[arg-type]
     # cross-field checks that need the built objects
     law, vehicle = scn.build()
-    if scn.run.dt is not None and not vehicle.external:
+    run = scn.run
+    if not vehicle.external:
         try:
-            vehicle.check_step(scn.run.dt)
+            if run.dt is not None:
+                vehicle.check_step(run.dt)
+            dt = vehicle.default_dt() if run.dt is None else run.dt
         except ValueError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
+        if dt > run.t_final:
+            raise ScenarioError(f"{source}: run.dt: step {dt:g} s is longer than run.t_final "
+                                f"{run.t_final:g} s")
+        if run.t_final / dt > MAX_STEPS:
+            raise ScenarioError(f"{source}: run.t_final: {run.t_final:g} s at dt = {dt:g} s "
+                                f"needs more than {MAX_STEPS:.0e} steps")
     x, y = pos[0], pos[1]
-    cx, cy = law.curve.center
-    if x == cx and y == cy:
-        raise ScenarioError(f"{source}: initial.position: start is exactly at the curve centre, "
-                            "where the line-of-sight angle is undefined")
+    if law.curve.at_centre(x, y):
+        raise ScenarioError(f"{source}: initial.position: start is at the curve centre (range "
+                            f"<= {CENTRE_FRACTION:g} of the curve's), where the line-of-sight "
+                            "angle is undefined")
     check = getattr(law, "check_feasible", None)
     if check is not None:
         try:

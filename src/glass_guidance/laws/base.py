@@ -167,6 +167,12 @@ class GuidanceLaw:
         :meth:`near_orbit_rate`); ``params`` are the law's other parameters."""
         raise NotImplementedError(f"{cls.name}: no near-orbit rate declared")
 
+    def closed_form_tube_time_bounds(self, speed: float, e0: ArrayLike, tube: float
+                                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """Closed-form bounds (lower, upper) [s] on the tube-entry time where only bounds are
+        known (GLASS in a corrected wind); None where the law has none."""
+        return None
+
     def closed_form_tube_time(self, speed: ArrayLike, e0: ArrayLike, d0: ArrayLike,
                               tube: ArrayLike) -> NDArray[np.float64]:
         """Closed-form tube-entry time [s] of the model :attr:`closed_form_model` (ideal
@@ -241,13 +247,15 @@ class GuidanceLaw:
     def describe(self) -> dict[str, Any]:
         """Parameters of the law as a plain dict (for summaries and reports).
 
-        Name, direction and every scalar dataclass field of the law (its gains and flags).
+        Name, direction and every declared parameter of the law (gains and flags as scalars,
+        vectors such as a wind as lists).
         """
         out: dict[str, Any] = {"law": self.name,
                                "direction": "ccw" if self.direction == 1 else "cw"}
         for pf in param_fields(type(self)):
             v = getattr(self, pf.name)
-            out[pf.name] = v if isinstance(v, bool | str) else float(v)
+            out[pf.name] = (v if isinstance(v, bool | str) else
+                            [float(a) for a in v] if isinstance(v, tuple) else float(v))
         return out
 
 

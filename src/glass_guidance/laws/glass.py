@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.analysis.closed_form import tube_entry_time
 from glass_guidance.core.angles import wrap_angle
-from glass_guidance.core.plugin import param, param_fields
+from glass_guidance.core.plugin import param
 from glass_guidance.geometry.kernels import polar_rates, polar_state
 from glass_guidance.laws.base import LAWS, GuidanceLaw
 
@@ -195,16 +195,6 @@ class Glass(GuidanceLaw):
             with np.errstate(invalid="ignore"):
                 speed = np.where(v > math.hypot(wx, wy), wx + np.sqrt(v * v - wy * wy), np.nan)
         return super().command(x, y, course, speed)
-
-    def describe(self) -> dict[str, Any]:
-        """:meth:`GuidanceLaw.describe`, with the wind as a list ``[w_x, w_y]`` (m/s)."""
-        out: dict[str, Any] = {"law": self.name,
-                               "direction": "ccw" if self.direction == 1 else "cw"}
-        for pf in param_fields(type(self)):
-            v = getattr(self, pf.name)
-            out[pf.name] = (v if isinstance(v, bool | str) else
-                            [float(a) for a in v] if isinstance(v, tuple) else float(v))
-        return out
 
     def params(self) -> NDArray[np.float64]:  # noqa: D102
         wx, wy = self.corrected_wind

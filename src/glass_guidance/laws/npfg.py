@@ -63,7 +63,7 @@ from glass_guidance.core.frames import (
     loiter_direction_ne_from_s,
     ne_from_enu,
 )
-from glass_guidance.core.plugin import param, param_fields
+from glass_guidance.core.plugin import param
 from glass_guidance.laws.base import LAWS, LoiterLaw
 
 __all__ = ["Npfg", "npfg_kernel", "npfg_loiter_ne", "npfg_loiter_wind_ne", "AIRSPEED_BUFFER",
@@ -298,14 +298,4 @@ class Npfg(LoiterLaw):
         is None (the law is then evaluated along its air-velocity reference, and the returned
         course is that heading), the ground speed otherwise."""
         return super().command(x, y, course, speed)
-
-    def describe(self) -> dict[str, Any]:
-        """:meth:`GuidanceLaw.describe`, with the wind as a list ``[w_x, w_y]`` (m/s)."""
-        out: dict[str, Any] = {"law": self.name,
-                               "direction": "ccw" if self.direction == 1 else "cw"}
-        for pf in param_fields(type(self)):
-            v = getattr(self, pf.name)
-            out[pf.name] = (v if v is None or isinstance(v, bool | str) else
-                            [float(a) for a in v] if isinstance(v, tuple) else float(v))
-        return out
 

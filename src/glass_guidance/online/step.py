@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.core.frames import course_ne_from_enu, enu_from_ned, ned_from_enu
-from glass_guidance.geometry.kernels import polar_state
+from glass_guidance.geometry.kernels import CENTRE_FRACTION, polar_state
 from glass_guidance.online.setpoint import (
     STATUS_AT_CENTRE,
     STATUS_INFEASIBLE,
@@ -147,7 +147,7 @@ def update_kernel(law_kernel: Any, stateful: bool) -> Any:
                 used = speed
             d, g, e, r, r1, r2 = polar_state(cp, x, y)
             state_new = law_state
-            if d < CENTRE_RANGE:
+            if d <= CENTRE_FRACTION * r or d < CENTRE_RANGE:  # the kernels' centre rule
                 status = STATUS_AT_CENTRE
                 chi_d = nan
                 rate = nan

@@ -41,9 +41,19 @@ def closed_form_summary(law: GuidanceLaw, vehicle: Vehicle, speed: float, e0: fl
     """
     t = float(law.closed_form_tube_time(speed, e0, d0, tube))
     ok = math.isfinite(t)
-    return {"analytic_tube_entry_time_s": t if ok else None,
-            "analytic_model": law.closed_form_model if ok else None,
-            "analytic_applies": bool(ok and vehicle.ideal_course and not law.rate_native)}
+    out: dict[str, Any] = {
+        "analytic_tube_entry_time_s": t if ok else None,
+        "analytic_model": law.closed_form_model if ok else None,
+        "analytic_applies": bool(ok and vehicle.ideal_course and not law.rate_native)}
+    if not ok and math.isfinite(e0):
+        try:
+            bounds = law.closed_form_tube_time_bounds(speed, e0, tube)
+        except ValueError:
+            bounds = None
+        if bounds is not None:  # e.g. GLASS in a known wind: between the forms at V ± |w|
+            out["analytic_tube_entry_time_bounds_s"] = [float(bounds[0]), float(bounds[1])]
+            out["analytic_model"] = law.closed_form_model
+    return out
 
 
 @dataclass

@@ -11,7 +11,7 @@ import math
 
 import numba as nb
 
-from glass_guidance.geometry.kernels import polar_state
+from glass_guidance.geometry.kernels import CENTRE_FRACTION, polar_state  # noqa: F401
 from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES, STATUSES
 
 # indices generated from the names in glass_guidance.sim.layout
@@ -46,8 +46,6 @@ R_RATE, R_OMEGA, R_E, R_D, R_GAMMA = (_R["chi_d_rate"], _R["turn_rate"], _R["e"]
                                       _R["gamma"])
 N_BASE_CHANNELS = len(BASE_CHANNELS)
 
-#: a run has reached the centre when its range falls below this fraction of the curve's range
-CENTRE_FRACTION = 1e-6
 
 
 @nb.njit(inline="always")

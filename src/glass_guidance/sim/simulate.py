@@ -286,7 +286,7 @@ def simulate(
     t_final: float = 80.0,
     tube: float = 0.05,
     dt: float | None = None,
-    record: bool = True,
+    record: bool | None = None,
     record_dt: float | None = None,
     steady_window: float = 20.0,
     noise_std: ArrayLike | None = None,
@@ -312,8 +312,10 @@ def simulate(
         Tube half-width ε [m] for the entry/exit events, > 0.
     dt : float, optional
         Fixed RK4 step [s]; default :meth:`Vehicle.default_dt`.
-    record : bool
-        Keep time series (memory N × samples × channels).
+    record : bool, optional
+        Keep time series (memory N × samples × channels). Default: for one run, or when a
+        ``record_dt`` is given, yes; for a batch without ``record_dt``, no (its metrics need
+        no series, and 10,000 runs then stay far below 500 MB).
     record_dt : float, optional
         Sampling interval of the recorded series [s], > 0 (default: every step).
     steady_window : float
@@ -344,6 +346,8 @@ def simulate(
     return simulate_packed(
         type(law), type(vehicle), law.params(), law.curve.params(),
         vehicle.params(), s0, tube, t_final, vehicle.default_dt() if dt is None else dt,
-        record=record, record_dt=record_dt, steady_window=steady_window,
-        speed=float(vehicle.speed), info=info, noise_std=noise_std, noise_seed=noise_seed,
+        record=(s0.shape[0] == 1 or record_dt is not None) if record is None else record,
+        record_dt=record_dt,
+        steady_window=steady_window, speed=float(vehicle.speed), info=info, noise_std=noise_std,
+        noise_seed=noise_seed,
     )

@@ -137,7 +137,6 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
         except ScenarioError as exc:
             message[rows] = str(exc).splitlines()[0]
             continue
-        cx, cy = law.curve.center
         base_noise = float(scn.run.position_noise_std)
         dim = scn.vehicle.position_dim  # what the vehicle takes: [x, y] or [x, y, z]
         ok_rows, pos, crs, noise = [], [], [], []
@@ -151,9 +150,9 @@ def compute_runs(spec: SweepSpec, index: NDArray[np.int64], keep_timeseries: boo
                 message[j] = (f"run {int(index[j])}: initial.position: vehicle model "
                               f"{scn.vehicle.plugin_cls.name!r} takes {dim} finite coordinates "
                               f"(got {p!r})")
-            elif p[0] == cx and p[1] == cy:
-                message[j] = (f"run {int(index[j])}: initial.position: start is exactly at the "
-                              "curve centre, where the line-of-sight angle is undefined")
+            elif bool(law.curve.at_centre(p[0], p[1])):
+                message[j] = (f"run {int(index[j])}: initial.position: start is at the curve "
+                              "centre, where the line-of-sight angle is undefined")
             elif c is not None and not math.isfinite(c):
                 message[j] = f"run {int(index[j])}: initial.course_deg: must be finite"
             elif not (math.isfinite(s) and s >= 0):

@@ -113,7 +113,7 @@ class Distribution:
             raise SweepError(f"{name}: must be a table with 'dist' (one of "
                              f"{', '.join(sorted(_DISTS))})")
         kind = table["dist"]
-        if kind not in _DISTS:
+        if not isinstance(kind, str) or kind not in _DISTS:
             raise SweepError(f"{name}.dist: unknown distribution {kind!r} (expected one of "
                              f"{', '.join(sorted(_DISTS))})")
         need, opt = _DISTS[kind]

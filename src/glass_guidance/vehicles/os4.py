@@ -23,6 +23,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from glass_guidance.core.limits import MAX_LENGTH, MAX_SPEED
 from glass_guidance.core.plugin import check_params, param
 from glass_guidance.vehicles.base import VEHICLES, AuxMetric, Vehicle
 from glass_guidance.vehicles.os4_control import AUX_NAMES, N_PARAMS, PARAM_NAMES, os4_controller
@@ -125,7 +126,7 @@ class OS4(Vehicle):
     declarations.
     """
 
-    speed: float = param(2.0, unit="m/s", gt=0, doc="nominal tangential speed V0")
+    speed: float = param(2.0, unit="m/s", gt=0, le=MAX_SPEED, doc="nominal tangential speed V0")
     mode: str = param("improved", choices=MODES,
                       doc="cascade: the authors' (paper) or with feed-forward (improved)")
     rotor_limits: str | None = param(
@@ -133,7 +134,8 @@ class OS4(Vehicle):
         doc="what the body feels: saturated rotors or the commanded U1..U4 (None: by mode)")
     phase_lock: bool | None = param(
         None, doc="phase-locked tangential speed (None: on in paper mode, off in improved)")
-    target_altitude: float = param(10.0, unit="m", doc="altitude z_d (z up)")
+    target_altitude: float = param(10.0, unit="m", ge=-MAX_LENGTH, le=MAX_LENGTH,
+                                   doc="altitude z_d (z up)")
     mass: float = param(0.24, unit="kg", gt=0, doc="mass m")
     ixx: float = param(2.3e-3, unit="kg m^2", gt=0, doc="roll inertia I_x")
     iyy: float = param(2.3e-3, unit="kg m^2", gt=0, doc="pitch inertia I_y")

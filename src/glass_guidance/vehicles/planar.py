@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.core.angles import saturate, wrap_angle
+from glass_guidance.core.limits import MAX_SPEED
 from glass_guidance.core.plugin import check_params, param
 from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE, VEHICLES, Vehicle
 
@@ -112,12 +113,12 @@ def course_loop_rhs(vp, t, s, u, sdot, aux):
 
 
 def _wind_field() -> Any:
-    return param((0.0, 0.0), unit="m/s", length=2,
+    return param((0.0, 0.0), unit="m/s", length=2, ge=-MAX_SPEED, le=MAX_SPEED,
                  doc="constant wind (w_x, w_y) added to the velocity")
 
 
 def _speed_field() -> Any:
-    return param(20.0, unit="m/s", gt=0, doc="nominal (air) speed V")
+    return param(20.0, unit="m/s", gt=0, le=MAX_SPEED, doc="nominal (air) speed V")
 
 
 @VEHICLES.register
