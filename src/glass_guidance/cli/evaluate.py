@@ -112,7 +112,7 @@ def evaluate(trajectory: Path, scenario: Path, out: Path, frame: str, no_figure:
             t, pos, vel = read_flight_log(trajectory)
             frame = "ned"
         else:
-            t, pos, vel = read_trajectory_csv(trajectory, frame)
+            t, pos, vel = read_trajectory_csv(trajectory, frame)  # type: ignore[assignment]
         try:
             metrics = evaluate_trajectory(t, pos, curve, tube=scn.run.tube,
                                           steady_window=scn.run.steady_window, velocities=vel,

@@ -133,7 +133,7 @@ def select_gains(spec: CompareSpec, progress: Any = None) -> tuple[dict[str, Gui
             else:
                 base = make_law(name, curve, s, **params)
                 pos = np.column_stack([starts["x"], starts["y"]])
-                crs = starts["course"]
+                crs: Any = starts["course"]
                 if not base.rate_native:  # ideal course law: the heading does not matter
                     pos = np.unique(pos, axis=0)
                     crs = None
@@ -226,7 +226,7 @@ def in_wind(law: GuidanceLaw, vehicle: Any, wind: tuple[float, float],
     names = {f.name for f in dataclasses.fields(law)}
     if "wind" in names and getattr(type(vehicle), "air_relative", False):
         extra = {"wind_correction": bool(correction)} if "wind_correction" in names else {}
-        law = dataclasses.replace(law, wind=tuple(wind), **extra)
+        law = dataclasses.replace(law, wind=tuple(wind), **extra)  # type: ignore[call-arg,arg-type]
     return law, vehicle
 
 

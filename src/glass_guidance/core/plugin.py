@@ -25,7 +25,6 @@ names its class.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import numbers
 import typing
@@ -172,17 +171,22 @@ class ParamField:
     info: Param
 
 
-@functools.cache
-def param_fields(cls: type) -> tuple[ParamField, ...]:
+_FIELDS: dict[Any, tuple[ParamField, ...]] = {}
+
+
+def param_fields(cls: Any) -> tuple[ParamField, ...]:
     """Declared parameters of dataclass ``cls`` (fields made with :func:`param`), in order
     (computed once per class)."""
+    if cls in _FIELDS:
+        return _FIELDS[cls]
     hints = typing.get_type_hints(cls)
     out = []
     for f in dataclasses.fields(cls):
         info = f.metadata.get("glass")
         if info is not None:
             out.append(ParamField(f.name, hints[f.name], f.default, info))
-    return tuple(out)
+    _FIELDS[cls] = tuple(out)
+    return _FIELDS[cls]
 
 
 def check_params(obj: Any) -> None:

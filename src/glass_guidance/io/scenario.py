@@ -158,12 +158,12 @@ def _annotation(pf: ParamField) -> tuple[Any, Any]:
     elif base is str:
         ann = str
     elif info.length is not None:
-        item = Annotated[float, Field(**_bounds(info))]
+        item = Annotated[float, Field(**_bounds(info))]  # type: ignore[call-overload]
         ann = Annotated[list[item], Field(min_length=info.length,  # type: ignore[valid-type]
                                           max_length=info.length)]
         default = list(default)
     else:
-        ann = Annotated[float, Field(**_bounds(info))]
+        ann = Annotated[float, Field(**_bounds(info))]  # type: ignore[call-overload]
         if info.nonzero:
             ann = Annotated[ann, AfterValidator(_nonzero)]
         if info.scenario_deg:
@@ -298,12 +298,13 @@ class Scenario:
         wx, wy = self.relative_wind()
         # [vehicle] wind stays a drift the law does not know, on top of the known one
         drift = tuple(float(v) for v in vehicle.wind)  # type: ignore[attr-defined]
-        vehicle = dataclasses.replace(vehicle, wind=(drift[0] + wx, drift[1] + wy, *drift[2:]))
+        vehicle = dataclasses.replace(vehicle, wind=(drift[0] + wx, drift[1] + wy,  # type: ignore[call-arg]
+                                                     *drift[2:]))
         law_names = {f.name for f in dataclasses.fields(law)}
         # the law corrects a heading command only on vehicles that fly a heading through the
         # air (planar); a multirotor's course is its ground velocity, compensated in its loop
         if "wind" in law_names and getattr(type(vehicle), "air_relative", False):
-            law = dataclasses.replace(law, wind=(wx, wy))  # type: ignore[arg-type]
+            law = dataclasses.replace(law, wind=(wx, wy))  # type: ignore[call-arg]
             if getattr(law, "wind_correction", False) and math.hypot(wx, wy) >= vehicle.speed:
                 what = ("the wind relative to the moving centre, |w - v_c|"
                         if self.curve.velocity is not None else "the wind, |w|")

@@ -184,7 +184,7 @@ def _read_wkt(text: str, source: str) -> Footprint:
 
 
 def _rows(text: str, source: str) -> NDArray[np.float64]:
-    rows = []
+    rows: list[list[float]] = []
     for i, line in enumerate(text.splitlines(), 1):
         line = line.strip()
         if not line or line.startswith("#"):

@@ -178,7 +178,7 @@ def _draw_panels(
         e_abs.append(np.abs(e))
         (line,) = ax_traj.plot(df["x"], df["y"], lw=1.3,
                                color=None if colors is None else colors[k])
-        color = line.get_color()
+        color = str(line.get_color())
         entries.append((line, name))
         ax_traj.plot(df["x"].iloc[0], df["y"].iloc[0], "o", color=color, ms=5, mec="k",
                      mew=0.6, zorder=6)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -158,7 +159,7 @@ def tracking_figure(run: RunTimeSeries, vehicle: OS4, direction: int, title: str
     ax[2, 2].set_ylabel("rotor speed [rad/s]")
     for a in ax[2]:
         a.set_xlabel("t [s]")
-    entries: dict[str, object] = {}
+    entries: dict[str, Any] = {}
     for a in (ax[0, 0], ax[0, 2], ax[1, 2], u4, ax[2, 2]):
         for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
             entries.setdefault(lab, h)

@@ -26,6 +26,7 @@ have one.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 
@@ -200,7 +201,7 @@ def kinematic_lane(vp, s0, s1, s2, s3, chi_d, rate):
 #: lane kernels by the importable name of the scalar kernel they stand for: a law kernel maps
 #: to its lane; a vehicle's rhs kernel to (the pose kernel it must come with, rhs lane, pose
 #: lane, pose lane with wind, the packed rows of the wind)
-LANES = {
+LANES: dict[str, Any] = {
     "glass_guidance.laws.glass.glass_kernel": glass_lane,
     "glass_guidance.vehicles.planar.course_loop_rhs": (
         "glass_guidance.vehicles.planar.course_loop_pose", course_loop_lane, course_loop_pose,

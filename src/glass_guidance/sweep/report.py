@@ -32,7 +32,7 @@ def _f(v: float) -> str:
 
 def metric_stats(table: pd.DataFrame, metrics: tuple[str, ...] = _STAT_METRICS) -> pd.DataFrame:
     """Per-metric count of finite values, mean, 5/50/95th percentiles and max."""
-    rows = []
+    rows: list[tuple[Any, ...]] = []
     for name in metrics:
         if name not in table:
             continue
@@ -42,7 +42,7 @@ def metric_stats(table: pd.DataFrame, metrics: tuple[str, ...] = _STAT_METRICS) 
             p5, p50, p95 = np.percentile(v, [5, 50, 95])
             rows.append((name, v.size, v.mean(), p5, p50, p95, v.max()))
         else:
-            rows.append((name, 0, *[math.nan] * 5))
+            rows.append((name, 0, math.nan, math.nan, math.nan, math.nan, math.nan))
     return pd.DataFrame(rows, columns=["metric", "finite", "mean", "p5", "p50", "p95", "max"])
 
 
