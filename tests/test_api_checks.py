@@ -140,8 +140,9 @@ _SIM: list[tuple[str, type[Exception], dict[str, Any]]] = [
     ("positions", ValueError, {"positions": [0.0, -1e308]}),
     ("positions", ValueError, {"positions": [0.0, 0.0]}),
     ("positions", ValueError, {"positions": [1e-300, 0.0]}),
-    ("positions", ValueError, {"vehicle": OS4, "positions": [40.0, 0.0]}),
-    ("positions", ValueError, {"vehicle": OS4, "positions": [[40.0, 0.0], [30.0, 1.0]]}),
+    # a 3-D vehicle takes [x, y, z] or planar [x, y] starts (at its initial altitude), no more
+    ("positions", ValueError, {"vehicle": OS4, "positions": [40.0, 0.0, 2.0, 1.0]}),
+    ("positions", ValueError, {"vehicle": OS4, "positions": [[40.0, 0.0, 2.0, 1.0]]}),
     ("courses", ValueError, {"courses": [1.0, 2.0]}),
     ("courses", ValueError, {"courses": [[1.0]]}),
     ("courses", ValueError, {"courses": INF}),

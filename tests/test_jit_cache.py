@@ -25,7 +25,10 @@ print(json.dumps({"t": float(r.metrics["tube_entry_time_s"][0]),
 
 
 def _run(pkg_root: Path, cache: Path) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(pkg_root), "GLASS_GUIDANCE_CACHE_DIR": str(cache)}
+    # the scalar integrator (the one that calls the edited geometry kernel; the SIMD path has
+    # its own lane kernels, cached the same way)
+    env = {**os.environ, "PYTHONPATH": str(pkg_root), "GLASS_GUIDANCE_CACHE_DIR": str(cache),
+           "GLASS_GUIDANCE_VECTOR": "off"}
     out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, check=True,
                          capture_output=True, text=True, cwd=pkg_root).stdout
     return json.loads(out.strip().splitlines()[-1])

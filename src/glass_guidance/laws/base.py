@@ -254,7 +254,7 @@ class GuidanceLaw:
                                "direction": "ccw" if self.direction == 1 else "cw"}
         for pf in param_fields(type(self)):
             v = getattr(self, pf.name)
-            out[pf.name] = (v if isinstance(v, bool | str) else
+            out[pf.name] = (v if v is None or isinstance(v, bool | str) else
                             [float(a) for a in v] if isinstance(v, tuple) else float(v))
         return out
 

@@ -68,7 +68,8 @@ def initial_states(
     dim = int(vehicle.position_dim)
     if pos.ndim == 1:
         pos = pos[None, :]
-    if pos.ndim != 2 or pos.shape[0] == 0 or pos.shape[1] != dim:
+    # a 3-D vehicle also takes planar starts (then at its initial altitude)
+    if pos.ndim != 2 or pos.shape[0] == 0 or pos.shape[1] not in {dim, 2}:
         raise ValueError(f"positions: the {vehicle.name} vehicle takes starts of shape ({dim},) "
                          f"or (N, {dim}) with N >= 1, got shape {np.shape(positions)}")
     n = pos.shape[0]

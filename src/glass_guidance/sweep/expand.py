@@ -122,7 +122,9 @@ def check_compiled(vehicle: Any, source: str) -> None:
                             "need a vehicle of the compiled integrator")
 
 
-_FAR = 1e12  # a normal's tails reach any finite bound: probe this far out
+#: a normal's support is probed this many standard deviations out (a draw beyond has
+#: probability below 1e-23): a field whose valid range ends closer than that is refused
+_SIGMAS = 10.0
 
 
 def _support_probes(spec: SweepSpec, name: str, dist: Distribution
@@ -155,7 +157,7 @@ def _support_probes(spec: SweepSpec, name: str, dist: Distribution
         if sd[k] > 0:
             for sign in (-1.0, 1.0):
                 v = mu.copy()
-                v[k] = mu[k] + sign * _FAR
+                v[k] = mu[k] + sign * _SIGMAS * sd[k]
                 out.append(("tail", fit(_plain(v)), True))
     return out
 
@@ -174,9 +176,10 @@ def _check_support(spec: SweepSpec, name: str, dist: Distribution) -> None:
             msg = str(exc).splitlines()[0]
             if tail:
                 why = re.sub(r" \(got .*\)$", "", msg.removeprefix(f"{src}: "))
-                raise SweepError(f"{where}: a normal distribution is unbounded, but this field "
-                                 f"has a bounded valid range ({why}); use uniform, loguniform "
-                                 "or choice with bounds inside it") from None
+                raise SweepError(f"{where}: a normal distribution reaches beyond this field's "
+                                 f"valid range within {_SIGMAS:g} standard deviations ({why}); "
+                                 "use uniform, loguniform or choice with bounds inside it, or "
+                                 "a smaller std") from None
             raise SweepError(msg if msg.startswith(src) else f"{src}: {msg}") from None
 
 
