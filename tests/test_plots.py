@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -364,3 +366,23 @@ def test_vehicle_figure_for_external_and_planar_runs(result, no_side_effects):
     desc = {"model": "course-loop"}
     assert not has_vehicle_states(planar, desc)
     assert vehicle_state_figure(planar, desc) is None
+
+
+@pytest.mark.parametrize("example", ["table2_outside_k0.02.toml", "os4_paper.toml"])
+def test_glass_run_draws_every_figure(tmp_path, example):
+    """The run figures draw for a planar and a 6-DOF vehicle (a figure that fails is only a
+    warning for users, so a test must make sure it does not)."""
+    import warnings
+
+    from glass_guidance.io.scenario import load_scenario
+    from glass_guidance.io.writers import FigureWarning
+    from glass_guidance.run import run_scenario, write_run
+
+    scn = load_scenario(Path(__file__).resolve().parents[1] / "examples" / example)
+    scn = scn.replace(run={"t_final": 4.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FigureWarning)
+        files = write_run(run_scenario(scn), tmp_path)
+    names = {f.name for f in files}
+    assert "figure.png" in names
+    assert ("figure_6dof.png" in names) == (scn.vehicle.position_dim == 3)

@@ -128,7 +128,7 @@ def figure_legend(fig: Figure, entries: Sequence[tuple[Any, str]], ncol: int | N
                ncol=ncol or min(n, 5), fontsize="small", frameon=False)
 
 
-def _draw_error(ax: Axes, t: np.ndarray, e: np.ndarray, color: str, scale: str,
+def _draw_error(ax: Axes, t: np.ndarray, e: np.ndarray, color: Any, scale: str,
                 seen: set[str]) -> None:
     if scale == "linear":
         ax.plot(t, e, color=color, lw=1.3)
@@ -142,7 +142,7 @@ def _draw_error(ax: Axes, t: np.ndarray, e: np.ndarray, color: str, scale: str,
         seen.add("inside")
 
 
-def _draw_curvature(ax: Axes, e: np.ndarray, kappa: np.ndarray, color: str, scale: str) -> None:
+def _draw_curvature(ax: Axes, e: np.ndarray, kappa: np.ndarray, color: Any, scale: str) -> None:
     if scale == "linear":
         ax.plot(e, kappa, color=color, lw=1.3)
         return
@@ -178,7 +178,7 @@ def _draw_panels(
         e_abs.append(np.abs(e))
         (line,) = ax_traj.plot(df["x"], df["y"], lw=1.3,
                                color=None if colors is None else colors[k])
-        color = str(line.get_color())
+        color: Any = line.get_color()  # a colour spec: a name or an RGB(A) tuple
         entries.append((line, name))
         ax_traj.plot(df["x"].iloc[0], df["y"].iloc[0], "o", color=color, ms=5, mec="k",
                      mew=0.6, zorder=6)
