@@ -128,7 +128,7 @@ def test_unbounded_draws_on_a_bounded_field_are_rejected_before_running():
         parse_sweep({"base": BASE, "monte_carlo": {
             "n": 40, "seed": 1, "vehicle.speed": {"dist": "normal", "mean": 2.0, "std": 3.0}}})
     msg = str(exc.value)
-    assert "monte_carlo.vehicle.speed" in msg and "unbounded" in msg
+    assert "monte_carlo.vehicle.speed" in msg and "reaches beyond" in msg
     assert "greater than 0" in msg and "\n" not in msg
 
 
@@ -220,8 +220,8 @@ def test_cli_rejects_draws_outside_a_fields_range_and_writes_nothing(tmp_path):
                        'high = 0.3 }', "run.position_noise_std"),
                       ('"vehicle.k_chi" = { dist = "choice", values = [20.0, -1.0] }',
                        "vehicle.k_chi"),
-                      ('"vehicle.speed" = { dist = "normal", mean = 20.0, std = 1.0 }',
-                       "unbounded")]:
+                      ('"vehicle.speed" = { dist = "normal", mean = 20.0, std = 3.0 }',
+                       "reaches beyond")]:
         f.write_text(scenario + f"[monte_carlo]\nn = 5\n{mc}\n")
         out = tmp_path / "o"
         r = CliRunner().invoke(main, ["sweep", str(f), "--out", str(out), "--no-progress"])
