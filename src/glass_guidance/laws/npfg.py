@@ -72,9 +72,10 @@ __all__ = ["Npfg", "npfg_kernel", "npfg_loiter_ne", "npfg_loiter_wind_ne", "AIRS
 _R_MIN = 0.5
 
 
-@nb.njit(cache=True)
-def npfg_loiter_ne(period, damping, direction, radius, an, ae, speed, vn, ve):
-    """No-wind NPFG loiter in PX4's frame: ``(a_lat [m/s², + right], bn, be)`` (bearing b̂)."""
+@nb.njit(cache=True, inline="always")
+def _loiter_geometry(direction, radius, an, ae, vn, ve):
+    """Range d, path tangent (tn, te), track error e (+ right of the path) and curvature κ of
+    the loiter circle at the centre→aircraft vector (an, ae), North-East (PX4's convention)."""
     d = math.hypot(an, ae)
     if d > 1e-6:
         un = an / d
@@ -87,10 +88,13 @@ def npfg_loiter_ne(period, damping, direction, radius, an, ae, speed, vn, ve):
         else:
             un = 1.0
             ue = 0.0
-    tn = -direction * ue
-    te = direction * un
-    e = -direction * (d - radius)
-    kappa = direction / radius
+    return d, -direction * ue, direction * un, -direction * (d - radius), direction / radius
+
+
+@nb.njit(cache=True)
+def npfg_loiter_ne(period, damping, direction, radius, an, ae, speed, vn, ve):
+    """No-wind NPFG loiter in PX4's frame: ``(a_lat [m/s², + right], bn, be)`` (bearing b̂)."""
+    d, tn, te, e, kappa = _loiter_geometry(direction, radius, an, ae, vn, ve)
     kp = 4.0 * math.pi * damping / period
     tb = damping * period
     if speed > 1.0:
@@ -143,22 +147,7 @@ def npfg_loiter_wind_ne(period, damping, direction, radius, an, ae, vn, ve, wn, 
     [m/s²]. Returns ``(a_lat [m/s², + right], airspeed, an_ref, ae_ref, feas_b, feas_t)``
     with (an_ref, ae_ref) the air-velocity reference [m/s].
     """
-    d = math.hypot(an, ae)
-    if d > 1e-6:
-        un = an / d
-        ue = ae / d
-    else:
-        sp = math.hypot(vn, ve)
-        if sp > 1e-6:
-            un = vn / sp
-            ue = ve / sp
-        else:
-            un = 1.0
-            ue = 0.0
-    tn = -direction * ue
-    te = direction * un
-    e = -direction * (d - radius)
-    kappa = direction / radius
+    d, tn, te, e, kappa = _loiter_geometry(direction, radius, an, ae, vn, ve)
     gspeed = math.hypot(vn, ve)
     avn = vn - wn
     ave = ve - we
