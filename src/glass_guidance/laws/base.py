@@ -240,6 +240,17 @@ class GuidanceLaw:
         rt[undefined] = np.nan
         return LawCommand(cd.reshape(shape), rt.reshape(shape))
 
+    def wind_slots(self) -> tuple[int, int] | None:
+        """Indices in :meth:`params` of the steady wind (w_x, w_y) [m/s, math frame] the kernel
+        works in: the entries named ``"w_x"`` and ``"w_y"`` in :attr:`packed_layout`. ``None``:
+        the law takes no wind (no such entries, or a ``wind_correction`` field set False).
+        :class:`~glass_guidance.online.Guidance` writes a given or estimated wind there."""
+        layout = self.packed_layout
+        if "w_x" not in layout or "w_y" not in layout or not getattr(self, "wind_correction",
+                                                                     True):
+            return None
+        return layout.index("w_x"), layout.index("w_y")
+
     def initial_course(self, x: float, y: float, speed: float = 1.0) -> float:
         """Course [rad] a vehicle starting at (x, y) takes by default: the commanded course."""
         return float(self.command(x, y, None, speed).course)

@@ -32,7 +32,7 @@ class Setpoint(NamedTuple):
     t : float
         Time of the update [s] (as given).
     course : float
-        Commanded course χ_d [rad] in [-π, π). Rate-native laws (L1, NPFG): the current ground
+        Commanded ground course χ_d [rad] in [-π, π) (in a wind too; see ``heading``). Rate-native laws (L1, NPFG): the current ground
         course (from hover: the law's course along the orbit tangent).
     course_rate : float
         χ̇_d [rad/s] along the current motion (rate-native laws: the commanded turn rate ω_cmd).
@@ -65,6 +65,15 @@ class Setpoint(NamedTuple):
         else the nominal speed.
     status_code : int
         Index into :data:`STATUSES`; :attr:`status` is its name.
+    heading : float
+        Air-relative heading [rad], frame convention as ``course``: the direction of the air
+        velocity that flies ``course`` in the guidance's wind (the wind triangle at the measured
+        air speed; for a rate law, the current heading). Equal to ``course`` without a wind.
+        ``course``/``velocity`` are the *ground* course and velocity a multirotor's velocity loop
+        tracks; a fixed-wing flies ``heading`` at its air speed.
+    heading_rate : float
+        ψ̇_d [rad/s], turn-rate convention as ``course_rate`` (rate laws: the commanded turn rate
+        through the air mass); equal to ``course_rate`` without a wind.
 
     Notes
     -----
@@ -93,6 +102,8 @@ class Setpoint(NamedTuple):
     range: float
     speed_used: float
     status_code: int
+    heading: float
+    heading_rate: float
 
     @property
     def status(self) -> str:

@@ -9,12 +9,29 @@ field order. The block holds, at the offsets named below, the configuration, the
 memory (updated in place) and the law's and the curve's packed parameters::
 
     [ned, speed, min_speed, yaw_code, altitude, k_z, vz_max, n_lp,     configuration
+     wind_x_slot, wind_y_slot, rate_native,                           the law's wind
      hold_yaw, last_course, last_yaw, law_state,                      memory (ENU, rad)
      lp..., cp...]                                                    law, curve
 
 ``hold_yaw`` is NaN until the first valid update, ``law_state`` the stateful law's state
 (L1: the last ν; 0.0 after a reset). One array and eight scalars keep the Python-side call
-cheap: the dispatcher's cost grows with every argument it must type.
+cheap: the dispatcher's cost grows with every argument it must type. ``wind_*_slot`` are the
+indices in ``lp`` of the wind (w_x, w_y) the law works in
+(:meth:`~glass_guidance.laws.GuidanceLaw.wind_slots`; −1: the law takes no wind); writing those
+two entries changes the wind of the next update.
+
+**In a wind** (w ≠ 0 in the slots) a law's kernel returns, for a course law and for any law
+from hover (ideal kinematics), the *heading* ψ_d through the air mass that flies its ground
+course, and its rate; a rate law moving returns the current ground course and the *heading*
+rate. The update turns that back into the ground course, which is what the setpoint's course
+and velocity hold: with V_a the air speed (|v − w| moving, the nominal speed from hover),
+ψ the heading (the kernel's, or for a moving rate law the current one, atan2(v − w))
+
+    g = V_a (cos ψ, sin ψ) + w,   χ = atan2(g),   χ̇ = V_a ψ̇ cos(ψ − χ) / |g|
+
+and the heading and its rate go to ``heading``/``heading_rate`` (without a wind they equal the
+course and its rate). From hover a course law is given the ground speed along the current
+course at which the air speed is the nominal speed, so its wind triangle uses V_a = V.
 """
 
 from __future__ import annotations
@@ -38,7 +55,7 @@ from glass_guidance.online.setpoint import (
 )
 
 __all__ = ["update_kernel", "pack", "UPDATE_SIGNATURE", "YAW_CODES", "CENTRE_RANGE", "MEMORY",
-           "MEMORY_RESET"]
+           "MEMORY_RESET", "LAW_PARAMS"]
 
 #: yaw behaviour names -> codes of the compiled update
 YAW_CODES: dict[str, int] = {"face-centre": 0, "face-curve": 1, "hold": 2, "tangent": 3,
@@ -50,8 +67,11 @@ CENTRE_RANGE = 1e-6
 
 # offsets in the packed block
 _NED, _SPEED, _MIN_SPEED, _YAW, _ALT, _KZ, _VZMAX, _NLP = range(8)
-_HOLD_YAW, _LAST_COURSE, _LAST_YAW, _LAW_STATE = range(8, 12)
-_LP = 12
+_WIND_X, _WIND_Y, _RATE_NATIVE = range(8, 11)
+_HOLD_YAW, _LAST_COURSE, _LAST_YAW, _LAW_STATE = range(11, 15)
+_LP = 15
+#: offset of the law's packed parameters ``lp`` in the block
+LAW_PARAMS = _LP
 #: slice of the memory in the packed block, and its value after a reset
 MEMORY = slice(_HOLD_YAW, _LP)
 MEMORY_RESET = (math.nan, 0.0, math.nan, 0.0)
@@ -63,11 +83,17 @@ UPDATE_SIGNATURE = (nb.float64[::1], _f8, _f8, _f8, _f8, _f8, _f8, _f8, nb.boole
 
 
 def pack(lp: NDArray[np.float64], cp: NDArray[np.float64], *, ned: bool, speed: float,
-         min_speed: float, yaw_code: int, altitude: float, k_z: float, vz_max: float
+         min_speed: float, yaw_code: int, altitude: float, k_z: float, vz_max: float,
+         wind_slots: tuple[int, int] | None = None, rate_native: bool = False
          ) -> NDArray[np.float64]:
-    """The packed block of the compiled update (see the module docstring), memory reset."""
+    """The packed block of the compiled update (see the module docstring), memory reset.
+
+    ``wind_slots``: indices in ``lp`` of the law's wind (w_x, w_y), None for a law without
+    one; ``rate_native``: the law returns the current course and a turn rate."""
+    wx, wy = (-1, -1) if wind_slots is None else wind_slots
     head = [1.0 if ned else 0.0, speed, min_speed, float(yaw_code), altitude, k_z, vz_max,
-            float(len(lp)), *MEMORY_RESET]
+            float(len(lp)), float(wx), float(wy), 1.0 if rate_native else 0.0,
+            *MEMORY_RESET]
     return np.ascontiguousarray(np.concatenate([head, lp, cp]), dtype=np.float64)
 
 
@@ -109,6 +135,13 @@ def update_kernel(law_kernel: Any, stateful: bool) -> Any:
         last_course = block[_LAST_COURSE]
         last_yaw = block[_LAST_YAW]
         law_state = block[_LAW_STATE]
+        wx = 0.0
+        wy = 0.0
+        if block[_WIND_X] >= 0.0:
+            wx = lp[int(block[_WIND_X])]
+            wy = lp[int(block[_WIND_Y])]
+        windy = wx != 0.0 or wy != 0.0
+        rate_native = block[_RATE_NATIVE] != 0.0
         if ned:
             x, y, z = enu_from_ned(p0, p1, p2)
             vx, vy, vz = enu_from_ned(v0, v1, v2)
@@ -132,11 +165,15 @@ def update_kernel(law_kernel: Any, stateful: bool) -> Any:
             ay = 0.0
             rate = 0.0
             yaw_rate = 0.0
+            heading = course
+            heading_rate = 0.0
             e = nan
             g = nan
             d = nan
             used = nan
         else:
+            heading = nan
+            heading_rate = 0.0
             vh = math.sqrt(vx * vx + vy * vy)
             moving = vh > min_speed
             if moving:  # the law along the measured motion
@@ -145,6 +182,12 @@ def update_kernel(law_kernel: Any, stateful: bool) -> Any:
             else:  # from hover: as if flying the command at the nominal speed
                 chi_now = last_course
                 used = speed
+                if windy and not rate_native:  # the ground speed at air speed V along χ
+                    cn = math.cos(chi_now)
+                    sn = math.sin(chi_now)
+                    cw = wy * cn - wx * sn
+                    q = speed * speed - cw * cw
+                    used = math.sqrt(q) + wx * cn + wy * sn if q > 0.0 else nan
             d, g, e, r, r1, r2 = polar_state(cp, x, y)
             state_new = law_state
             if d <= CENTRE_FRACTION * r or d < CENTRE_RANGE:  # the kernels' centre rule
@@ -155,12 +198,33 @@ def update_kernel(law_kernel: Any, stateful: bool) -> Any:
                 chi_d, rate, state_new = law(lp, cp, x, y, chi_now, used, not moving, law_state)
                 status = STATUS_OK if math.isfinite(chi_d) and math.isfinite(rate) \
                     else STATUS_INFEASIBLE
+            if status == STATUS_OK and windy:  # heading -> ground course (module docstring)
+                if rate_native and moving:
+                    psi = math.atan2(vy - wy, vx - wx)
+                else:
+                    psi = chi_d
+                va = math.hypot(vx - wx, vy - wy) if moving else speed
+                gx = va * math.cos(psi) + wx
+                gy = va * math.sin(psi) + wy
+                vg = math.hypot(gx, gy)
+                if vg > 0.0 and math.isfinite(vg):
+                    heading = wrap_angle(psi)
+                    heading_rate = rate
+                    chi_d = math.atan2(gy, gx)
+                    rate = va * rate * math.cos(psi - chi_d) / vg
+                else:  # hovering in the air mass: no ground course
+                    status = STATUS_INFEASIBLE
             if status == STATUS_OK:
                 law_state = state_new
                 course = wrap_angle(chi_d)
+                if not windy:
+                    heading = course
+                    heading_rate = rate
             else:  # hold the current course at the nominal speed
                 course = chi_now
                 rate = 0.0
+                heading = course
+                heading_rate = 0.0
             c = math.cos(course)
             s = math.sin(course)
             sp_x = speed * c
@@ -207,6 +271,8 @@ def update_kernel(law_kernel: Any, stateful: bool) -> Any:
             az += 0.0
             course = course_ne_from_enu(course)
             yaw = course_ne_from_enu(yaw)
+            heading = course_ne_from_enu(heading)
+            heading_rate = 0.0 - heading_rate
             rate = 0.0 - rate
             yaw_rate = 0.0 - yaw_rate
             if math.isfinite(g):
@@ -214,7 +280,7 @@ def update_kernel(law_kernel: Any, stateful: bool) -> Any:
         else:
             az = 0.0
         return (t, course, rate, (sp_x, sp_y, sp_z), (ax, ay, az), altitude, yaw, yaw_rate,
-                controlled, e, g, d, used, status)
+                controlled, e, g, d, used, status, heading, heading_rate)
 
     update.compile(UPDATE_SIGNATURE)
     update.disable_compile()

@@ -40,10 +40,19 @@ class WindEstimator:
         self.tau = tau
         self.reset()
 
-    def reset(self) -> None:
-        """Forget the estimate (the next update starts it afresh)."""
-        self._w: tuple[float, float] | None = None
+    def reset(self, *, keep_estimate: bool = False) -> None:
+        """Forget the estimate (the next update starts it afresh); ``keep_estimate``: forget
+        only the time of the last update (the next valid update is not filtered, it only
+        restarts the clock, so a time that jumps back, e.g. a new flight from t = 0, is
+        accepted)."""
+        if not keep_estimate:
+            self._w: tuple[float, float] | None = None
         self._t = math.nan
+
+    @property
+    def ready(self) -> bool:
+        """True once a valid measurement has started the estimate."""
+        return self._w is not None
 
     @property
     def wind(self) -> tuple[float, float]:
@@ -66,6 +75,8 @@ class WindEstimator:
         my = vy - va * math.sin(psi)
         if self._w is None:
             self._w = (mx, my)
+        elif math.isnan(self._t):  # kept estimate after a reset: restart the clock only
+            pass
         else:
             if not t > self._t:
                 return self._w
