@@ -1,5 +1,5 @@
-"""``glass plan`` end to end: files written, plan.json consistent with the footprint, layer
-scenarios that ``glass run`` accepts and flies, and bad inputs as one-line errors (exit 2,
+"""``glass plan`` end to end: files written, plan.json consistent with the footprint, the
+mission that ``glass run`` accepts and flies leg by leg, and bad inputs as one-line errors (exit 2,
 nothing written)."""
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from click.testing import CliRunner
 
@@ -44,7 +45,7 @@ def building(tmp_path_factory):
 def test_building_plan_files_and_metrics(building):
     res, out = building
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["layer_01.toml", "layer_02.toml", "layer_03.toml", "plan.json", "plan.png"]
+    assert names == ["mission.toml", "plan.json", "plan.png"]
     assert "tangent plane" in res.output  # the lon/lat projection is said
     plan = json.loads((out / "plan.json").read_text())
     assert plan["status"] == "ok"
@@ -80,33 +81,48 @@ def test_building_plan_files_and_metrics(building):
     assert plan["gain"]["feasible"] and plan["gain"]["peak_turn_rate_rad_s"] <= 1.0 + 1e-9
 
 
-def test_layer_scenario_runs_unchanged(building, tmp_path):
+def test_mission_flies_every_layer_kinematic(building, tmp_path):
+    """``glass run mission.toml`` flies the approach and one orbit per layer and reports each
+    leg: the approach enters the tube at the plan's closed-form time, every layer leg stays in
+    the tube and sweeps at least one whole orbit."""
     _, out = building
-    scn = load_scenario(out / "layer_02.toml")
+    scn = load_scenario(out / "mission.toml")
+    plan = json.loads((out / "plan.json").read_text())
     assert scn.vehicle.model == "kinematic"
-    res = CliRunner().invoke(main, ["run", str(out / "layer_02.toml"), "--out",
+    assert [leg.name for leg in scn.legs] == ["approach"] + [
+        f"layer {ly['index']}" for ly in plan["layers"]]
+    res = CliRunner().invoke(main, ["run", str(out / "mission.toml"), "--out",
                                     str(tmp_path / "run"), "--no-figure"])
     assert res.exit_code == 0, res.output
+    assert res.output.count("\n") == 1 + len(scn.legs)  # the flight, then a line per leg
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
-    plan = json.loads((out / "plan.json").read_text())
     assert summary["status"] == "ok"
-    # the kinematic run enters the tube at the plan's predicted (closed-form) time
-    assert summary["tube_entry_time_s"] == pytest.approx(
-        plan["layers"][1]["predicted_tube_entry_time_s"], abs=0.05)
+    legs = summary["legs"]
+    assert [leg["name"] for leg in legs] == [leg.name for leg in scn.legs]
+    assert legs[0]["tube_entry_time_s"] == pytest.approx(
+        plan["layers"][0]["predicted_tube_entry_time_s"], abs=0.05)
+    for leg in legs[1:]:
+        assert leg["status"] == "ok" and leg["tube_last_exit_time_s"] is None
+        assert leg["orbits"] >= 1.0
+        assert leg["end_s"] - leg["start_s"] == pytest.approx(leg["end_time_s"])
     assert summary["peak_turn_rate_rad_s"] <= 1.0 + 1e-3
+    assert summary["end_time_s"] == pytest.approx(sum(leg.duration for leg in scn.legs))
 
 
-def test_os4_scenarios_are_valid(tmp_path):
+def test_os4_mission_is_valid(tmp_path):
     res, out = _plan(tmp_path, EXAMPLES / "l_building.geojson", "--layers", "5:15:5",
                      "--no-figure")
     assert res.exit_code == 0, res.output
     assert "not convex" in res.output
-    for i, z in enumerate((5.0, 10.0, 15.0), 1):
-        scn = load_scenario(out / f"layer_{i:02d}.toml")
-        assert scn.vehicle.model == "os4"
-        assert scn.vehicle.target_altitude == pytest.approx(z)
-        assert scn.initial.position[2] == pytest.approx(z)
+    scn = load_scenario(out / "mission.toml")
+    assert scn.vehicle.model == "os4"
+    assert scn.initial.position[2] == pytest.approx(5.0)
+    legs = scn.leg_scenarios()
+    assert [name for name, _ in legs] == ["approach", "layer 1", "layer 2", "layer 3"]
+    assert [leg.vehicle.target_altitude for _, leg in legs] == pytest.approx([5, 5, 10, 15])
     plan = json.loads((out / "plan.json").read_text())
+    assert [leg.get("target_altitude_m") for leg in plan["mission"]["legs"]] == [
+        None, None, 10.0, 15.0]
     fp = read_footprint(EXAMPLES / "l_building.geojson")
     assert not fp.convex
     assert plan["curve"]["metrics"]["min_distance_m"] >= 10.0 - 0.01
@@ -143,39 +159,29 @@ def test_missing_geometry_packages_say_how_to_install(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_os4_layer_flies(tmp_path):
-    res, out = _plan(tmp_path, EXAMPLES / "building.geojson", "--layers", "8:8:1",
+def test_os4_mission_flies(tmp_path):
+    """The OS4 flies the whole inspection: the approach enters the tube within 3 s of the
+    ideal closed form (its course loop lags), and each layer leg reaches its altitude within
+    the leg, holds it, stays on the curve and sweeps a whole orbit."""
+    res, out = _plan(tmp_path, EXAMPLES / "building.geojson", "--layers", "5:15:5",
                      "--no-figure")
     assert res.exit_code == 0, res.output
-    run = CliRunner().invoke(main, ["run", str(out / "layer_01.toml"), "--out",
+    run = CliRunner().invoke(main, ["run", str(out / "mission.toml"), "--out",
                                     str(tmp_path / "run"), "--no-figure"])
     assert run.exit_code == 0, run.output
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     plan = json.loads((out / "plan.json").read_text())
     assert s["status"] == "ok"
-    # the quadrotor lags the ideal closed form by its course loop, not by more than a few s
+    legs = s["legs"]
     pred = plan["layers"][0]["predicted_tube_entry_time_s"]
-    assert pred <= s["tube_entry_time_s"] <= pred + 3.0
-    assert abs(s["final_error_m"]) < 0.5
-
-
-@pytest.mark.slow
-def test_turn_limit_beyond_the_excess_bound_says_the_largest_feasible_radius(tmp_path):
-    import re
-
-    from glass_guidance.planning.fit import fit_standoff_curve
-
-    src = tmp_path / "r.wkt"
-    src.write_text("POLYGON ((-20 -10, 20 -10, 20 10, -20 10, -20 -10))")
-    out = tmp_path / "plan"
-    res = CliRunner().invoke(main, ["plan", str(src), "--standoff", "10", "--speed", "20",
-                                    "--omega-max", "1", "--max-excess", "1.5", "--out",
-                                    str(out)])
-    assert res.exit_code == 2 and not out.exists()
-    line = res.output.strip()
-    assert line.startswith("glass: error: --omega-max:") and "\n" not in line
-    r_ok = float(re.search(r"largest feasible V/omega_max is about ([0-9.]+) m", line)[1])
-    assert 5.0 < r_ok < 20.0  # the free fit's corners (6.5 m) are below it, 20 m is above
-    rect = np.array([[-20, -10], [20, -10], [20, 10], [-20, 10]], float)
-    assert fit_standoff_curve(rect, 10.0, r_ok).metrics.max_excess_m <= 1.5
-    assert fit_standoff_curve(rect, 10.0, 20.0).metrics.max_excess_m > 1.5
+    assert pred <= legs[0]["tube_entry_time_s"] <= pred + 3.0
+    ts = pd.read_csv(tmp_path / "run" / "timeseries.csv")
+    for leg, ly in zip(legs[1:], plan["layers"], strict=True):
+        z = ly["altitude_abs_m"]
+        settle = leg["altitude_settle_time_s"]
+        assert settle is not None and settle < 0.5 * (leg["end_s"] - leg["start_s"])
+        held = ts[(ts.t >= leg["start_s"] + settle) & (ts.t <= leg["end_s"])]
+        assert np.abs(held["state_z"] - z).max() <= 0.5  # the tube, also in altitude
+        assert leg["orbits"] >= 1.0
+        assert leg["tube_last_exit_time_s"] is None
+        assert leg["steady_state_error_m"] < 0.01

@@ -20,6 +20,10 @@ __all__ = ["run_cmd"]
 def run_cmd(scenario: Path, out: Path, no_figure: bool) -> None:
     """Run one SCENARIO (TOML) and write summary.json, timeseries.csv, figure.png, scenario.toml.
 
+    A multi-leg SCENARIO (``[[leg]]`` tables, e.g. the mission.toml of ``glass plan``) is flown
+    leg after leg; summary.json then has one entry per leg under "legs" (times from the leg's
+    start), and a line per leg is printed.
+
     DIR is checked before the simulation and created only once the results are complete; an
     interrupted or failed run leaves nothing in it. A figure that cannot be drawn is skipped
     with a warning on stderr (the data files are written, exit status 0).
@@ -44,6 +48,13 @@ def run_cmd(scenario: Path, out: Path, no_figure: bool) -> None:
     click.echo(f"{scn.source}: status {s['status']}, tube entry "
                f"{_fmt(s['tube_entry_time_s'])} s ({closed}), final error "
                f"{_fmt(s['final_error_m'])} m -> {out}")
+    for leg in s.get("legs", []) if scn.legs else []:
+        alt = leg.get("altitude_settle_time_s", "absent")
+        alt_txt = "" if alt == "absent" else f", altitude settled {_fmt(alt)} s"
+        click.echo(f"  {leg['name']} ({leg['start_s']:g}-{leg['end_s']:g} s): status "
+                   f"{leg['status']}, tube entry {_fmt(leg['tube_entry_time_s'])} s{alt_txt}, "
+                   f"{leg['orbits']:.2f} orbit(s), steady error "
+                   f"{_fmt(leg['steady_state_error_m'])} m")
 
 
 def _fmt(v: float | None) -> str:

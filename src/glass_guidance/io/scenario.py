@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 import typing
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -40,35 +39,24 @@ from glass_guidance.core.limits import MAX_LENGTH
 from glass_guidance.core.plugin import ParamField, Registry, param_fields
 from glass_guidance.geometry import CURVES, Curve
 from glass_guidance.geometry.kernels import CENTRE_FRACTION
+from glass_guidance.io.mission import (
+    LEG_SECTIONS,
+    CentreTrack,
+    LegSpec,
+    WindSpec,
+    check_track_centre,
+    load_track,
+)
+from glass_guidance.io.spec_base import NonNeg, Point2, Pos, ScenarioError, Spec, read_toml
 from glass_guidance.laws import LAWS, GuidanceLaw
 from glass_guidance.sim.simulate import MAX_STEPS
 from glass_guidance.vehicles import VEHICLES, Vehicle
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 __all__ = [
     "ScenarioError", "Scenario", "load_scenario", "parse_scenario", "spec_for", "CURVE_SPECS",
     "LAW_SPECS", "VEHICLE_SPECS", "Spec", "PluginSpec", "CurveSpec", "LawSpec", "VehicleSpec",
     "read_toml",
 ]
-
-
-class ScenarioError(ValueError):
-    """A scenario (or other input file) is invalid; the message is one line naming the field."""
-
-
-class Spec(BaseModel):
-    """Base of every section: unknown keys, NaN/inf and silent type coercion are rejected."""
-
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True, frozen=True)
-
-
-Pos = Annotated[float, Field(gt=0)]
-NonNeg = Annotated[float, Field(ge=0)]
-Point2 = Annotated[list[float], Field(min_length=2, max_length=2)]
 
 
 # ----------------------------------------------------------------------------- plug-in sections
@@ -95,10 +83,12 @@ class PluginSpec(Spec):
 
 
 class CurveSpec(PluginSpec):
-    """``[curve]``: one registered curve type and its parameters, and the optional constant
-    velocity of its centre [m/s] (``velocity = [v_x, v_y]``)."""
+    """``[curve]``: one registered curve type and its parameters, and the optional motion of
+    its centre: a constant velocity [m/s] (``velocity = [v_x, v_y]``) or a piecewise-linear
+    track (``track = "file.csv"``, see :mod:`glass_guidance.io.mission`)."""
 
     velocity: Point2 | None = None
+    track: str | None = None
 
     def build(self) -> Curve:
         """The curve."""
@@ -225,12 +215,6 @@ VEHICLE_SPECS: Mapping[str, type[PluginSpec]] = _Specs(VEHICLES, VehicleSpec, "m
 
 
 # ----------------------------------------------------------------------------- the rest
-class WindSpec(Spec):
-    """``[wind]``: a known steady wind ``velocity = [w_x, w_y]`` [m/s] (math frame)."""
-
-    velocity: Point2 = [0.0, 0.0]
-
-
 class InitialSpec(Spec):
     position: Annotated[list[Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]],
                         Field(min_length=2, max_length=3)]
@@ -257,16 +241,39 @@ class Scenario:
     run: RunSpec
     source: str = "<scenario>"
     wind: WindSpec | None = None
+    #: the legs of a multi-leg flight (empty: one leg, the scenario itself)
+    legs: tuple[LegSpec, ...] = ()
+    #: the centre's track (``[curve] track``), loaded
+    track: CentreTrack | None = None
+
+    @property
+    def piecewise(self) -> bool:
+        """Whether the flight changes along the way (legs, a centre track or a wind estimate)
+        and is flown piece by piece (:mod:`glass_guidance.run.piecewise`)."""
+        return bool(self.legs) or self.track is not None or (
+            self.wind is not None and self.wind.estimate)
+
+    def centre_velocity(self) -> tuple[float, float]:
+        """The centre's velocity [m/s] at t = 0: ``[curve] velocity``, the track's first
+        segment, or (0, 0)."""
+        if self.track is not None:
+            return self.track.velocity(0)
+        vc = self.curve.velocity if self.curve.velocity is not None else [0.0, 0.0]
+        return (float(vc[0]), float(vc[1]))
 
     def relative_wind(self) -> tuple[float, float]:
-        """The wind [m/s] in the frame of the curve's centre: ``[wind] velocity`` minus
-        ``[curve] velocity`` ((0, 0) when neither is given)."""
+        """The wind [m/s] in the frame of the curve's centre at t = 0: ``[wind] velocity``
+        minus the centre's velocity ((0, 0) when neither is given)."""
         w = self.wind.velocity if self.wind is not None else [0.0, 0.0]
-        vc = self.curve.velocity if self.curve.velocity is not None else [0.0, 0.0]
-        return (float(w[0]) - float(vc[0]), float(w[1]) - float(vc[1]))
+        vc = self.centre_velocity()
+        return (float(w[0]) - vc[0], float(w[1]) - vc[1])
 
-    def build(self) -> tuple[GuidanceLaw, Vehicle]:
-        """Instantiate the law (on its curve) and the vehicle."""
+    def build(self, *, centre_velocity: tuple[float, float] | None = None,
+              law_wind: tuple[float, float] | None = None) -> tuple[GuidanceLaw, Vehicle]:
+        """Instantiate the law (on its curve) and the vehicle, in the frame of the curve's
+        centre moving at ``centre_velocity`` [m/s] (default: :meth:`centre_velocity`), the law
+        knowing the wind ``law_wind`` [m/s] (default: ``[wind] velocity``, or no wind when it
+        is estimated)."""
         section = "curve"
         try:
             curve = self.curve.build()
@@ -275,7 +282,7 @@ class Scenario:
             section = "vehicle"
             vehicle = self.vehicle.build()
             section = "wind"
-            law, vehicle = self._with_wind(law, vehicle)
+            law, vehicle = self._with_wind(law, vehicle, centre_velocity, law_wind)
         except ScenarioError:
             raise
         except ValueError as exc:
@@ -284,18 +291,29 @@ class Scenario:
             raise ScenarioError(f"{self.source}: {where}{msg}") from None
         return law, vehicle
 
-    def _with_wind(self, law: GuidanceLaw, vehicle: Vehicle) -> tuple[GuidanceLaw, Vehicle]:
-        """Copy the known wind (relative to a moving centre) into the vehicle and the law."""
-        if self.wind is None and self.curve.velocity is None:
+    def _with_wind(self, law: GuidanceLaw, vehicle: Vehicle,
+                   centre_velocity: tuple[float, float] | None,
+                   law_wind: tuple[float, float] | None) -> tuple[GuidanceLaw, Vehicle]:
+        """Copy the wind (relative to a moving centre) into the vehicle and what the law
+        knows of it into the law."""
+        moving = self.curve.velocity is not None or self.track is not None
+        if self.wind is None and not moving:
             return law, vehicle
-        where = "wind.velocity" if self.wind is not None else "curve.velocity"
+        centre = "curve.track" if self.track is not None else "curve.velocity"
+        where = "wind.velocity" if self.wind is not None else centre
         names = {f.name for f in dataclasses.fields(vehicle)}
         if "wind" not in names:
             raise ValueError(f"{where}: vehicle model {vehicle.name!r} has no wind model")
-        if vehicle.external and self.curve.velocity is not None:
-            raise ValueError(f"curve.velocity: vehicle model {vehicle.name!r} is flown by "
+        if vehicle.external and moving:
+            raise ValueError(f"{centre}: vehicle model {vehicle.name!r} is flown by "
                              "another simulator, in the world frame: no moving centre")
-        wx, wy = self.relative_wind()
+        vcx, vcy = self.centre_velocity() if centre_velocity is None else centre_velocity
+        w = self.wind.velocity if self.wind is not None else [0.0, 0.0]
+        wx, wy = float(w[0]) - vcx, float(w[1]) - vcy
+        if law_wind is None:
+            law_wind = (0.0, 0.0) if self.wind is not None and self.wind.estimate else \
+                (float(w[0]), float(w[1]))
+        lwx, lwy = law_wind[0] - vcx, law_wind[1] - vcy
         # [vehicle] wind stays a drift the law does not know, on top of the known one
         drift = tuple(float(v) for v in vehicle.wind)  # type: ignore[attr-defined]
         vehicle = dataclasses.replace(vehicle, wind=(drift[0] + wx, drift[1] + wy,  # type: ignore[call-arg]
@@ -304,10 +322,10 @@ class Scenario:
         # the law corrects a heading command only on vehicles that fly a heading through the
         # air (planar); a multirotor's course is its ground velocity, compensated in its loop
         if "wind" in law_names and getattr(type(vehicle), "air_relative", False):
-            law = dataclasses.replace(law, wind=(wx, wy))  # type: ignore[call-arg]
+            law = dataclasses.replace(law, wind=(lwx, lwy))  # type: ignore[call-arg]
             if getattr(law, "wind_correction", False) and math.hypot(wx, wy) >= vehicle.speed:
                 what = ("the wind relative to the moving centre, |w - v_c|"
-                        if self.curve.velocity is not None else "the wind, |w|")
+                        if moving else "the wind, |w|")
                 raise ValueError(f"{where}: {what} = {math.hypot(wx, wy):.4g} m/s must be "
                                  "below the "
                                  f"vehicle's air speed {vehicle.speed:g} m/s (no heading flies "
@@ -325,8 +343,33 @@ class Scenario:
         out = {}
         for name in ("curve", "guidance", "vehicle", "initial", "run"):
             out[name] = getattr(self, name).model_dump(exclude_none=True)
-        if self.wind is not None:
-            out["wind"] = self.wind.model_dump()
+        if self.wind is not None:  # the estimate's settings only when it is on
+            out["wind"] = self.wind.model_dump() if self.wind.estimate else \
+                {"velocity": list(self.wind.velocity)}
+        if self.track is not None:  # resolved: the file stays readable from anywhere
+            out["curve"]["track"] = str(Path(self.track.source).resolve())
+        if self.legs:
+            out["leg"] = [leg.model_dump(exclude_none=True, exclude_defaults=True)
+                          | {"duration": leg.duration} for leg in self.legs]
+        return out
+
+    def leg_scenarios(self) -> list[tuple[str, Scenario]]:
+        """The legs as ``(name, scenario)``: each the scenario with the leg's fields replaced
+        and the leg's duration as ``run.t_final``; one leg (the scenario) without legs."""
+        if not self.legs:
+            return [("leg 1", self)]
+        base = self.to_dict()
+        del base["leg"]
+        out = []
+        for i, leg in enumerate(self.legs):
+            data = {k: dict(v) for k, v in base.items()}
+            for section in LEG_SECTIONS:
+                changes = getattr(leg, section)
+                if changes:
+                    data[section] = {**data.get(section, {}), **changes}
+            data["run"]["t_final"] = leg.duration
+            name = leg.name or f"leg {i + 1}"
+            out.append((name, _parse_one(data, f"{self.source}: leg {i + 1}")))
         return out
 
     def replace(self, **fields: dict[str, Any]) -> Scenario:
@@ -380,16 +423,53 @@ class _Doc(BaseModel):
     initial: dict
     run: dict = {}
     wind: dict = {}
+    leg: list = []
 
 
 def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
-    """Validate a scenario given as nested dicts (e.g. parsed TOML).
+    """Validate a scenario given as nested dicts (e.g. parsed TOML), legs included (a relative
+    ``[curve] track`` path is read relative to the directory of ``source``).
 
     Raises
     ------
     ScenarioError
         One line naming the offending field.
     """
+    legs = data.get("leg", [])
+    if not legs:
+        return _parse_one(data, source)
+    if not isinstance(legs, list) or not all(isinstance(leg, dict) for leg in legs):
+        raise ScenarioError(f"{source}: [[leg]]: must be an array of tables")
+    specs = []
+    for i, table in enumerate(legs):
+        for section, tag in (("curve", "type"), ("guidance", "law"), ("vehicle", "model")):
+            if isinstance(table.get(section), dict) and tag in table[section]:
+                raise ScenarioError(f"{source}: leg {i + 1}: {section}.{tag}: a leg cannot "
+                                    f"change the {tag} (the flight's state carries over)")
+        wind = table.get("wind", {})
+        if isinstance(wind, dict) and set(wind) - {"velocity"}:
+            bad = sorted(set(wind) - {"velocity"})[0]
+            raise ScenarioError(f"{source}: leg {i + 1}: wind.{bad}: a leg can change only "
+                                "the wind's velocity")
+        try:
+            specs.append(LegSpec.model_validate(table))
+        except ValidationError as exc:
+            raise ScenarioError(_format_error(exc, source, set()).replace(
+                f"{source}: ", f"{source}: leg {i + 1}: ", 1)) from None
+    total = math.fsum(leg.duration for leg in specs)
+    run = dict(data.get("run", {})) if isinstance(data.get("run", {}), dict) else {}
+    if "t_final" in run and not math.isclose(run["t_final"], total, rel_tol=1e-12):
+        raise ScenarioError(f"{source}: run.t_final: {run['t_final']!r} s differs from the sum "
+                            f"of the legs' durations ({total:g} s); leave it out")
+    run["t_final"] = total
+    scn = _parse_one({k: v for k, v in data.items() if k != "leg"} | {"run": run}, source)
+    scn = dataclasses.replace(scn, legs=tuple(specs))
+    scn.leg_scenarios()  # every leg validates
+    return scn
+
+
+def _parse_one(data: dict[str, Any], source: str) -> Scenario:
+    """Validate a scenario without legs."""
     try:
         _Doc.model_validate(data)
     except ValidationError as exc:
@@ -423,7 +503,10 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
         raise ScenarioError(
             f"{source}: initial.position: vehicle model {veh.model!r} takes "  # type: ignore
             f"{veh.position_dim} coordinates, got {len(pos)}")  # type: ignore[attr-defined]
-    scn = Scenario(source=source, **parts)  # type: ignore[arg-type]
+    track = _track(parts["curve"], data.get("curve", {}), source)  # type: ignore[arg-type]
+    if track is not None:  # the curve is centred on the track's first point
+        parts["curve"] = parts["curve"].model_copy(update={"center": track.xy[0].tolist()})
+    scn = Scenario(source=source, track=track, **parts)  # type: ignore[arg-type]
     # cross-field checks that need the built objects
     law, vehicle = scn.build()
     run = scn.run
@@ -454,6 +537,24 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     return scn
 
 
+def _track(curve: CurveSpec, table: dict[str, Any], source: str) -> CentreTrack | None:
+    """The centre track of ``[curve] track`` (read relative to the scenario's directory)."""
+    if curve.track is None:
+        return None
+    if curve.velocity is not None:
+        raise ScenarioError(f"{source}: curve.track: give either curve.velocity or curve.track")
+    path = Path(curve.track)
+    if not path.is_absolute():
+        src = Path(source)
+        path = (src.parent if src.suffix else Path.cwd()) / path
+    try:
+        track = load_track(path)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    check_track_centre(track, table.get("center"), source)
+    return track
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a TOML scenario file.
 
@@ -464,19 +565,3 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     return parse_scenario(read_toml(path), str(path))
-
-
-def read_toml(path: str | Path, error: type[ValueError] = ScenarioError) -> dict[str, Any]:
-    """Parse a TOML file; a missing, unreadable or malformed file raises ``error`` (one line)."""
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise error(f"{path}: file not found") from None
-    except OSError as exc:
-        raise error(f"{path}: cannot read file ({exc.strerror})") from None
-    try:
-        return tomllib.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise error(f"{path}: not valid TOML ({exc})") from None
-

@@ -1,14 +1,17 @@
 """Inspection plan: footprint -> standoff curve -> layers -> tuned gain -> scenarios, plan.json.
 
 :func:`make_plan` is the whole ``glass plan`` pipeline without any file output;
-:func:`write_plan` writes ``plan.json``, the figure and one scenario per layer.
+:func:`write_plan` writes ``plan.json``, the figure and the mission ``mission.toml``.
 
-What each layer's scenario flies
-    A multi-leg mission (approach, then each layer with its altitude change) is not a scenario
-    ``glass run`` can fly yet. Each layer is therefore its own scenario ``layer_XX.toml``: the
-    approach from the start point at the layer's altitude, GLASS onto the standoff curve and
-    (at least) one orbit, on the OS4 quadrotor (default; its course-rate limit set to ω_max and
-    its target altitude to the layer's) or ideal kinematics. The planar problem is the same for
+What the mission flies
+    ``mission.toml`` is a multi-leg scenario (:mod:`glass_guidance.io.mission`) that ``glass
+    run`` flies in one go, reporting each leg's metrics: the leg ``approach`` from the start
+    point at the first layer's altitude, GLASS onto the standoff curve (the predicted
+    tube-entry time, 20 % and 10 s more); then one leg per layer, ``layer N``: the altitude
+    change to the layer (on the OS4: its target altitude; the leg is longer by the altitude
+    loop's settling time, see :func:`climb_allowance`) and one orbit. The vehicle is the OS4
+    quadrotor (default; its course-rate limit set to ω_max) or ideal kinematics (planar: the
+    layers are then the same orbit, altitude not modelled). The planar problem is the same for
     every layer, so every layer gets the same tuned gain and the same predicted times.
 
 Yaw
@@ -36,7 +39,11 @@ from glass_guidance.planning.fit import (
 from glass_guidance.planning.footprint import Footprint
 from glass_guidance.planning.layers import camera_layers, image_height
 
-__all__ = ["Plan", "make_plan", "write_plan", "shapely_metrics", "curve_table", "VEHICLES"]
+__all__ = ["Plan", "make_plan", "write_plan", "shapely_metrics", "curve_table", "VEHICLES",
+           "climb_allowance", "MISSION_FILE"]
+
+#: the mission file :func:`write_plan` writes
+MISSION_FILE = "mission.toml"
 
 VEHICLES = ("os4", "kinematic")
 #: the plan's yaw behaviour (see :mod:`glass_guidance.online.guidance`)
@@ -142,11 +149,14 @@ class Plan:
             "layers": self.layers,
             "layer_source": self.layer_source,
             "mission": {
-                "multi_leg": False,
-                "scenarios": [ly["scenario"] for ly in self.layers],
-                "note": ("one glass-run scenario per layer (approach from the start at the "
-                         "layer's altitude, GLASS onto the curve, one orbit); a multi-leg "
-                         "mission file is not supported by glass run yet")},
+                "file": MISSION_FILE,
+                "legs": [{"name": leg.get("name"), "duration_s": leg["duration"],
+                          **({"target_altitude_m": leg["vehicle"]["target_altitude"]}
+                             if "vehicle" in leg else {})}
+                         for leg in self.scenarios[MISSION_FILE]["leg"]],
+                "note": ("glass run flies it: the approach from the start at the first layer's "
+                         "altitude, then one orbit per layer with its altitude change; "
+                         "summary.json reports each leg's metrics")},
             "notes": self.notes,
         }
 
@@ -289,15 +299,14 @@ def make_plan(
                     "problem is the same for every layer, so is the gain"}
 
     layer_rows = []
-    scenarios: dict[str, dict[str, Any]] = {}
     for i, z in enumerate(alts):
-        name = f"layer_{i + 1:02d}.toml"
-        scenarios[name] = _scenario(curve, k, direction, vehicle, speed, omega_max,
-                                    footprint.ground_m + z, start, tube, t_entry + orbit)
         layer_rows.append({"index": i + 1, "altitude_m": z,
                            "altitude_abs_m": footprint.ground_m + z, "yaw": YAW,
                            "k": k, "predicted_tube_entry_time_s": t_entry,
-                           "orbit_time_s": orbit, "scenario": name})
+                           "orbit_time_s": orbit, "leg": f"layer {i + 1}"})
+    scenarios = {MISSION_FILE: _mission(curve, k, direction, vehicle, speed, omega_max,
+                                        [ly["altitude_abs_m"] for ly in layer_rows], start,
+                                        tube, t_entry, orbit)}
     return Plan(footprint=footprint, fit=fit, standoff=standoff, speed=speed,
                 omega_max=omega_max, metrics=metrics, circle_metrics=cmetrics, start=start,
                 initial_error_m=e0, gain=gain, layers=layer_rows, layer_source=source,
@@ -327,28 +336,54 @@ def _refuse(verts: np.ndarray, standoff: float, rmin: float, speed: float, max_e
                      f"i.e. omega_max >= {speed / max(lo, 1e-12):.3g} rad/s at {speed:g} m/s")
 
 
-def _scenario(curve: Curve, k: float, direction: str, vehicle: str, speed: float,
-              omega_max: float, z: float, start: tuple[float, float], tube: float,
-              duration: float) -> dict[str, Any]:
-    t_final = float(math.ceil(duration * 1.2 + 15.0))
+def climb_allowance(dz: float, tube: float, k_z: float, k_vz: float) -> float:
+    """Time [s] the OS4's altitude loop (z̈ = k_z (z_d − z) − k_vz ż) needs to bring an
+    altitude step ``dz`` [m] within ``tube`` [m]: ln(|dz|/tube) over its slowest pole (the
+    loop's real part when the poles are complex), plus 2 s; 0 for a step within the tube."""
+    if abs(dz) <= tube:
+        return 0.0
+    disc = k_vz * k_vz - 4.0 * k_z
+    slow = 0.5 * (k_vz - math.sqrt(disc)) if disc >= 0.0 else 0.5 * k_vz
+    return math.log(abs(dz) / tube) / slow + 2.0
+
+
+def _mission(curve: Curve, k: float, direction: str, vehicle: str, speed: float,
+             omega_max: float, altitudes: list[float], start: tuple[float, float], tube: float,
+             t_entry: float, orbit: float) -> dict[str, Any]:
+    """The mission scenario: approach at the first layer, then one orbit per layer."""
+    from glass_guidance.vehicles.os4 import OS4
+
+    z0 = altitudes[0]
     if vehicle == "os4":
-        veh: dict[str, Any] = {"model": "os4", "speed": speed, "target_altitude": z,
+        veh: dict[str, Any] = {"model": "os4", "speed": speed, "target_altitude": z0,
                                "omega_course_max": omega_max}
-        pos = [start[0], start[1], z]
-        run: dict[str, Any] = {"t_final": t_final, "tube": tube, "dt": 0.05}
+        pos = [start[0], start[1], z0]
+        run: dict[str, Any] = {"tube": tube, "dt": 0.05}
     else:
         veh = {"model": "kinematic", "speed": speed}
         pos = [start[0], start[1]]
-        run = {"t_final": t_final, "tube": tube}
+        run = {"tube": tube}
+    legs: list[dict[str, Any]] = [{"name": "approach",
+                                   "duration": float(math.ceil(1.2 * t_entry + 10.0))}]
+    prev = z0
+    for i, z in enumerate(altitudes):
+        leg: dict[str, Any] = {"name": f"layer {i + 1}"}
+        climb = 0.0
+        if vehicle == "os4" and i > 0:
+            leg["vehicle"] = {"target_altitude": z}
+            climb = climb_allowance(z - prev, tube, OS4.k_z, OS4.k_vz)
+        leg["duration"] = float(math.ceil(climb + orbit + 1.0))
+        legs.append(leg)
+        prev = z
     return {"curve": curve_table(curve),
             "guidance": {"law": "glass", "k": k, "direction": direction},
-            "vehicle": veh, "initial": {"position": pos}, "run": run}
+            "vehicle": veh, "initial": {"position": pos}, "run": run, "leg": legs}
 
 
 def write_plan(plan: Plan, out: Path, figure: bool = True) -> list[Path]:
-    """Write ``plan.json``, ``plan.png`` and the layer scenarios into ``out``; return them.
+    """Write ``plan.json``, ``plan.png`` and ``mission.toml`` into ``out``; return them.
 
-    Every scenario is validated by the scenario parser before anything is written.
+    The mission is validated by the scenario parser before anything is written.
     """
     import tomli_w
 
@@ -358,10 +393,12 @@ def write_plan(plan: Plan, out: Path, figure: bool = True) -> list[Path]:
     texts = {}
     for name, data in plan.scenarios.items():
         parse_scenario(data, name)  # raises ScenarioError (one line) if glass run would
-        z = next(ly["altitude_abs_m"] for ly in plan.layers if ly["scenario"] == name)
-        header = (f"# glass plan: layer at {z:.2f} m ({plan.vehicle}"
-                  f"{'' if plan.vehicle == 'os4' else ', planar: altitude not modelled'}); "
-                  "approach from the start, GLASS onto the standoff curve, one orbit\n")
+        zs = ", ".join(f"{ly['altitude_abs_m']:.2f}" for ly in plan.layers)
+        header = (f"# glass plan: the inspection mission ({plan.vehicle}"
+                  f"{'' if plan.vehicle == 'os4' else ', planar: altitude not modelled'}): "
+                  "approach from the start, GLASS onto the standoff curve, then one orbit at\n"
+                  f"# each layer (altitudes {zs} m); `glass run` flies it and reports each "
+                  "leg's metrics\n")
         texts[name] = header + tomli_w.dumps(data)
     out = Path(out)
     files = [write_json(plan.as_dict(), out / "plan.json")]

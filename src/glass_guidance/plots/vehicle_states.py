@@ -123,7 +123,10 @@ def _altitude(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str], 
               vehicle: Mapping[str, Any]) -> None:
     ax.plot(t, _col(ts, ch, z), lw=1.3, color="C0", label="altitude z")
     z_d = vehicle.get("target_altitude")
-    if isinstance(z_d, int | float):
+    if "target_altitude" in ts:  # a multi-leg flight: the target of each leg
+        ax.step(t, ts["target_altitude"].to_numpy(float), where="post", color="C3", ls="--",
+                lw=1.1, label="target z_d (per leg)")
+    elif isinstance(z_d, int | float):
         ax.axhline(float(z_d), color="C3", ls="--", lw=1.1, label=f"target z_d = {z_d:g} m")
     ax.set(ylabel="z [m] (up)", title=PANELS[0])
 
@@ -192,7 +195,8 @@ def vehicle_state_figure(timeseries: pd.DataFrame, vehicle: Mapping[str, Any], *
     vehicle : mapping
         The vehicle's ``describe()``: ``model`` selects the declared channels;
         ``target_altitude`` [m], ``omega_min`` / ``omega_max`` [rad/s], ``phi_max_deg`` and
-        ``theta_max_deg`` [deg] draw the target and limit lines when present.
+        ``theta_max_deg`` [deg] draw the target and limit lines when present (a
+        ``target_altitude`` column of ``ts``, as a multi-leg flight has, takes precedence).
     title : str, optional
         Figure title.
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import tomli_w
 
@@ -91,6 +92,8 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     d0 = math.hypot(pos[0] - cx, pos[1] - cy)
     if vehicle.external:
         return _run_external(scenario, law, vehicle, pos, d0)
+    if scenario.piecewise:
+        return _run_piecewise(scenario, d0)
     sim = simulate(law, vehicle, pos[None, :], None if course is None else [course],
                    t_final=run.t_final, tube=run.tube, dt=run.dt, record=True,
                    record_dt=run.record_dt, steady_window=run.steady_window,
@@ -108,6 +111,31 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     summary.update(vehicle.summary_labels())
     return ScenarioResult(scenario, _finish(summary, law, vehicle), sim.run(0).to_pandas(), sim,
                           law, vehicle)
+
+
+def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
+    """A flight that changes along the way, flown piece by piece (:mod:`.piecewise`)."""
+    from glass_guidance.run import piecewise as pw
+
+    flight, legs, law, vehicle = pw.fly_piecewise(scenario)
+    summary = pw.flight_metrics(flight, law, vehicle, scenario)
+    e0 = summary.get("initial_error_m")
+    if pw.estimates_wind(scenario, law, vehicle):  # the closed form of the true wind
+        assert scenario.wind is not None
+        law, _ = legs[0][1].build(law_wind=tuple(scenario.wind.velocity))
+    summary.update(closed_form_summary(law, vehicle, vehicle.speed,
+                                       math.nan if e0 is None else e0, d0, scenario.run.tube))
+    summary["tube_m"] = scenario.run.tube
+    summary["dt_s"] = flight.dt
+    summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
+    summary.update(vehicle.summary_labels())
+    summary["pieces"] = flight.pieces
+    if np.any(np.isfinite(flight.wind_estimate)):
+        summary["final_wind_estimate_m_s"] = [float(v) for v in flight.wind_estimate[-1]]
+    summary["legs"] = pw.leg_summaries(flight, legs, scenario)
+    moving = scenario.track is not None or scenario.curve.velocity is not None
+    ts = pw.timeseries(flight, scenario.run.record_dt, float(vehicle.speed), moving)
+    return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
 
 
 def _finish(summary: dict[str, Any], law: GuidanceLaw, vehicle: Vehicle) -> dict[str, Any]:

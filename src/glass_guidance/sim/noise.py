@@ -14,7 +14,7 @@ import math
 import numba as nb
 import numpy as np
 
-__all__ = ["splitmix64", "position_noise", "noise_samples"]
+__all__ = ["splitmix64", "position_noise", "noise_samples", "seed_at_step"]
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -55,3 +55,13 @@ def noise_samples(seed, n_steps, sigma):
     for k in range(n_steps):
         out[k, 0], out[k, 1] = position_noise(seed, k, sigma)
     return out
+
+
+def seed_at_step(seed: int, step: int) -> int:
+    """The seed whose noise at step k is that of ``seed`` at step ``step + k``.
+
+    A run continued from step ``step`` (a flight flown in pieces) then sees the same noise as
+    the run flown in one piece: stream counter c of the returned seed is counter c + 2·step of
+    ``seed`` (both are ``mix(seed + (c + 1)·φ)`` modulo 2^64).
+    """
+    return (int(seed) + 2 * int(step) * int(_GOLDEN)) % 2**64

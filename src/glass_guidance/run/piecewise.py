@@ -1,0 +1,323 @@
+"""Flights that change along the way, flown piece by piece: legs, a centre track, a wind estimate.
+
+A scenario with ``[[leg]]`` tables, a ``[curve] track`` or ``[wind] estimate = true``
+(:mod:`glass_guidance.io.mission`) is cut at every leg boundary, every vertex of the track and
+every ``estimate_dt`` of the wind estimate. Each piece is one run of the compiled simulator
+(:func:`~glass_guidance.sim.simulate.simulate_packed`) with that piece's law and vehicle
+parameters, started from the full state the previous piece ended in, so nothing of the
+vehicle's state is lost at a boundary. Each piece takes whole steps of at most ``dt`` ending on
+its boundaries, and its position noise continues the stream of the pieces before it
+(:func:`~glass_guidance.sim.noise.seed_at_step`): a flight cut into pieces whose parameters do
+not change is step for step the flight in one piece. A stateful law's memory (ArduPilot L1's
+latch) restarts at each piece.
+
+The flight is flown in the frame of the curve's centre (the curve stays put; a moving centre is
+a wind −v_c on the vehicle and the law, piece by piece); the time series gives the world
+positions too (``x_world, y_world``) when the centre moves. Its summary is that of the whole
+flight from its samples (every integration step), by
+:func:`~glass_guidance.analysis.trajectory.evaluate_trajectory`, the definitions of a single
+run's summary; ``legs`` adds one entry per leg with its own metrics (times from the leg's
+start), the vehicle's auxiliary metrics and its altitude range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from glass_guidance.analysis.trajectory import evaluate_trajectory
+from glass_guidance.io.scenario import Scenario
+from glass_guidance.laws.base import GuidanceLaw
+from glass_guidance.online.wind_estimate import WindEstimator
+from glass_guidance.sim.noise import noise_samples, seed_at_step
+from glass_guidance.sim.result import AuxStat, SimInfo
+from glass_guidance.sim.simulate import aux_metric_columns, initial_states, simulate_packed
+from glass_guidance.vehicles.base import Vehicle
+
+__all__ = ["Piece", "plan_pieces", "fly_piecewise", "PiecewiseFlight", "estimates_wind"]
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One piece of a flight: times [s], its leg and its track segment."""
+
+    t0: float
+    t1: float
+    leg: int
+    segment: int
+
+
+def estimates_wind(scenario: Scenario, law: GuidanceLaw, vehicle: Vehicle) -> bool:
+    """Whether the law flies on a wind estimate: ``[wind] estimate`` for a law that takes a
+    wind on a vehicle that flies a heading through the air."""
+    return bool(scenario.wind is not None and scenario.wind.estimate and
+                hasattr(law, "wind") and getattr(type(vehicle), "air_relative", False))
+
+
+def plan_pieces(scenario: Scenario, estimate: bool) -> list[Piece]:
+    """Cut ``[0, run.t_final]`` at the legs' ends, the track's vertices and, with a wind
+    estimate, every ``estimate_dt``."""
+    t_end = scenario.run.t_final
+    cuts = [0.0, t_end]
+    ends = np.cumsum([leg.duration for leg in scenario.legs]) if scenario.legs else np.array([])
+    cuts += ends.tolist()
+    if scenario.track is not None:
+        cuts += scenario.track.t.tolist()
+    if estimate:
+        assert scenario.wind is not None
+        step = scenario.wind.estimate_dt
+        cuts += (np.arange(1, int(math.floor(t_end / step)) + 1) * step).tolist()
+    grid = np.unique(np.clip(np.asarray(cuts, dtype=float), 0.0, t_end))
+    grid = grid[np.concatenate([[True], np.diff(grid) > _TOL * max(1.0, t_end)])]
+    grid[-1] = t_end
+    pieces = []
+    for a, b in zip(grid[:-1], grid[1:], strict=True):
+        leg = int(np.searchsorted(ends, a + _TOL, side="right")) if ends.size else 0
+        seg = scenario.track.segment(a + _TOL) if scenario.track is not None else 0
+        pieces.append(Piece(float(a), float(b), min(leg, max(len(scenario.legs) - 1, 0)), seg))
+    return pieces
+
+
+@dataclass
+class PiecewiseFlight:
+    """The samples of a flight flown in pieces (every integration step) and how it ended.
+
+    ``channels`` are the simulator's recorded channels (``x, y, chi, ..., state_<name>``,
+    auxiliary outputs) in the frame of the curve's centre; ``t`` [s]; ``leg`` the leg of each
+    sample; ``centre`` the centre's displacement since t = 0 [m] (zeros for a fixed centre);
+    ``wind_estimate`` the wind the law held [m/s] (NaN without an estimate); ``status`` the
+    first piece status other than ``ok`` (else ``ok``); ``dt`` the largest step used.
+    """
+
+    t: NDArray[np.float64]
+    records: NDArray[np.float64]
+    channels: tuple[str, ...]
+    leg: NDArray[np.int64]
+    centre: NDArray[np.float64]
+    wind_estimate: NDArray[np.float64]
+    status: str
+    dt: float
+    pieces: int
+    #: each leg's target altitude [m] (None for a vehicle without one)
+    targets: list[float | None]
+
+
+def _centre_velocity(scenario: Scenario, leg_scn: Scenario, piece: Piece) -> tuple[float, float]:
+    if scenario.track is not None:
+        return scenario.track.velocity(piece.segment)
+    return leg_scn.centre_velocity()
+
+
+def _fly_piece(law: GuidanceLaw, vehicle: Vehicle, s0: NDArray[np.float64], piece: Piece,
+               dt: float, scenario: Scenario, step: int) -> tuple[Any, int]:
+    """One piece from state ``s0``; returns the result and its number of steps."""
+    run = scenario.run
+    length = piece.t1 - piece.t0
+    h = min(dt, length)
+    n_steps = max(1, int(math.ceil(length / h - 1e-9)))
+    res = simulate_packed(
+        type(law), type(vehicle), law.params(), law.curve.params(), vehicle.params(), s0[None],
+        run.tube, length, h, record=True, record_dt=None, steady_window=run.steady_window,
+        speed=float(vehicle.speed), info=SimInfo(dt=math.nan, t_final=length),
+        noise_std=run.position_noise_std, noise_seed=seed_at_step(0, step))
+    return res, n_steps
+
+
+def fly_piecewise(scenario: Scenario) -> tuple[PiecewiseFlight, list[tuple[str, Scenario]],
+                                               GuidanceLaw, Vehicle]:
+    """Fly a piecewise scenario; returns the flight, the legs and the first leg's law and
+    vehicle (at t = 0)."""
+    legs = scenario.leg_scenarios()
+    law0, veh0 = legs[0][1].build()
+    if veh0.external:
+        raise ValueError(f"{scenario.source}: vehicle.model: {veh0.name!r} is flown by another "
+                         "simulator; legs, a centre track and a wind estimate need the "
+                         "built-in simulator")
+    estimate = estimates_wind(scenario, law0, veh0)
+    if scenario.wind is not None and scenario.wind.estimate and not estimate:
+        raise ValueError(f"{scenario.source}: wind.estimate: law {law0.name!r} on vehicle "
+                         f"{veh0.name!r} takes no wind (nothing would use the estimate)")
+    dt = scenario.run.dt if scenario.run.dt is not None else veh0.default_dt()
+    pos, course = scenario.start()
+    state = initial_states(law0, veh0, pos[None, :], None if course is None else [course])[0]
+    est = WindEstimator(scenario.wind.estimate_tau) if estimate and scenario.wind else None
+    blocks: list[NDArray[np.float64]] = []
+    times, leg_of, held = [], [], []
+    status, step, channels = "ok", 0, ()
+    for k, piece in enumerate(plan_pieces(scenario, estimate)):
+        leg_scn = legs[piece.leg][1]
+        vc = _centre_velocity(scenario, leg_scn, piece)
+        law, veh = leg_scn.build(centre_velocity=vc, law_wind=None if est is None else est.wind)
+        res, n = _fly_piece(law, veh, state, piece, dt, scenario, step)
+        m = int(np.searchsorted(res.time, res.metrics["end_time_s"].iloc[0] + 1e-12))
+        rec = res.records[0, :m]
+        channels = res.channels
+        first = 0 if k == 0 else 1  # a piece's first sample is the previous piece's last
+        blocks.append(rec[first:])
+        times.append(piece.t0 + res.time[first:m])
+        leg_of.append(np.full(m - first, piece.leg))
+        held.append(np.tile(est.wind if est is not None else (math.nan, math.nan),
+                            (m - first, 1)))
+        if est is not None:
+            _feed(est, res.time[:m] + piece.t0, rec, channels, vc, veh, scenario, step)
+        step += n
+        state = rec[-1, _state_columns(channels)]
+        piece_status = str(res.metrics["status"].iloc[0])
+        if piece_status != "ok":
+            status = piece_status
+            break
+    t = np.concatenate(times)
+    centre = (scenario.track.offset(t) if scenario.track is not None else
+              np.outer(t, scenario.centre_velocity()))
+    targets = [getattr(leg[1].build()[1], "target_altitude", None) for leg in legs]
+    flight = PiecewiseFlight(t=t, records=np.concatenate(blocks), channels=channels,
+                             leg=np.concatenate(leg_of), centre=centre,
+                             wind_estimate=np.concatenate(held), status=status, dt=dt,
+                             pieces=k + 1, targets=targets)
+    return flight, legs, law0, veh0
+
+
+def _state_columns(channels: tuple[str, ...]) -> list[int]:
+    return [i for i, c in enumerate(channels) if c.startswith("state_")]
+
+
+def _feed(est: WindEstimator, t: NDArray[np.float64], rec: NDArray[np.float64],
+          channels: tuple[str, ...], vc: tuple[float, float], vehicle: Vehicle,
+          scenario: Scenario, step: int) -> None:
+    """Give the estimator each step of a piece: the chord ground velocity over the step (world
+    frame: relative velocity + centre velocity, plus measurement noise), the mid-step heading
+    and the air speed."""
+    assert scenario.wind is not None
+    ix, iy, ih = (channels.index(c) for c in ("state_x", "state_y", "state_chi"))
+    h = np.diff(t)
+    if h.size == 0:
+        return
+    vx = np.diff(rec[:, ix]) / h + vc[0]
+    vy = np.diff(rec[:, iy]) / h + vc[1]
+    sigma = scenario.wind.measurement_noise_std
+    if sigma > 0.0:
+        noise = noise_samples(np.uint64(seed_at_step(scenario.wind.seed, step)), h.size, sigma)
+        vx = vx + noise[:, 0]
+        vy = vy + noise[:, 1]
+    psi = rec[:, ih]
+    mid = psi[:-1] + 0.5 * np.angle(np.exp(1j * (psi[1:] - psi[:-1])))
+    for j in range(h.size):
+        est.update(t[j + 1], (vx[j], vy[j]), mid[j], float(vehicle.speed))
+
+
+def _aux_stats(flight: PiecewiseFlight, mask: NDArray[np.bool_], names: tuple[str, ...],
+               steady_from: float) -> dict[str, AuxStat]:
+    out = {}
+    ss = mask & (flight.t >= steady_from - 1e-12)
+    for name in names:
+        a = flight.records[mask, flight.channels.index(name)]
+        s = np.abs(flight.records[ss, flight.channels.index(name)])
+        out[name] = AuxStat(np.array([a.max()]), np.array([a.min()]), np.array([a.mean()]),
+                            np.array([s.mean() if s.size else math.nan]))
+    return out
+
+
+def flight_metrics(flight: PiecewiseFlight, law: GuidanceLaw, vehicle: Vehicle,
+                   scenario: Scenario, mask: NDArray[np.bool_] | None = None) -> dict[str, Any]:
+    """The summary metrics of the whole flight (or of the samples in ``mask``, times from the
+    first of them), with the vehicle's auxiliary metrics and the altitude range."""
+    mask = np.ones(flight.t.size, dtype=bool) if mask is None else mask
+    t = flight.t[mask]
+    cols = ["x", "y"] + (["state_z"] if "state_z" in flight.channels else [])
+    pos = flight.records[mask][:, [flight.channels.index(c) for c in cols]]
+    run = scenario.run
+    if t.size < 2:
+        return {"status": flight.status, "end_time_s": float(t[-1] - t[0]) if t.size else 0.0}
+    m = evaluate_trajectory(t - t[0], pos, law.curve, tube=run.tube,
+                            steady_window=run.steady_window,
+                            turn_rate_limit=vehicle.turn_rate_limit(),
+                            speed=float(vehicle.speed)).as_dict()
+    if m["status"] == "ok":
+        m["status"] = flight.status
+    names = type(vehicle).aux_names
+    if names:
+        stats = _aux_stats(flight, mask, names, float(t[-1]) - run.steady_window)
+        for name, v in aux_metric_columns(type(vehicle), stats).items():
+            m[name] = float(v[0])
+    return m
+
+
+def timeseries(flight: PiecewiseFlight, record_dt: float, speed: float,
+               moving: bool) -> pd.DataFrame:
+    """The flight's samples decimated to ``record_dt`` [s] (the first sample at or after each
+    multiple, and the last), as the columns of a single run's time series, plus ``leg`` (0
+    based), ``target_altitude`` for legs of a vehicle with one, ``x_world, y_world`` for a
+    moving centre and ``wind_estimate_x/_y`` with an
+    estimate."""
+    t = flight.t
+    grid = np.arange(0.0, t[-1] + 1e-12, record_dt)
+    idx = np.unique(np.append(np.searchsorted(t, grid - 1e-9), t.size - 1))
+    idx = idx[idx < t.size]
+    df = pd.DataFrame(flight.records[idx], columns=list(flight.channels))
+    df.insert(0, "t", t[idx])
+    from glass_guidance.core.angles import wrap_angle
+
+    df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
+    df["curvature"] = df["turn_rate"].to_numpy() / speed
+    df["leg"] = flight.leg[idx]
+    if len(flight.targets) > 1 and flight.targets[0] is not None:
+        df["target_altitude"] = np.asarray(flight.targets, dtype=float)[flight.leg[idx]]
+    if moving:
+        df["x_world"] = df["x"].to_numpy() + flight.centre[idx, 0]
+        df["y_world"] = df["y"].to_numpy() + flight.centre[idx, 1]
+    if np.any(np.isfinite(flight.wind_estimate)):
+        df["wind_estimate_x"] = flight.wind_estimate[idx, 0]
+        df["wind_estimate_y"] = flight.wind_estimate[idx, 1]
+    return df
+
+
+def leg_summaries(flight: PiecewiseFlight, legs: list[tuple[str, Scenario]],
+                  scenario: Scenario) -> list[dict[str, Any]]:
+    """One entry per leg flown: name, start and end [s], the leg's changes and its metrics
+    (times from the leg's start; its samples include the boundary sample it starts from)."""
+    out = []
+    start = 0.0
+    for i, (name, leg_scn) in enumerate(legs):
+        end = start + leg_scn.run.t_final
+        mask = (flight.t >= start - 1e-9) & (flight.t <= end + 1e-9)
+        if not np.any(flight.t > start + 1e-9) and i > 0:
+            break  # the flight stopped before this leg
+        law, veh = leg_scn.build()
+        entry: dict[str, Any] = {"name": name, "start_s": start, "end_s": end}
+        if scenario.legs:
+            spec = scenario.legs[i]
+            entry["changes"] = {s: getattr(spec, s) for s in ("guidance", "vehicle", "wind")
+                                if getattr(spec, s)}
+        entry.update(flight_metrics(flight, law, veh, scenario, mask))
+        entry.update(_leg_extras(flight, mask, veh, scenario.run.tube, start))
+        out.append({k: None if isinstance(v, float) and not math.isfinite(v) else v
+                    for k, v in entry.items()})
+        start = end
+    return out
+
+
+def _leg_extras(flight: PiecewiseFlight, mask: NDArray[np.bool_], vehicle: Vehicle,
+                tube: float, start: float) -> dict[str, Any]:
+    """``orbits``: the line-of-sight angle swept over the leg in turns (|Δγ| / 2π, unwrapped);
+    with an altitude setpoint, ``altitude_settle_time_s``: from the leg's start until the
+    altitude stays within the tube of the leg's target (None if it never does)."""
+    g = flight.records[mask, flight.channels.index("gamma")]
+    out: dict[str, Any] = {"orbits": float(abs(np.unwrap(g)[-1] - g[0]) / (2.0 * math.pi))
+                           if g.size else 0.0}
+    target = getattr(vehicle, "target_altitude", None)
+    if target is not None and "state_z" in flight.channels:
+        t = flight.t[mask]
+        off = np.abs(flight.records[mask, flight.channels.index("state_z")] - target) > tube
+        if not off[-1]:
+            last = np.flatnonzero(off)
+            out["altitude_settle_time_s"] = float(t[last[-1] + 1] - start) if last.size else 0.0
+        else:
+            out["altitude_settle_time_s"] = None
+    return out
