@@ -224,3 +224,26 @@ def test_controller_returns_every_control_key() -> None:
     assert {"cmd_motor_speeds", "cmd_motor_thrusts", "cmd_thrust", "cmd_moment", "cmd_q",
             "cmd_w", "cmd_v", "cmd_acc"} <= set(out)
     assert np.all(np.isfinite(out["cmd_motor_speeds"]))
+
+
+def test_chained_flights_reproduce_one_flight() -> None:
+    """Two 8 s flights, the second from the first's final_state with t0 = 8 s, reproduce one
+    16 s flight: RotorPy integrates step by step, so the state carries over exactly (measured
+    difference 0.0 in positions and velocities; times within 2e-13 s, RotorPy's running sum of
+    steps), and the guidance memory reset at the second start does not matter while moving."""
+    full = _fly(16.0)
+    from glass_guidance.sim.rotorpy_flight import STATE_KEYS, fly_rotorpy
+
+    first = _fly(8.0)
+    assert set(first.final_state) == set(STATE_KEYS)
+    assert np.array_equal(first.final_state["x"], first.positions[-1])
+    second = fly_rotorpy(_law(), RotorPy(), None, 8.0, initial_state=first.final_state, t0=8.0)
+    assert second.status == "ok"
+    n = first.t.size
+    assert second.t[0] == pytest.approx(8.0, abs=1e-9) and second.t.size == n
+    assert np.allclose(second.t, full.t[n - 1:], atol=1e-9)  # the joint sample is repeated
+    assert np.max(np.abs(second.positions - full.positions[n - 1:])) < 1e-9
+    assert np.max(np.abs(second.velocities - full.velocities[n - 1:])) < 1e-9
+    assert np.max(np.abs(second.rotor_speeds - full.rotor_speeds[n - 1:])) < 1e-6
+    with pytest.raises(ValueError, match="^initial_state"):
+        fly_rotorpy(_law(), RotorPy(), None, 8.0, initial_state={"x": [0.0, 0.0, 1.0]})

@@ -23,6 +23,10 @@ the returned motor speeds over the step. At each call the controller
 The trajectory object RotorPy requires is a constant hover at the start (its flat outputs are
 not used). No sensors or estimator are simulated: the controller sees the true state, and no
 global random numbers are drawn except RotorPy's motor noise, which is zero for both airframes.
+
+Flights chain: :attr:`FlightRecord.final_state` is RotorPy's full state at the last sample, and
+``fly_rotorpy(..., initial_state=rec.final_state, t0=rec.t[-1])`` continues from it (the
+vehicle's state exactly; the guidance's memory resets at each flight's start).
 """
 
 from __future__ import annotations
@@ -39,7 +43,8 @@ from numpy.typing import ArrayLike, NDArray
 from glass_guidance.sim.external import register_flight
 from glass_guidance.vehicles.rotorpy_vehicle import ROTORPY_INSTALL_HINT, RotorPy
 
-__all__ = ["fly_rotorpy", "FlightRecord", "RotorPyNotInstalledError", "SETPOINT_CHANNELS"]
+__all__ = ["fly_rotorpy", "FlightRecord", "RotorPyNotInstalledError", "SETPOINT_CHANNELS",
+           "STATE_KEYS"]
 
 #: commanded channels recorded at every control update (one row per sample)
 SETPOINT_CHANNELS = ("course", "course_rate", "vx", "vy", "vz", "ax", "ay", "az", "altitude",
@@ -109,6 +114,8 @@ class GuidedSE3Controller:
         The guidance object (ENU frame), already reset.
     se3 : rotorpy.controllers.quadrotor_control.SE3Control
         RotorPy's geometric controller (its default gains for the airframe).
+    t0 : float
+        Time offset [s] added to RotorPy's time for the guidance (a chained flight's start).
 
     Attributes
     ----------
@@ -118,8 +125,9 @@ class GuidedSE3Controller:
         The guidance status of each call.
     """
 
-    def __init__(self, guidance: Any, se3: Any) -> None:
+    def __init__(self, guidance: Any, se3: Any, t0: float = 0.0) -> None:
         self.guidance = guidance
+        self.t0 = float(t0)
         self.se3 = se3
         self.log: list[tuple[float, ...]] = []
         self.statuses: list[str] = []
@@ -129,7 +137,7 @@ class GuidedSE3Controller:
                ) -> dict[str, Any]:
         """RotorPy's controller interface: the full control dict for the true ``state``."""
         x = state["x"]
-        sp = self.guidance.update(float(t), x, state["v"])
+        sp = self.guidance.update(self.t0 + float(t), x, state["v"])
         row = (sp.course, sp.course_rate, *sp.velocity, *sp.acceleration, sp.altitude, sp.yaw,
                sp.yaw_rate, sp.error, sp.gamma, sp.range, sp.speed_used)
         self.log.append(tuple(float(v) for v in row))
@@ -187,6 +195,9 @@ class FlightRecord:
         The vehicle flown.
     extra : dict
         ``initial_yaw_rad``, ``t_step_s`` and ``aero`` (RotorPy's aerodynamics flag).
+    final_state : dict
+        RotorPy's full state at the last sample (keys :data:`STATE_KEYS`: ``x, v, q, w, wind,
+        rotor_speeds``, copies), to continue with ``fly_rotorpy(..., initial_state=...)``.
     """
 
     t: NDArray[np.float64]
@@ -202,6 +213,7 @@ class FlightRecord:
     wall_time_s: float
     vehicle: RotorPy
     extra: dict[str, Any] = field(default_factory=dict)
+    final_state: dict[str, NDArray[np.float64]] = field(default_factory=dict)
 
     @property
     def ground_speed(self) -> NDArray[np.float64]:
@@ -304,10 +316,95 @@ def _hover_speed(params: dict[str, Any]) -> float:
     return math.sqrt(params["mass"] * 9.81 / (params["num_rotors"] * params["k_eta"]))
 
 
+#: the entries of a RotorPy state (:attr:`FlightRecord.final_state`, ``initial_state``)
+STATE_KEYS = ("x", "v", "q", "w", "wind", "rotor_speeds")
+
+
+def _check_start(start_position: ArrayLike | None, t_final: float, initial_state: Any,
+                 t0: float) -> tuple[NDArray[np.float64], float, float]:
+    """The start position (from ``initial_state`` when given), flight time and time offset."""
+    if initial_state is not None:
+        if not isinstance(initial_state, dict) or set(STATE_KEYS) - set(initial_state):
+            raise ValueError("initial_state must be a RotorPy state dict with keys "
+                             f"{', '.join(STATE_KEYS)} (a FlightRecord's final_state)")
+        ok = all(np.all(np.isfinite(np.asarray(initial_state[k], dtype=float)))
+                 for k in STATE_KEYS)
+        if not ok or np.shape(initial_state["x"]) != (3,):
+            raise ValueError("initial_state must hold finite values, x of shape (3,)")
+        start_position = initial_state["x"]
+    p0 = np.asarray(start_position, dtype=float)
+    if p0.shape != (3,) or not np.all(np.isfinite(p0)):
+        raise ValueError(f"initial.position must be three finite numbers [x, y, z] m for the "
+                         f"rotorpy vehicle, got {start_position!r}")
+    t_final = float(t_final)
+    if not (math.isfinite(t_final) and t_final > 0.0):
+        raise ValueError(f"t_final must be a finite number > 0, got {t_final!r}")
+    t0 = float(t0)
+    if not math.isfinite(t0):
+        raise ValueError(f"t0 must be a finite number [s], got {t0!r}")
+    return p0, t_final, t0
+
+
+def _start_state(guidance: Any, p0: NDArray[np.float64], t0: float, wind: NDArray[np.float64],
+                 params: dict[str, Any], initial_state: dict[str, Any] | None
+                 ) -> tuple[dict[str, Any], float]:
+    """RotorPy's initial state and the initial yaw [rad]: the given state (the wind replaced
+    by the vehicle's), or rest at ``p0``, level, hover rotor speeds, yawed to the guidance's
+    first yaw setpoint. The guidance is reset either way."""
+    if initial_state is not None:
+        state = {k: np.array(initial_state[k], dtype=float) for k in STATE_KEYS}
+        state["wind"] = wind.copy()
+        yaw0 = float(_body_yaw(state["q"]))
+    else:
+        first = guidance.update(t0, tuple(p0), (0.0, 0.0, 0.0))
+        yaw0 = first.yaw if math.isfinite(first.yaw) else first.course
+        yaw0 = yaw0 if math.isfinite(yaw0) else 0.0
+        state = {
+            "x": p0.copy(), "v": np.zeros(3),
+            "q": np.array([0.0, 0.0, math.sin(0.5 * yaw0), math.cos(0.5 * yaw0)]),
+            "w": np.zeros(3), "wind": wind.copy(),
+            "rotor_speeds": np.full(params["num_rotors"], _hover_speed(params)),
+        }
+    guidance.reset()
+    return state, yaw0
+
+
+def _flight_status(exit_name: str, statuses: NDArray[np.str_]) -> str:
+    if exit_name in _LOST_EXITS:
+        return "lost-control"
+    bad = statuses[statuses != "ok"]
+    return str(bad[0]) if bad.size else "ok"
+
+
+def _record(out: tuple[Any, ...], controller: GuidedSE3Controller, vehicle: RotorPy,
+            t0: float, wall: float, extra: dict[str, Any]) -> FlightRecord:
+    """The :class:`FlightRecord` of RotorPy's ``simulate`` output (times offset by ``t0``)."""
+    t_arr, state, exit_status = out[0], out[1], out[8]
+    n = t_arr.size
+    log = np.asarray(controller.log, dtype=float).reshape(-1, len(SETPOINT_CHANNELS))[:n]
+    statuses = np.asarray(controller.statuses[:n], dtype=str)
+    q = np.asarray(state["q"], dtype=float)
+    exit_name = getattr(exit_status, "name", str(exit_status))
+    final = {k: np.array(state[k][-1], dtype=float) for k in STATE_KEYS}
+    return FlightRecord(
+        t=t0 + np.asarray(t_arr, dtype=float),
+        positions=np.asarray(state["x"], dtype=float),
+        velocities=np.asarray(state["v"], dtype=float),
+        quaternions=q, yaw=_body_yaw(q),
+        rotor_speeds=np.asarray(state["rotor_speeds"], dtype=float),
+        setpoints={name: log[:, i] for i, name in enumerate(SETPOINT_CHANNELS)},
+        guidance_status=statuses, rotorpy_exit=exit_name,
+        status=_flight_status(exit_name, statuses), wall_time_s=wall, vehicle=vehicle,
+        extra=extra, final_state=final,
+    )
+
+
 @register_flight("rotorpy")
-def fly_rotorpy(law: Any, vehicle: RotorPy, start_position: ArrayLike, t_final: float, *,
-                yaw: str = "face-curve") -> FlightRecord:
-    """Fly ``law`` on a RotorPy multirotor from rest at ``start_position`` for ``t_final`` s.
+def fly_rotorpy(law: Any, vehicle: RotorPy, start_position: ArrayLike | None, t_final: float, *,
+                yaw: str = "face-curve", initial_state: dict[str, Any] | None = None,
+                t0: float = 0.0) -> FlightRecord:
+    """Fly ``law`` on a RotorPy multirotor from ``start_position`` (or ``initial_state``)
+    for ``t_final`` s.
 
     Parameters
     ----------
@@ -315,13 +412,22 @@ def fly_rotorpy(law: Any, vehicle: RotorPy, start_position: ArrayLike, t_final: 
         Any registered law on any curve (math frame).
     vehicle : RotorPy
         Airframe, speed, altitude setpoint, drag, wind and control rate.
-    start_position : array_like, shape (3,)
+    start_position : array_like, shape (3,), or None
         Start (x, y, z) [m], x East, y North, z up. The vehicle starts at rest, level, rotors
-        at hover speed, yawed to the guidance's first yaw setpoint.
+        at hover speed, yawed to the guidance's first yaw setpoint. Ignored (may be None) when
+        ``initial_state`` is given.
     t_final : float
-        Flight time [s], > 0.
+        Flight time [s], > 0 (the record's times run from ``t0`` to ``t0 + t_final``).
     yaw : str
         Yaw behaviour of :class:`~glass_guidance.online.Guidance` (``"face-curve"``, ...).
+    initial_state : dict, optional
+        A full RotorPy state (keys :data:`STATE_KEYS`, e.g. a previous flight's
+        :attr:`FlightRecord.final_state`) to continue from; its ``wind`` is replaced by the
+        vehicle's. Chaining flights reproduces one long flight to rounding (tested): the
+        vehicle's state carries over exactly, while the guidance's memory (last course and
+        yaw, the held heading, L1's latch) resets at the start of each flight.
+    t0 : float
+        Start time [s] of this flight: the guidance and the record see ``t0 + t``.
 
     Returns
     -------
@@ -332,15 +438,9 @@ def fly_rotorpy(law: Any, vehicle: RotorPy, start_position: ArrayLike, t_final: 
     RotorPyNotInstalledError
         RotorPy is not installed (an ``ImportError`` and a ``ValueError``).
     ValueError
-        A bad start position or flight time.
+        A bad start position, initial state, flight time or ``t0``.
     """
-    p0 = np.asarray(start_position, dtype=float)
-    if p0.shape != (3,) or not np.all(np.isfinite(p0)):
-        raise ValueError(f"initial.position must be three finite numbers [x, y, z] m for the "
-                         f"rotorpy vehicle, got {start_position!r}")
-    t_final = float(t_final)
-    if not (math.isfinite(t_final) and t_final > 0.0):
-        raise ValueError(f"t_final must be a finite number > 0, got {t_final!r}")
+    p0, t_final, t0 = _check_start(start_position, t_final, initial_state, t0)
     rp = _import_rotorpy()
     from glass_guidance.online import Guidance
 
@@ -349,55 +449,23 @@ def fly_rotorpy(law: Any, vehicle: RotorPy, start_position: ArrayLike, t_final: 
     guidance = Guidance(law, frame="enu", speed=float(vehicle.speed),
                         min_speed=RotorPy.min_speed, yaw=yaw,
                         altitude=float(vehicle.target_altitude))
-    guidance.reset()
-    first = guidance.update(0.0, tuple(p0), (0.0, 0.0, 0.0))
-    yaw0 = first.yaw if math.isfinite(first.yaw) else first.course
-    yaw0 = yaw0 if math.isfinite(yaw0) else 0.0
-    guidance.reset()
-
     wind = np.array(vehicle.wind, dtype=float)
-    initial_state = {
-        "x": p0.copy(), "v": np.zeros(3),
-        "q": np.array([0.0, 0.0, math.sin(0.5 * yaw0), math.cos(0.5 * yaw0)]),
-        "w": np.zeros(3), "wind": wind.copy(),
-        "rotor_speeds": np.full(params["num_rotors"], _hover_speed(params)),
-    }
-    multirotor = rp["Multirotor"](params, initial_state=initial_state,
+    state0, yaw0 = _start_state(guidance, p0, t0, wind, params, initial_state)
+    multirotor = rp["Multirotor"](params, initial_state=state0,
                                   control_abstraction="cmd_motor_speeds",
                                   aero=bool(vehicle.drag))
-    controller = GuidedSE3Controller(guidance, rp["SE3Control"](params))
+    controller = GuidedSE3Controller(guidance, rp["SE3Control"](params), t0=t0)
     reach = float(np.max(np.abs(p0))) + 1.0
     world = rp["World"].empty((-reach, reach, -reach, reach, -reach, reach))
     sensor = _NoSensor()
     wall0 = time.perf_counter()
     # RotorPy stops at the first sample with t >= t_final; its time is a running sum of t_step,
     # so half a step of slack makes the last sample t_final (not one step beyond)
-    out = rp["simulate"](world, initial_state, multirotor, controller,
+    out = rp["simulate"](world, state0, multirotor, controller,
                          rp["HoverTraj"](x0=p0.copy()), rp["ConstantWind"](*wind), sensor,
                          sensor, _NoEstimator(), t_final - 0.5 * t_step, t_step, 0.25, False,
                          terminate=False)
     wall = time.perf_counter() - wall0
-    t_arr, state, exit_status = out[0], out[1], out[8]
-
-    n = t_arr.size
-    log = np.asarray(controller.log, dtype=float).reshape(-1, len(SETPOINT_CHANNELS))[:n]
-    statuses = np.asarray(controller.statuses[:n], dtype=str)
-    q = np.asarray(state["q"], dtype=float)
-    yaw_arr = _body_yaw(q)
-    exit_name = getattr(exit_status, "name", str(exit_status))
-    if exit_name in _LOST_EXITS:
-        status = "lost-control"
-    else:
-        bad = statuses[statuses != "ok"]
-        status = str(bad[0]) if bad.size else "ok"
-    return FlightRecord(
-        t=np.asarray(t_arr, dtype=float),
-        positions=np.asarray(state["x"], dtype=float),
-        velocities=np.asarray(state["v"], dtype=float),
-        quaternions=q, yaw=yaw_arr,
-        rotor_speeds=np.asarray(state["rotor_speeds"], dtype=float),
-        setpoints={name: log[:, i] for i, name in enumerate(SETPOINT_CHANNELS)},
-        guidance_status=statuses, rotorpy_exit=exit_name, status=status, wall_time_s=wall,
-        vehicle=vehicle, extra={"initial_yaw_rad": float(yaw0), "t_step_s": t_step,
-                                "aero": bool(vehicle.drag)},
-    )
+    return _record(out, controller, vehicle, t0, wall,
+                   {"initial_yaw_rad": float(yaw0), "t_step_s": t_step,
+                    "aero": bool(vehicle.drag)})
