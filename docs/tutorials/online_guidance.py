@@ -90,6 +90,21 @@ def main() -> None:
               f"{math.isfinite(bad.course)}")
         assert bad.status != "ok" and math.isfinite(bad.course)
 
+    # 5. wind: a known vector, or the raw measurements (ground velocity, heading, air speed)
+    #    feeding an online estimate; the setpoint's course stays the ground course, `heading`
+    #    is what a fixed-wing flies through the air mass
+    wind, psi = (6.0, -4.0), 2.0
+    v_ground = (SPEED * math.cos(psi) + wind[0], SPEED * math.sin(psi) + wind[1])
+    known = Guidance(law, speed=SPEED, wind=wind)
+    est = Guidance(law, speed=SPEED, wind="estimate", wind_tau=5.0)
+    for i in range(3):
+        sp_k = known.update(0.1 * i, [450.0, -250.0], v_ground)
+        sp_e = est.update(0.1 * i, [450.0, -250.0], v_ground, heading=psi, airspeed=SPEED)
+    print(f"wind estimate {np.round(est.wind, 6)} m/s; course {math.degrees(sp_e.course):.2f} "
+          f"deg, heading {math.degrees(sp_e.heading):.2f} deg")
+    assert np.allclose(est.wind, wind, atol=1e-9) and abs(sp_e.heading - sp_k.heading) < 1e-9
+    assert abs(sp_e.course - planar.update(0.0, [450.0, -250.0], v_ground).course) < 1e-12
+
 
 if __name__ == "__main__":
     main()
