@@ -253,6 +253,12 @@ class Scenario:
         return bool(self.legs) or self.track is not None or (
             self.wind is not None and self.wind.estimate)
 
+    def estimates_wind(self, law: GuidanceLaw, vehicle: Vehicle) -> bool:
+        """Whether the law flies on a wind estimate: ``[wind] estimate`` for a law that takes
+        a wind on a vehicle that flies a heading through the air."""
+        return bool(self.wind is not None and self.wind.estimate and hasattr(law, "wind")
+                    and getattr(type(vehicle), "air_relative", False))
+
     def centre_velocity(self) -> tuple[float, float]:
         """The centre's velocity [m/s] at t = 0: ``[curve] velocity``, the track's first
         segment, or (0, 0)."""
@@ -369,7 +375,7 @@ class Scenario:
                     data[section] = {**data.get(section, {}), **changes}
             data["run"]["t_final"] = leg.duration
             name = leg.name or f"leg {i + 1}"
-            out.append((name, _parse_one(data, f"{self.source}: leg {i + 1}")))
+            out.append((name, _parse_one(data, f"{self.source}: leg {i + 1}", leg=True)))
         return out
 
     def replace(self, **fields: dict[str, Any]) -> Scenario:
@@ -468,8 +474,9 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     return scn
 
 
-def _parse_one(data: dict[str, Any], source: str) -> Scenario:
-    """Validate a scenario without legs."""
+def _parse_one(data: dict[str, Any], source: str, leg: bool = False) -> Scenario:
+    """Validate a scenario without legs (``leg``: one leg of a flight, which may be shorter
+    than a step: it is flown in one shorter step)."""
     try:
         _Doc.model_validate(data)
     except ValidationError as exc:
@@ -517,7 +524,7 @@ def _parse_one(data: dict[str, Any], source: str) -> Scenario:
             dt = vehicle.default_dt() if run.dt is None else run.dt
         except ValueError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
-        if dt > run.t_final:
+        if dt > run.t_final and not leg:
             raise ScenarioError(f"{source}: run.dt: step {dt:g} s is longer than run.t_final "
                                 f"{run.t_final:g} s")
         if run.t_final / dt > MAX_STEPS:
@@ -528,6 +535,17 @@ def _parse_one(data: dict[str, Any], source: str) -> Scenario:
         raise ScenarioError(f"{source}: initial.position: start is at the curve centre (range "
                             f"<= {CENTRE_FRACTION:g} of the curve's), where the line-of-sight "
                             "angle is undefined")
+    if scn.wind is not None and scn.wind.estimate and not scn.estimates_wind(law, vehicle):
+        raise ScenarioError(f"{source}: wind.estimate: law {law.name!r} on vehicle "
+                            f"{vehicle.name!r} takes no wind (nothing would use the estimate; "
+                            "a multirotor compensates the drift in its own loop)")
+    if scn.piecewise and vehicle.external:
+        raise ScenarioError(f"{source}: vehicle.model: {vehicle.name!r} is flown by another "
+                            "simulator; legs, a centre track and a wind estimate need the "
+                            "built-in simulator")
+    if track is not None:  # every segment's relative wind must be flyable
+        for k in range(track.t.size):
+            scn.build(centre_velocity=track.velocity(k))
     check = getattr(law, "check_feasible", None)
     if check is not None:
         try:

@@ -8,8 +8,10 @@ parameters, started from the full state the previous piece ended in, so nothing 
 vehicle's state is lost at a boundary. Each piece takes whole steps of at most ``dt`` ending on
 its boundaries, and its position noise continues the stream of the pieces before it
 (:func:`~glass_guidance.sim.noise.seed_at_step`): a flight cut into pieces whose parameters do
-not change is step for step the flight in one piece. A stateful law's memory (ArduPilot L1's
-latch) restarts at each piece.
+not change, at boundaries on the step grid, is the flight in one piece (to the last bit when
+the step is a binary fraction such as 1/64 s, so that every piece's step and times are exact;
+otherwise within the rounding of the step). A stateful law's memory (ArduPilot L1's latch)
+restarts at each piece.
 
 The flight is flown in the frame of the curve's centre (the curve stays put; a moving centre is
 a wind −v_c on the vehicle and the law, piece by piece); the time series gives the world
@@ -39,7 +41,8 @@ from glass_guidance.sim.result import AuxStat, SimInfo
 from glass_guidance.sim.simulate import aux_metric_columns, initial_states, simulate_packed
 from glass_guidance.vehicles.base import Vehicle
 
-__all__ = ["Piece", "plan_pieces", "fly_piecewise", "PiecewiseFlight", "estimates_wind"]
+__all__ = ["Piece", "plan_pieces", "fly_piecewise", "PiecewiseFlight", "flight_metrics",
+           "leg_summaries", "timeseries"]
 
 _TOL = 1e-9
 
@@ -52,13 +55,6 @@ class Piece:
     t1: float
     leg: int
     segment: int
-
-
-def estimates_wind(scenario: Scenario, law: GuidanceLaw, vehicle: Vehicle) -> bool:
-    """Whether the law flies on a wind estimate: ``[wind] estimate`` for a law that takes a
-    wind on a vehicle that flies a heading through the air."""
-    return bool(scenario.wind is not None and scenario.wind.estimate and
-                hasattr(law, "wind") and getattr(type(vehicle), "air_relative", False))
 
 
 def plan_pieces(scenario: Scenario, estimate: bool) -> list[Piece]:
@@ -100,6 +96,8 @@ class PiecewiseFlight:
     records: NDArray[np.float64]
     channels: tuple[str, ...]
     leg: NDArray[np.int64]
+    #: the integration step each sample ends (0 for the start)
+    step: NDArray[np.int64]
     centre: NDArray[np.float64]
     wind_estimate: NDArray[np.float64]
     status: str
@@ -136,20 +134,13 @@ def fly_piecewise(scenario: Scenario) -> tuple[PiecewiseFlight, list[tuple[str, 
     vehicle (at t = 0)."""
     legs = scenario.leg_scenarios()
     law0, veh0 = legs[0][1].build()
-    if veh0.external:
-        raise ValueError(f"{scenario.source}: vehicle.model: {veh0.name!r} is flown by another "
-                         "simulator; legs, a centre track and a wind estimate need the "
-                         "built-in simulator")
-    estimate = estimates_wind(scenario, law0, veh0)
-    if scenario.wind is not None and scenario.wind.estimate and not estimate:
-        raise ValueError(f"{scenario.source}: wind.estimate: law {law0.name!r} on vehicle "
-                         f"{veh0.name!r} takes no wind (nothing would use the estimate)")
+    estimate = scenario.estimates_wind(law0, veh0)
     dt = scenario.run.dt if scenario.run.dt is not None else veh0.default_dt()
     pos, course = scenario.start()
     state = initial_states(law0, veh0, pos[None, :], None if course is None else [course])[0]
     est = WindEstimator(scenario.wind.estimate_tau) if estimate and scenario.wind else None
     blocks: list[NDArray[np.float64]] = []
-    times, leg_of, held = [], [], []
+    times, leg_of, held, steps = [], [], [], []
     status, step, channels = "ok", 0, ()
     for k, piece in enumerate(plan_pieces(scenario, estimate)):
         leg_scn = legs[piece.leg][1]
@@ -163,6 +154,7 @@ def fly_piecewise(scenario: Scenario) -> tuple[PiecewiseFlight, list[tuple[str, 
         blocks.append(rec[first:])
         times.append(piece.t0 + res.time[first:m])
         leg_of.append(np.full(m - first, piece.leg))
+        steps.append(step + np.arange(first, m))
         held.append(np.tile(est.wind if est is not None else (math.nan, math.nan),
                             (m - first, 1)))
         if est is not None:
@@ -178,7 +170,8 @@ def fly_piecewise(scenario: Scenario) -> tuple[PiecewiseFlight, list[tuple[str, 
               np.outer(t, scenario.centre_velocity()))
     targets = [getattr(leg[1].build()[1], "target_altitude", None) for leg in legs]
     flight = PiecewiseFlight(t=t, records=np.concatenate(blocks), channels=channels,
-                             leg=np.concatenate(leg_of), centre=centre,
+                             leg=np.concatenate(leg_of), step=np.concatenate(steps),
+                             centre=centre,
                              wind_estimate=np.concatenate(held), status=status, dt=dt,
                              pieces=k + 1, targets=targets)
     return flight, legs, law0, veh0
@@ -249,17 +242,16 @@ def flight_metrics(flight: PiecewiseFlight, law: GuidanceLaw, vehicle: Vehicle,
     return m
 
 
-def timeseries(flight: PiecewiseFlight, record_dt: float, speed: float,
-               moving: bool) -> pd.DataFrame:
-    """The flight's samples decimated to ``record_dt`` [s] (the first sample at or after each
-    multiple, and the last), as the columns of a single run's time series, plus ``leg`` (0
+def timeseries(flight: PiecewiseFlight, record_dt: float, speed: float, moving: bool
+               ) -> pd.DataFrame:
+    """The flight's samples decimated to ``record_dt`` [s] (every round(record_dt / dt)-th
+    step, as a single run records them, and the last sample), as the columns of a single run's time series, plus ``leg`` (0
     based), ``target_altitude`` for legs of a vehicle with one, ``x_world, y_world`` for a
     moving centre and ``wind_estimate_x/_y`` with an
     estimate."""
     t = flight.t
-    grid = np.arange(0.0, t[-1] + 1e-12, record_dt)
-    idx = np.unique(np.append(np.searchsorted(t, grid - 1e-9), t.size - 1))
-    idx = idx[idx < t.size]
+    every = max(1, int(round(record_dt / flight.dt)))
+    idx = np.unique(np.append(np.flatnonzero(flight.step % every == 0), t.size - 1))
     df = pd.DataFrame(flight.records[idx], columns=list(flight.channels))
     df.insert(0, "t", t[idx])
     from glass_guidance.core.angles import wrap_angle

@@ -109,8 +109,12 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     for am in vehicle.aux_metrics:
         summary[am.name] = float(row[am.name])
     summary.update(vehicle.summary_labels())
-    return ScenarioResult(scenario, _finish(summary, law, vehicle), sim.run(0).to_pandas(), sim,
-                          law, vehicle)
+    ts = sim.run(0).to_pandas()
+    if scenario.curve.velocity is not None:  # positions in the world, too
+        vcx, vcy = scenario.centre_velocity()
+        ts["x_world"] = ts["x"].to_numpy() + vcx * ts["t"].to_numpy()
+        ts["y_world"] = ts["y"].to_numpy() + vcy * ts["t"].to_numpy()
+    return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, sim, law, vehicle)
 
 
 def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
@@ -120,7 +124,7 @@ def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
     flight, legs, law, vehicle = pw.fly_piecewise(scenario)
     summary = pw.flight_metrics(flight, law, vehicle, scenario)
     e0 = summary.get("initial_error_m")
-    if pw.estimates_wind(scenario, law, vehicle):  # the closed form of the true wind
+    if scenario.estimates_wind(law, vehicle):  # the closed form of the true wind
         assert scenario.wind is not None
         law, _ = legs[0][1].build(law_wind=tuple(scenario.wind.velocity))
     summary.update(closed_form_summary(law, vehicle, vehicle.speed,
