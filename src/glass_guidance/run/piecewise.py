@@ -245,9 +245,9 @@ def flight_metrics(flight: PiecewiseFlight, law: GuidanceLaw, vehicle: Vehicle,
 def timeseries(flight: PiecewiseFlight, record_dt: float, speed: float, moving: bool
                ) -> pd.DataFrame:
     """The flight's samples decimated to ``record_dt`` [s] (every round(record_dt / dt)-th
-    step, as a single run records them, and the last sample), as the columns of a single run's time series, plus ``leg`` (0
-    based), ``target_altitude`` for legs of a vehicle with one, ``x_world, y_world`` for a
-    moving centre and ``wind_estimate_x/_y`` with an
+    step, as a single run records them, and the last sample), as the columns of a single
+    run's time series, plus ``leg`` (0 based), ``target_altitude`` for legs of a vehicle with
+    one, ``x_world, y_world`` for a moving centre and ``wind_estimate_x/_y`` with an
     estimate."""
     t = flight.t
     every = max(1, int(round(record_dt / flight.dt)))
