@@ -32,6 +32,7 @@ nav:
       - Monte-Carlo sweep and Dask: tutorials/monte-carlo.md
       - Step-by-step guidance: tutorials/online-guidance.md
       - GLASS on RotorPy: tutorials/rotorpy.md
+      - Missions, moving structures, wind estimate: tutorials/missions.md
       - Add a guidance law: tutorials/custom-law.md
       - Add a vehicle: tutorials/custom-vehicle.md
   - API reference:

@@ -25,9 +25,10 @@ DOCS = ROOT / "docs"
 TUTORIALS = sorted((DOCS / "tutorials").glob("*.py"))
 #: tutorials that take more than ~20 s on 2 cores (mostly Numba compilation)
 SLOW = {"tune_compare.py", "monte_carlo.py", "custom_law.py", "custom_vehicle.py",
-        "rotorpy_flight.py"}
+        "rotorpy_flight.py", "missions.py"}
 #: optional packages a tutorial needs
-NEEDS = {"rotorpy_flight.py": "rotorpy", "monte_carlo.py": "distributed"}
+NEEDS = {"rotorpy_flight.py": "rotorpy", "monte_carlo.py": "distributed",
+         "missions.py": "shapely"}
 
 
 # ----------------------------------------------------------------------------- tutorials
