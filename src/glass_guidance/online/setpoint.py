@@ -32,8 +32,9 @@ class Setpoint(NamedTuple):
     t : float
         Time of the update [s] (as given).
     course : float
-        Commanded ground course χ_d [rad] in [-π, π) (in a wind too; see ``heading``). Rate-native laws (L1, NPFG): the current ground
-        course (from hover: the law's course along the orbit tangent).
+        Commanded ground course χ_d [rad] in [-π, π) (in a wind too; see ``heading``).
+        Rate-native laws (L1, NPFG): the current ground course (from hover: the law's course
+        along the orbit tangent).
     course_rate : float
         χ̇_d [rad/s] along the current motion (rate-native laws: the commanded turn rate ω_cmd).
     velocity : tuple of float
