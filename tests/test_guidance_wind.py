@@ -217,3 +217,21 @@ def test_bad_heading_or_airspeed_never_raise_nor_move_the_estimate():
     assert not g.estimating_wind
     g.update(2.0, p, v, heading=psi, airspeed=V)
     assert g.wind == (1.0, 2.0)
+
+
+def test_from_scenario_takes_the_wind_or_its_estimate(tmp_path):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "examples" / "wind_course_loop.toml"
+            ).read_text()
+    known = tmp_path / "known.toml"
+    known.write_text(text)
+    g = Guidance.from_scenario(known)
+    assert not g.estimating_wind and g.wind == pytest.approx((5.657, 5.657))
+    est = tmp_path / "estimate.toml"
+    est.write_text(text.replace("velocity = [5.657, 5.657]",
+                                "velocity = [5.657, 5.657]\nestimate = true\nestimate_tau = 3.0"))
+    g = Guidance.from_scenario(est, frame="ned")
+    assert g.estimating_wind and g.wind == (0.0, 0.0)  # the law starts without the true wind
+    g.update(0.0, (0.0, 450.0), (10.0, 10.0), heading=math.pi / 4, airspeed=10.0)
+    assert g.wind == pytest.approx((10.0 - 10.0 / math.sqrt(2.0),) * 2)

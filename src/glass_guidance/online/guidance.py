@@ -187,8 +187,9 @@ class Guidance:
 
     @classmethod
     def from_scenario(cls, path: str | Path, *, frame: str = "enu", **options: Any) -> Guidance:
-        """Guidance for a scenario file: its law on its curve, the vehicle's nominal speed and,
-        if the vehicle has one, its ``target_altitude``.
+        """Guidance for a scenario file: its law on its curve, the vehicle's nominal speed,
+        if the vehicle has one its ``target_altitude``, and with ``[wind] estimate = true``
+        ``wind="estimate"`` at the scenario's ``estimate_tau``.
 
         ``options`` are the other keyword arguments of :class:`Guidance` (they override the
         scenario's speed and altitude). Raises :class:`~glass_guidance.io.scenario.ScenarioError`
@@ -196,7 +197,11 @@ class Guidance:
         """
         from glass_guidance.io.scenario import load_scenario
 
-        law, vehicle = load_scenario(path).build()
+        scenario = load_scenario(path)
+        law, vehicle = scenario.build()
+        if scenario.estimates_wind(law, vehicle):  # [wind] estimate = true
+            options.setdefault("wind", "estimate")
+            options.setdefault("wind_tau", float(scenario.wind.estimate_tau))  # type: ignore[union-attr]
         options.setdefault("speed", float(vehicle.speed))
         target = getattr(vehicle, "target_altitude", None)
         options.setdefault("altitude", None if target is None else float(target))
