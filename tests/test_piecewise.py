@@ -187,6 +187,8 @@ def test_pieces_cut_at_legs_vertices_and_estimate_steps(tmp_path):
     ({"leg": [{"duration": 5.0}], "run": {"tube": 0.05, "t_final": 9.0}}, "differs from"),
     ({"wind": {"velocity": [1.0, 0.0], "estimate": True},
       "guidance": {"law": "l1", "period": 20.0}}, "wind.estimate: law 'l1'"),
+    ({"wind": {"velocity": [1.0, 0.0], "estimate": True},
+      "guidance": {"wind_correction": False}}, "wind.estimate: law 'glass'"),
 ])
 def test_bad_legs_and_estimates_are_one_line_errors(change, match):
     with pytest.raises(ScenarioError, match=match) as info:

@@ -254,9 +254,11 @@ class Scenario:
             self.wind is not None and self.wind.estimate)
 
     def estimates_wind(self, law: GuidanceLaw, vehicle: Vehicle) -> bool:
-        """Whether the law flies on a wind estimate: ``[wind] estimate`` for a law that takes
-        a wind on a vehicle that flies a heading through the air."""
-        return bool(self.wind is not None and self.wind.estimate and hasattr(law, "wind")
+        """Whether the law flies on a wind estimate: ``[wind] estimate`` for a law that
+        corrects for a wind (``wind_slots``) on a vehicle that flies a heading through the
+        air."""
+        return bool(self.wind is not None and self.wind.estimate
+                    and law.wind_slots() is not None
                     and getattr(type(vehicle), "air_relative", False))
 
     def centre_velocity(self) -> tuple[float, float]:
