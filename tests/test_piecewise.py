@@ -251,3 +251,25 @@ def test_cli_runs_a_mission_and_writes_its_legs(tmp_path):
     res = CliRunner().invoke(main, ["run", str(bad), "--out", str(tmp_path / "bad")])
     assert res.exit_code == 2 and res.output.count("\n") == 1
     assert "leg 2: duration" in res.output and not (tmp_path / "bad").exists()
+
+
+@pytest.mark.slow
+def test_rotorpy_legs_continue_the_flight():
+    """Legs on RotorPy (another simulator) continue from its final state: two unchanged legs
+    fly the one-leg flight, and the leg metrics' times are from each leg's start."""
+    pytest.importorskip("rotorpy")
+    common = {"curve": {"type": "circle", "radius": 10.0}, "guidance": {"law": "glass", "k": 0.2},
+              "vehicle": {"model": "rotorpy", "speed": 3.0, "target_altitude": 2.0},
+              "initial": {"position": [30.0, 0.0, 2.0]}, "run": {"tube": 0.5}}
+    one = run_scenario(parse_scenario({**common, "run": {"tube": 0.5, "t_final": 16.0}}))
+    two = run_scenario(parse_scenario({**common, "leg": [{"duration": 8.0},
+                                                         {"duration": 8.0}]}))
+    a, b = one.timeseries, two.timeseries
+    assert len(a) == len(b)
+    np.testing.assert_allclose(b[["x", "y", "z"]], a[["x", "y", "z"]], rtol=0, atol=1e-9)
+    entry = one.summary["tube_entry_time_s"]
+    assert two.summary["tube_entry_time_s"] == pytest.approx(entry, abs=1e-6)
+    legs = two.summary["legs"]
+    assert legs[0]["end_time_s"] == pytest.approx(8.0)
+    assert legs[1]["end_time_s"] == pytest.approx(8.0)
+    assert set(b["leg"]) == {0, 1}

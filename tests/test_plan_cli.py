@@ -185,3 +185,29 @@ def test_os4_mission_flies(tmp_path):
         assert leg["orbits"] >= 1.0
         assert leg["tube_last_exit_time_s"] is None
         assert leg["steady_state_error_m"] < 0.01
+
+
+@pytest.mark.slow
+def test_rotorpy_mission_flies(tmp_path):
+    """The same mission on RotorPy's Hummingbird (its own SE3 controller), leg after leg from
+    the state the previous leg ended in: at 3 m/s every layer leg reaches its altitude, stays
+    in the tube and sweeps a whole orbit. (At 5 m/s the 3 m climb couples into RotorPy's
+    horizontal tracking and |e| reaches 0.504 m, just out of the 0.5 m tube: measured.)"""
+    pytest.importorskip("rotorpy")
+    res, out = _plan(tmp_path, EXAMPLES / "building.geojson", "--layers", "3:6:3",
+                     "--vehicle", "rotorpy", "--speed", "3", "--no-figure")
+    assert res.exit_code == 0, res.output
+    scn = load_scenario(out / "mission.toml")
+    assert scn.vehicle.model == "rotorpy" and len(scn.legs) == 3
+    run = CliRunner().invoke(main, ["run", str(out / "mission.toml"), "--out",
+                                    str(tmp_path / "run"), "--no-figure"])
+    assert run.exit_code == 0, run.output
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["status"] == "ok"
+    for leg in s["legs"][1:]:
+        assert leg["status"] == "ok" and leg["tube_last_exit_time_s"] is None
+        assert leg["altitude_settle_time_s"] is not None and leg["orbits"] >= 1.0
+        assert leg["steady_state_error_m"] < 0.01
+    ts = pd.read_csv(tmp_path / "run" / "timeseries.csv")
+    assert set(ts["target_altitude"]) == {3.0, 6.0}
+    assert abs(ts["z"].iloc[-1] - 6.0) < 0.05

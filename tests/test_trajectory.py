@@ -128,6 +128,20 @@ def test_oscillation_first_entry_and_last_exit():
         assert math.isnan(m.tube_settle_time_s)  # cos(10) = -0.84: outside at the end
 
 
+def test_times_are_those_of_the_samples_from_any_start():
+    """A trajectory whose clock starts at 100 s reports its events at 100 s + those of the same
+    trajectory from 0, also a start inside the tube (entered at the first sample)."""
+    curve = CURVES["lame"]
+    t = np.arange(0.0, 20.0 + 1e-9, 0.05)
+    for e0 in (2.0, 0.01):  # outside, then inside the tube at the start
+        pos, vel = polar_trajectory(curve, t, e0 * np.cos(0.5 * t), -0.5 * e0 * np.sin(0.5 * t))
+        a = evaluate_trajectory(t, pos, curve, tube=0.1, velocities=vel)
+        b = evaluate_trajectory(t + 100.0, pos, curve, tube=0.1, velocities=vel)
+        assert b.tube_entry_time_s == pytest.approx(a.tube_entry_time_s + 100.0, abs=1e-9)
+        assert b.end_time_s == pytest.approx(a.end_time_s + 100.0)
+    assert a.tube_entry_time_s == 0.0 and b.tube_entry_time_s == 100.0
+
+
 @pytest.mark.parametrize("with_velocities", [False, True])
 def test_steady_orbit_rates_path_and_saturation(with_velocities):
     # on the circle at angular rate ω: χ̇ = ω, κ = 1/R, path R ω T, effort ω² T

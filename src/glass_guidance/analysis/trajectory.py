@@ -136,7 +136,7 @@ def _polar_series(cp, x, y, vx, vy, have_v):
 @nb.njit(cache=True)
 def _tube_events(t, e, ed, eps):
     inside = abs(e[0]) <= eps
-    first = 0.0 if inside else math.nan
+    first = float(t[0]) if inside else math.nan  # a start inside: entered at the first sample
     settle = first
     last_exit = math.nan
     for i in range(1, t.size):

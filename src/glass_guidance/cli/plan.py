@@ -36,7 +36,7 @@ def _start(text: str | None) -> tuple[float, float] | None:
               help="Structure height H [m] (default: from the input, if it has one).")
 @click.option("--start", default=None, help="Approach start X,Y [m] (default: 2 D outside the "
               "curve on its major axis).")
-@click.option("--vehicle", type=click.Choice(["os4", "kinematic"]), default="os4",
+@click.option("--vehicle", type=click.Choice(["os4", "rotorpy", "kinematic"]), default="os4",
               show_default=True, help="Vehicle model of the layer scenarios.")
 @click.option("--direction", type=click.Choice(["ccw", "cw"]), default="ccw", show_default=True)
 @click.option("--tube", type=float, default=0.5, show_default=True,

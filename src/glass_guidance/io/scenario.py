@@ -541,10 +541,6 @@ def _parse_one(data: dict[str, Any], source: str, leg: bool = False) -> Scenario
         raise ScenarioError(f"{source}: wind.estimate: law {law.name!r} on vehicle "
                             f"{vehicle.name!r} takes no wind (nothing would use the estimate; "
                             "a multirotor compensates the drift in its own loop)")
-    if scn.piecewise and vehicle.external:
-        raise ScenarioError(f"{source}: vehicle.model: {vehicle.name!r} is flown by another "
-                            "simulator; legs, a centre track and a wind estimate need the "
-                            "built-in simulator")
     if track is not None:  # every segment's relative wind must be flyable
         for k in range(track.t.size):
             scn.build(centre_velocity=track.velocity(k))

@@ -10,9 +10,11 @@ What the mission flies
     tube-entry time, 20 % and 10 s more); then one leg per layer, ``layer N``: the altitude
     change to the layer (on the OS4: its target altitude; the leg is longer by the altitude
     loop's settling time, see :func:`climb_allowance`) and one orbit. The vehicle is the OS4
-    quadrotor (default; its course-rate limit set to ω_max) or ideal kinematics (planar: the
-    layers are then the same orbit, altitude not modelled). The planar problem is the same for
-    every layer, so every layer gets the same tuned gain and the same predicted times.
+    quadrotor (default; its course-rate limit set to ω_max), RotorPy's Hummingbird (the
+    ``rotorpy`` extra; RotorPy's own controller, without a course-rate limit) or ideal
+    kinematics (planar: the layers are then the same orbit, altitude not modelled). The planar
+    problem is the same for every layer, so every layer gets the same tuned gain and the same
+    predicted times.
 
 Yaw
     The camera should look at the structure: the plan names the ``"face-curve"`` yaw behaviour
@@ -45,7 +47,7 @@ __all__ = ["Plan", "make_plan", "write_plan", "shapely_metrics", "curve_table", 
 #: the mission file :func:`write_plan` writes
 MISSION_FILE = "mission.toml"
 
-VEHICLES = ("os4", "kinematic")
+VEHICLES = ("os4", "rotorpy", "kinematic")
 #: the plan's yaw behaviour (see :mod:`glass_guidance.online.guidance`)
 YAW = "face-curve"
 
@@ -199,7 +201,7 @@ def make_plan(
         Structure height H [m]; overrides the footprint's.
     start : (float, float), optional
         Start of the approach (x, y) [m]; default 2 D outside the curve on its major axis.
-    vehicle : {"os4", "kinematic"}
+    vehicle : {"os4", "rotorpy", "kinematic"}
         Vehicle model of the scenarios.
     direction : {"ccw", "cw"}
         Orbit direction.
@@ -337,9 +339,10 @@ def _refuse(verts: np.ndarray, standoff: float, rmin: float, speed: float, max_e
 
 
 def climb_allowance(dz: float, tube: float, k_z: float, k_vz: float) -> float:
-    """Time [s] the OS4's altitude loop (z̈ = k_z (z_d − z) − k_vz ż) needs to bring an
-    altitude step ``dz`` [m] within ``tube`` [m]: ln(|dz|/tube) over its slowest pole (the
-    loop's real part when the poles are complex), plus 2 s; 0 for a step within the tube."""
+    """Time [s] an altitude loop z̈ = k_z (z_d − z) − k_vz ż (the OS4's, RotorPy's SE3) needs
+    to bring an altitude step ``dz`` [m] within ``tube`` [m]: ln(|dz|/tube) over its slowest
+    pole (the loop's real part when the poles are complex), plus 2 s; 0 for a step within the
+    tube."""
     if abs(dz) <= tube:
         return 0.0
     disc = k_vz * k_vz - 4.0 * k_z
@@ -354,11 +357,19 @@ def _mission(curve: Curve, k: float, direction: str, vehicle: str, speed: float,
     from glass_guidance.vehicles.os4 import OS4
 
     z0 = altitudes[0]
+    gains = (OS4.k_z, OS4.k_vz)
     if vehicle == "os4":
         veh: dict[str, Any] = {"model": "os4", "speed": speed, "target_altitude": z0,
                                "omega_course_max": omega_max}
         pos = [start[0], start[1], z0]
         run: dict[str, Any] = {"tube": tube, "dt": 0.05}
+    elif vehicle == "rotorpy":  # RotorPy's Hummingbird: its velocity loop, no course limit
+        from glass_guidance.sim.rotorpy_flight import altitude_gains
+
+        gains = altitude_gains("hummingbird")
+        veh = {"model": "rotorpy", "speed": speed, "target_altitude": z0}
+        pos = [start[0], start[1], z0]
+        run = {"tube": tube}
     else:
         veh = {"model": "kinematic", "speed": speed}
         pos = [start[0], start[1]]
@@ -369,9 +380,9 @@ def _mission(curve: Curve, k: float, direction: str, vehicle: str, speed: float,
     for i, z in enumerate(altitudes):
         leg: dict[str, Any] = {"name": f"layer {i + 1}"}
         climb = 0.0
-        if vehicle == "os4" and i > 0:
+        if vehicle != "kinematic" and i > 0:
             leg["vehicle"] = {"target_altitude": z}
-            climb = climb_allowance(z - prev, tube, OS4.k_z, OS4.k_vz)
+            climb = climb_allowance(z - prev, tube, *gains)
         leg["duration"] = float(math.ceil(climb + orbit + 1.0))
         legs.append(leg)
         prev = z
@@ -395,7 +406,7 @@ def write_plan(plan: Plan, out: Path, figure: bool = True) -> list[Path]:
         parse_scenario(data, name)  # raises ScenarioError (one line) if glass run would
         zs = ", ".join(f"{ly['altitude_abs_m']:.2f}" for ly in plan.layers)
         header = (f"# glass plan: the inspection mission ({plan.vehicle}"
-                  f"{'' if plan.vehicle == 'os4' else ', planar: altitude not modelled'}): "
+                  f"{', planar: altitude not modelled' if plan.vehicle == 'kinematic' else ''}): "
                   "approach from the start, GLASS onto the standoff curve, then one orbit at\n"
                   f"# each layer (altitudes {zs} m); `glass run` flies it and reports each "
                   "leg's metrics\n")

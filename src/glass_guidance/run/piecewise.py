@@ -33,6 +33,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from glass_guidance.analysis.trajectory import evaluate_trajectory
+from glass_guidance.io.mission import LEG_SECTIONS
 from glass_guidance.io.scenario import Scenario
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.online.wind_estimate import WindEstimator
@@ -284,32 +285,89 @@ def leg_summaries(flight: PiecewiseFlight, legs: list[tuple[str, Scenario]],
         law, veh = leg_scn.build()
         entry: dict[str, Any] = {"name": name, "start_s": start, "end_s": end}
         if scenario.legs:
-            spec = scenario.legs[i]
-            entry["changes"] = {s: getattr(spec, s) for s in ("guidance", "vehicle", "wind")
-                                if getattr(spec, s)}
+            entry["changes"] = _changes(scenario, i)
         entry.update(flight_metrics(flight, law, veh, scenario, mask))
-        entry.update(_leg_extras(flight, mask, veh, scenario.run.tube, start))
+        z = (flight.records[mask, flight.channels.index("state_z")]
+             if "state_z" in flight.channels else None)
+        entry.update(leg_extras(flight.t[mask] - start,
+                                flight.records[mask, flight.channels.index("gamma")], z,
+                                getattr(veh, "target_altitude", None), scenario.run.tube))
         out.append({k: None if isinstance(v, float) and not math.isfinite(v) else v
                     for k, v in entry.items()})
         start = end
     return out
 
 
-def _leg_extras(flight: PiecewiseFlight, mask: NDArray[np.bool_], vehicle: Vehicle,
-                tube: float, start: float) -> dict[str, Any]:
-    """``orbits``: the line-of-sight angle swept over the leg in turns (|Δγ| / 2π, unwrapped);
-    with an altitude setpoint, ``altitude_settle_time_s``: from the leg's start until the
-    altitude stays within the tube of the leg's target (None if it never does)."""
-    g = flight.records[mask, flight.channels.index("gamma")]
+def _changes(scenario: Scenario, i: int) -> dict[str, Any]:
+    """The sections leg ``i`` changes, as given."""
+    if not scenario.legs:
+        return {}
+    spec = scenario.legs[i]
+    return {s: getattr(spec, s) for s in LEG_SECTIONS if getattr(spec, s)}
+
+
+def leg_extras(t: NDArray[np.float64], gamma: NDArray[np.float64],
+               z: NDArray[np.float64] | None, target: float | None, tube: float
+               ) -> dict[str, Any]:
+    """What a leg adds to its metrics, from its samples (times ``t`` [s] from the leg's start):
+    ``orbits``, the line-of-sight angle swept in turns (|Δγ| / 2π, unwrapped); with altitudes
+    ``z`` and a ``target`` altitude [m], ``altitude_settle_time_s``: until the altitude stays
+    within ``tube`` of the target (None if it does not end there)."""
+    ok = np.isfinite(gamma)
+    g = gamma[ok]
     out: dict[str, Any] = {"orbits": float(abs(np.unwrap(g)[-1] - g[0]) / (2.0 * math.pi))
                            if g.size else 0.0}
-    target = getattr(vehicle, "target_altitude", None)
-    if target is not None and "state_z" in flight.channels:
-        t = flight.t[mask]
-        off = np.abs(flight.records[mask, flight.channels.index("state_z")] - target) > tube
-        if not off[-1]:
-            last = np.flatnonzero(off)
-            out["altitude_settle_time_s"] = float(t[last[-1] + 1] - start) if last.size else 0.0
-        else:
+    if target is not None and z is not None and z.size:
+        off = ~(np.abs(z - target) <= tube)
+        if off[-1]:
             out["altitude_settle_time_s"] = None
+        else:
+            last = np.flatnonzero(off)
+            out["altitude_settle_time_s"] = float(t[last[-1] + 1]) if last.size else 0.0
     return out
+
+
+#: the metrics that are times, reported from a leg's start
+_TIMES = ("tube_entry_time_s", "tube_last_exit_time_s", "tube_settle_time_s", "end_time_s")
+
+
+def fly_external_legs(scenario: Scenario) -> tuple[dict[str, Any], pd.DataFrame,
+                                                   GuidanceLaw, Vehicle]:
+    """The legs of a flight on a vehicle flown by another simulator, each continued from the
+    state the previous one ended in (``final_state``); returns the whole flight's summary with
+    its ``legs``, its time series (with ``leg`` and ``target_altitude`` columns), and the first
+    leg's law and vehicle."""
+    from glass_guidance.sim.external import chain_records, fly_external_record
+
+    run = scenario.run
+    legs = scenario.leg_scenarios()
+    pos, _ = scenario.start()
+    records, entries, state, start = [], [], None, 0.0
+    for i, (name, leg_scn) in enumerate(legs):
+        law, veh = leg_scn.build()
+        rec = fly_external_record(law, veh, pos, leg_scn.run.t_final, initial_state=state,
+                                  t0=start)
+        summary, ts = rec.evaluate(law.curve, tube=run.tube, steady_window=run.steady_window)
+        entry: dict[str, Any] = {"name": name, "start_s": start,
+                                 "end_s": start + leg_scn.run.t_final,
+                                 "changes": _changes(scenario, i)}
+        entry.update({k: (v - start if k in _TIMES and v is not None else v)
+                      for k, v in summary.items()})
+        entry.update(leg_extras(ts["t"].to_numpy() - start, ts["gamma"].to_numpy(),
+                                ts["z"].to_numpy() if "z" in ts else None,
+                                getattr(veh, "target_altitude", None), run.tube))
+        entries.append(entry)
+        records.append(rec)
+        state, start = rec.final_state, start + leg_scn.run.t_final
+        if rec.status != "ok":
+            break
+    law0, veh0 = legs[0][1].build()
+    summary, ts = chain_records(records).evaluate(law0.curve, tube=run.tube,
+                                                  steady_window=run.steady_window)
+    ends = np.cumsum([leg.run.t_final for _, leg in legs])
+    ts["leg"] = np.minimum(np.searchsorted(ends, ts["t"].to_numpy() - 1e-9), len(legs) - 1)
+    targets = [getattr(leg.build()[1], "target_altitude", None) for _, leg in legs]
+    if targets[0] is not None:
+        ts["target_altitude"] = np.asarray(targets, dtype=float)[ts["leg"].to_numpy()]
+    summary["legs"] = entries
+    return summary, ts, law0, veh0

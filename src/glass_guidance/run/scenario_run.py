@@ -90,10 +90,10 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     run = scenario.run
     cx, cy = law.curve.center
     d0 = math.hypot(pos[0] - cx, pos[1] - cy)
-    if vehicle.external:
-        return _run_external(scenario, law, vehicle, pos, d0)
     if scenario.piecewise:
         return _run_piecewise(scenario, d0)
+    if vehicle.external:
+        return _run_external(scenario, law, vehicle, pos, d0)
     sim = simulate(law, vehicle, pos[None, :], None if course is None else [course],
                    t_final=run.t_final, tube=run.tube, dt=run.dt, record=True,
                    record_dt=run.record_dt, steady_window=run.steady_window,
@@ -121,6 +121,17 @@ def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
     """A flight that changes along the way, flown piece by piece (:mod:`.piecewise`)."""
     from glass_guidance.run import piecewise as pw
 
+    if scenario.build()[1].external:  # legs only: flown by the other simulator, chained
+        summary, ts, law, vehicle = pw.fly_external_legs(scenario)
+        e0 = summary.get("initial_error_m")
+        summary.update(closed_form_summary(law, vehicle, vehicle.speed,
+                                           math.nan if e0 is None else e0, d0,
+                                           scenario.run.tube))
+        summary["tube_m"] = scenario.run.tube
+        summary["dt_s"] = vehicle.default_dt()
+        summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
+        summary.update(vehicle.summary_labels())
+        return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
     flight, legs, law, vehicle = pw.fly_piecewise(scenario)
     summary = pw.flight_metrics(flight, law, vehicle, scenario)
     e0 = summary.get("initial_error_m")

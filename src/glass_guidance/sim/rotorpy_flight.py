@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,8 +44,8 @@ from numpy.typing import ArrayLike, NDArray
 from glass_guidance.sim.external import register_flight
 from glass_guidance.vehicles.rotorpy_vehicle import ROTORPY_INSTALL_HINT, RotorPy
 
-__all__ = ["fly_rotorpy", "FlightRecord", "RotorPyNotInstalledError", "SETPOINT_CHANNELS",
-           "STATE_KEYS"]
+__all__ = ["fly_rotorpy", "altitude_gains", "FlightRecord", "RotorPyNotInstalledError",
+           "SETPOINT_CHANNELS", "STATE_KEYS"]
 
 #: commanded channels recorded at every control update (one row per sample)
 SETPOINT_CHANNELS = ("course", "course_rate", "vx", "vy", "vz", "ax", "ay", "az", "altitude",
@@ -80,6 +81,13 @@ def _airframe_params(airframe: str) -> dict[str, Any]:
     else:  # the declaration's choices already exclude this
         raise ValueError(f"airframe must be 'hummingbird' or 'crazyflie', got {airframe!r}")
     return dict(quad_params)  # a copy: RotorPy's module dict stays untouched
+
+
+def altitude_gains(airframe: str = "hummingbird") -> tuple[float, float]:
+    """The vertical position and velocity gains (k_p, k_d) [1/s², 1/s] of RotorPy's
+    ``SE3Control`` for ``airframe``: its altitude loop is z̈ = k_p (z_d − z) − k_d ż."""
+    se3 = _import_rotorpy()["SE3Control"](_airframe_params(airframe))
+    return float(se3.kp_pos[2]), float(se3.kd_pos[2])
 
 
 def _body_yaw(q: ArrayLike) -> Any:
@@ -214,6 +222,32 @@ class FlightRecord:
     vehicle: RotorPy
     extra: dict[str, Any] = field(default_factory=dict)
     final_state: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+    @classmethod
+    def chain(cls, records: Sequence[FlightRecord]) -> FlightRecord:
+        """One record of consecutive flights, each continued from the one before
+        (``initial_state=previous.final_state``): a later flight's first sample is the
+        previous flight's last and is dropped. The status is the first that is not ``ok``,
+        RotorPy's exit and the vehicle (for the steady-window figures) are the last flight's,
+        the wall time is the sum."""
+        if not records:
+            raise ValueError("chain: no flight records")
+
+        def cat(get: Any) -> NDArray[Any]:
+            return np.concatenate([get(r) if i == 0 else get(r)[1:]
+                                   for i, r in enumerate(records)])
+
+        last = records[-1]
+        return cls(
+            t=cat(lambda r: r.t), positions=cat(lambda r: r.positions),
+            velocities=cat(lambda r: r.velocities), quaternions=cat(lambda r: r.quaternions),
+            yaw=cat(lambda r: r.yaw), rotor_speeds=cat(lambda r: r.rotor_speeds),
+            setpoints={k: cat(lambda r, k=k: r.setpoints[k]) for k in SETPOINT_CHANNELS},
+            guidance_status=cat(lambda r: r.guidance_status),
+            rotorpy_exit=last.rotorpy_exit,
+            status=next((r.status for r in records if r.status != "ok"), "ok"),
+            wall_time_s=float(sum(r.wall_time_s for r in records)), vehicle=last.vehicle,
+            extra={**records[0].extra, "flights": len(records)}, final_state=last.final_state)
 
     @property
     def ground_speed(self) -> NDArray[np.float64]:
