@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -273,3 +274,37 @@ def test_rotorpy_legs_continue_the_flight():
     assert legs[0]["end_time_s"] == pytest.approx(8.0)
     assert legs[1]["end_time_s"] == pytest.approx(8.0)
     assert set(b["leg"]) == {0, 1}
+
+
+@pytest.mark.parametrize("text, field", [
+    ('[[leg]]\nduration = 30.0\n', "[[leg]]"),
+    ('[wind]\nvelocity = [2.0, 0.0]\nestimate = true\n', "wind.estimate"),
+])
+def test_one_run_tools_refuse_a_changing_flight(tmp_path, text, field):
+    """glass tune, a sweep and a flight stack fly one fixed run: a mission, a track or an
+    estimate is a one-line error naming the field, never silently a different flight."""
+    from glass_guidance.online import Guidance
+    from glass_guidance.sweep.expand import build_scenario
+
+    src = tmp_path / "s.toml"
+    src.write_text('[curve]\ntype = "circle"\nradius = 200.0\n[guidance]\nlaw = "glass"\n'
+                   'k = 0.02\n[vehicle]\nmodel = "course-loop"\nspeed = 20.0\n'
+                   '[initial]\nposition = [450.0, -250.0]\n[run]\ntube = 0.05\n' + text)
+    res = CliRunner().invoke(main, ["tune", str(src)])
+    assert res.exit_code == 2 and res.output.count("\n") == 1 and field in res.output
+    with pytest.raises(ScenarioError, match=re.escape(field)):
+        build_scenario(load_scenario(src).to_dict(), str(src))
+    if field == "[[leg]]":
+        with pytest.raises(ScenarioError, match=re.escape(field)):
+            Guidance.from_scenario(src)
+    else:  # a flight stack may estimate the wind itself
+        assert Guidance.from_scenario(src).estimating_wind
+
+
+def test_flight_stack_refuses_a_moving_centre(tmp_path):
+    src = tmp_path / "s.toml"
+    src.write_text((EXAMPLES / "moving_centre.toml").read_text())
+    from glass_guidance.online import Guidance
+
+    with pytest.raises(ScenarioError, match="curve.velocity: Guidance.from_scenario"):
+        Guidance.from_scenario(src)

@@ -34,6 +34,7 @@ def tune(scenario: Path, omega_max: float | None, objective: Literal["max", "mea
         if write is not None:
             check_out_file(write, "--write")  # before tuning: a bad path costs nothing
         scn = load_scenario(scenario)
+        scn.check_fixed("glass tune")
         law, vehicle = scn.build()
         if law.name not in LAW_INFO:
             raise ValueError(f"guidance.law: {law.name!r} has no registered gain to tune")

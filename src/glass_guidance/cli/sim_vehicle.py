@@ -67,6 +67,7 @@ def sim_vehicle(listen: str, scenario: Path, model: str | None, autopilot: str, 
     with user_errors():
         require_pymavlink()
         scn = load_scenario(scenario)
+        scn.check_fixed("glass sim-vehicle", moving_ok=False)
         law, vehicle = scn.build()
         if model is not None and model != vehicle.name:
             if model not in SUPPORTED_MODELS:

@@ -253,6 +253,31 @@ class Scenario:
         return bool(self.legs) or self.track is not None or (
             self.wind is not None and self.wind.estimate)
 
+    def check_fixed(self, what: str, *, moving_ok: bool = True,
+                    estimate_ok: bool = False) -> None:
+        """Refuse what ``what`` (a command or an API) cannot do with this scenario: legs and a
+        centre track always (they need ``glass run``'s piecewise flight), a wind estimate
+        unless ``estimate_ok``, a constant centre velocity unless ``moving_ok`` (a flight
+        stack flies in the world frame, not the centre's).
+
+        Raises
+        ------
+        ScenarioError
+            One line naming the field.
+        """
+        if self.legs:
+            field = "[[leg]]"
+        elif self.track is not None:
+            field = "curve.track"
+        elif not estimate_ok and self.wind is not None and self.wind.estimate:
+            field = "wind.estimate"
+        elif not moving_ok and self.curve.velocity is not None:
+            field = "curve.velocity"
+        else:
+            return
+        raise ScenarioError(f"{self.source}: {field}: {what} flies one run with fixed "
+                            "parameters in the world frame; `glass run` flies this scenario")
+
     def estimates_wind(self, law: GuidanceLaw, vehicle: Vehicle) -> bool:
         """Whether the law flies on a wind estimate: ``[wind] estimate`` for a law that
         corrects for a wind (``wind_slots``) on a vehicle that flies a heading through the

@@ -198,6 +198,7 @@ class Guidance:
         from glass_guidance.io.scenario import load_scenario
 
         scenario = load_scenario(path)
+        scenario.check_fixed("Guidance.from_scenario", moving_ok=False, estimate_ok=True)
         law, vehicle = scenario.build()
         if scenario.estimates_wind(law, vehicle):  # [wind] estimate = true
             options.setdefault("wind", "estimate")

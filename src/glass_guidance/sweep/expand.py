@@ -105,8 +105,10 @@ def apply_overrides(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str
 
 
 def build_scenario(data: dict[str, Any], source: str) -> Scenario:
-    """Validate raw scenario ``data`` (one run's)."""
-    return parse_scenario(data, source)
+    """Validate raw scenario ``data`` (one run's: no legs, track or wind estimate)."""
+    scn = parse_scenario(data, source)
+    scn.check_fixed("a sweep")
+    return scn
 
 
 def _check(data: dict[str, Any], source: str) -> None:
