@@ -307,7 +307,7 @@ def make_plan(
                            "k": k, "predicted_tube_entry_time_s": t_entry,
                            "orbit_time_s": orbit, "leg": f"layer {i + 1}"})
     scenarios = {MISSION_FILE: _mission(curve, k, direction, vehicle, speed, omega_max,
-                                        [ly["altitude_abs_m"] for ly in layer_rows], start,
+                                        [footprint.ground_m + z for z in alts], start,
                                         tube, t_entry, orbit)}
     return Plan(footprint=footprint, fit=fit, standoff=standoff, speed=speed,
                 omega_max=omega_max, metrics=metrics, circle_metrics=cmetrics, start=start,

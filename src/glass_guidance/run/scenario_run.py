@@ -137,7 +137,8 @@ def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
     e0 = summary.get("initial_error_m")
     if scenario.estimates_wind(law, vehicle):  # the closed form of the true wind
         assert scenario.wind is not None
-        law, _ = legs[0][1].build(law_wind=tuple(scenario.wind.velocity))
+        wx, wy = scenario.wind.velocity
+        law, _ = legs[0][1].build(law_wind=(wx, wy))
     summary.update(closed_form_summary(law, vehicle, vehicle.speed,
                                        math.nan if e0 is None else e0, d0, scenario.run.tube))
     summary["tube_m"] = scenario.run.tube
