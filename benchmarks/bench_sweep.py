@@ -15,7 +15,10 @@ headings uniform, tube 0.5 m), seeded through the sweep engine:
    side, tube event, same 60 s horizon) over ``--ivp-runs`` of the same runs, measured here, at
    each tolerance of ``--ivp-rtol`` (default 1e-5 ... 1e-8) with that loop's own accuracy
    against the same reference, so the ratio can be read at matched accuracy;
-5. optionally (``--memory N``), a streamed N-run sweep through ``run_sweep`` into a temporary
+5. the peak memory of ``simulate`` (the user-facing call, default options: no recording for a
+   batch) on the 10,000 course-loop runs: the peak of the allocations it makes (tracemalloc,
+   which sees NumPy's arrays) and the process's peak resident memory after it (target < 500 MB);
+6. optionally (``--memory N``), a streamed N-run sweep through ``run_sweep`` into a temporary
    directory with its peak resident memory (run it alone: ``--memory 1000000 --only-memory``).
 
 Items 2-4 are measured for both batch paths in the same run: the vector path (runs in SIMD
@@ -141,6 +144,26 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def simulate_memory(law, veh, pos, crs) -> None:
+    """Peak memory of ``simulate`` with its default options on the given starts."""
+    import tracemalloc
+
+    from glass_guidance.sim import simulate
+
+    before = rss_mb()
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    res = simulate(law, veh, pos, crs)
+    wall = time.perf_counter() - t0
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    print(f"memory: simulate() on {len(pos)} course-loop runs (default options: "
+          f"{res.info.t_final:g} s, dt {res.info.dt:g} s, record={res.records is not None}, "
+          f"{res.info.extra.get('path')} path) in {wall:.2f} s: peak allocations "
+          f"{peak / 2**20:.0f} MB, process peak RSS {rss_mb():.0f} MB (before {before:.0f} MB; "
+          f"target < 500 MB)")
+
+
 def memory_run(n: int, dt: float, t_final: float, chunk: int) -> None:
     spec = make_spec(n, dt, t_final)
     before = rss_mb()
@@ -190,6 +213,8 @@ def main() -> None:
         t0 = time.perf_counter()
         kernel_run(law, veh, s0[:4], a.dt, path=path)
         print(f"  {path} path compile/warm-up: {time.perf_counter() - t0:.2f} s")
+    use_path("vector")
+    simulate_memory(law, veh, pos, crs)  # first: the process's peak RSS is still its own
     k_best, r_best, t_kernel, per_stage = {}, {}, {}, {}
     n1 = min(2000, a.runs)
     n_stages = n1 * 4 * math.ceil(T_F / a.dt - 1e-9)

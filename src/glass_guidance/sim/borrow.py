@@ -7,7 +7,7 @@ Runge–Kutta stage, measured at about half of a course-loop run's time (``perf`
 ``NRT_decref``). A *borrowed* view has a null memory-info pointer, so those operations reduce to a
 null test. It does not keep its buffer alive: it is valid only while the array it was taken
 from is alive, which the integrator's ``run_batch``
-(:func:`glass_guidance.sim.kernel.batch_kernel`) guarantees by holding every source array for
+(:func:`glass_guidance.sim.integrator.batch_kernel`) guarantees by holding every source array for
 the whole batch.
 """
 

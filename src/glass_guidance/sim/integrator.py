@@ -8,7 +8,9 @@ e and ė at both ends of the step (ė from the exact state derivative), to ~1e-1
 The hot loop passes borrowed (not reference-counted) array views, see
 :mod:`glass_guidance.sim.borrow`.
 
-The run loop is :mod:`glass_guidance.sim.integrator_template`. :func:`batch_kernel` binds it to
+The run loop is :mod:`glass_guidance.sim.integrator_template` (``run_batch(opts, runs, out)``:
+a :class:`~glass_guidance.sim.kernel.RunOptions`, :class:`~glass_guidance.sim.kernel.RunInputs`
+and :class:`~glass_guidance.sim.kernel.RunOutputs`). :func:`batch_kernel` binds it to
 one law and one vehicle: the kernels become compile-time constants, so Numba inlines the stages
 and the law kernel into the loop (as arguments, first-class functions stayed calls and measured
 1.6x slower per stage). When every kernel is importable by name, the bound template is written
@@ -30,9 +32,10 @@ import numpy as np
 
 from glass_guidance.core.specialise import bound_source, specialise
 from glass_guidance.sim.compose import COMPOSE_SOURCE
+from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 
 __all__ = ["IntegratorKey", "integrator_key", "batch_kernel", "call_run_batch",
-           "integrator_source"]
+           "integrator_source", "slice_runs", "slice_outputs"]
 
 _TEMPLATE = Path(__file__).with_name("integrator_template.py")
 
@@ -131,35 +134,39 @@ def integrator_key(law_kernel: Any, vehicle_type: Any, *, stage_rate: bool = Tru
                          bool(vehicle_type.uses_geometry), bool(stage_rate), bool(stateful))
 
 
-def call_run_batch(key: IntegratorKey, ideal: bool, rate_native: float, *args: Any,
+def slice_runs(runs: RunInputs, a: int, b: int) -> RunInputs:
+    """Runs ``a:b`` of a batch's inputs (views)."""
+    return RunInputs(*(x[a:b] for x in runs))
+
+
+def slice_outputs(out: RunOutputs, a: int, b: int, do_rec: bool) -> RunOutputs:
+    """Rows ``a:b`` of a batch's outputs (views; the record only when recording)."""
+    return RunOutputs(*(x[a:b] for x in out[:-1]), out.rec[a:b] if do_rec else out.rec)
+
+
+def call_run_batch(key: IntegratorKey, opts: RunOptions, runs: RunInputs, out: RunOutputs, *,
                    threads: int | None = None) -> None:
     """Run the integrator of ``key`` over slices of the runs on a pool of threads (the GIL is
     released).
 
-    ``args`` are ``run_batch``'s arguments after ``ideal`` and ``rate_native``: ``lp, cp, vp,
-    s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean,
-    aux_ss, n_done, noise_std, noise_seed, v_max`` (per-run arrays first in each). Runs are
-    independent, so the split never changes a result.
+    ``opts`` holds what the runs share, ``runs`` their inputs and ``out`` the arrays their
+    results are written to (:mod:`glass_guidance.sim.kernel`). Runs are independent, so the
+    split never changes a result.
     """
     from concurrent.futures import ThreadPoolExecutor
 
-    (lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max,
-     aux_min, aux_mean, aux_ss, n_done, noise_std, noise_seed, v_max) = args
     run_batch = batch_kernel(key)
-    n = s0.shape[0]
+    n = runs.s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))
     if threads == 1:
-        run_batch(ideal, rate_native, *args)
+        run_batch(opts, runs, out)
         return
     bounds = np.linspace(0, n, threads + 1).astype(np.int64)
 
     def part(i: int) -> None:
         a, b = bounds[i], bounds[i + 1]
-        run_batch(ideal, rate_native, lp[a:b], cp[a:b], vp[a:b], s0[a:b], eps[a:b], n_steps, dt,
-                  rec_every, do_rec, rec[a:b] if do_rec else rec, t_ss, naux, met[a:b],
-                  aux_max[a:b], aux_min[a:b], aux_mean[a:b], aux_ss[a:b], n_done[a:b],
-                  noise_std[a:b], noise_seed[a:b], v_max[a:b])
+        run_batch(opts, slice_runs(runs, a, b), slice_outputs(out, a, b, opts.do_rec))
 
     with ThreadPoolExecutor(threads) as pool:
         list(pool.map(part, range(threads)))

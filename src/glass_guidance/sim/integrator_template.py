@@ -7,6 +7,15 @@ package's sources) or executes it in memory (kernels defined outside importable 
 Numba sees the bound kernels as compile-time constants, so the stages and the law kernel are
 inlined into the run loop. The file is also valid Python as it stands (its bindings are
 placeholders), so linters read it like any module; it is never called as it stands.
+
+Layout: :func:`run_batch` (the batch: scratch arrays, one :func:`run_one` per run) →
+:func:`run_one` (one run's loop) → small ``inline="always"`` helpers, each one piece of a step:
+:func:`_stage` (a step end: law, vehicle, geometry, ė), :func:`_first_sample` (the metrics'
+start values), :func:`_stop_status` (the early stops), :func:`_accumulate` (tube events and
+metrics), :func:`_inner_stages` (RK4 stages 2-4), :func:`_advance` (the RK4 update),
+:func:`_noise` (the step's measurement noise) and :func:`_finish` (the metrics row). The
+helpers are inlined, so the compiled loop is what one long function would be; the running
+metrics travel as a :class:`~glass_guidance.sim.kernel.Tally` of scalars (kept in registers).
 """
 
 # >>> bindings (generated per integrator; see glass_guidance.sim.integrator)
@@ -45,6 +54,7 @@ from glass_guidance.sim.kernel import (  # noqa: E402
     STATUS_LOST,
     STATUS_NONFINITE,
     STATUS_OK,
+    Tally,
     _geometry,
     _record,
 )
@@ -53,22 +63,22 @@ from glass_guidance.vehicles.base import U_LEN  # noqa: E402
 
 
 @nb.njit(inline="always")
-def _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny, ls):
+def _command(opts, lp, cp, vp, s, u, nx, ny, ls):
     # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
     # law sees [m] (e and the events use the truth); ls: the law's memory
     x, y, chi, spd = POSE(vp, s)
-    chi_d, rate, ls_new = LAW_S(lp, cp, x + nx, y + ny, chi, spd, ideal, ls)
+    chi_d, rate, ls_new = LAW_S(lp, cp, x + nx, y + ny, chi, spd, opts.ideal, ls)
     u[0] = chi_d
     u[1] = rate
-    u[2] = rate_native
+    u[2] = opts.rate_native
     return x, y, chi_d, rate, ls_new
 
 
 @nb.njit(inline="always")
-def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
+def _inner_stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
     # an inner Runge–Kutta stage: the derivative only (the geometry only for vehicles that
     # read it in u); returns (turn rate, command, its rate); the law's memory is not advanced
-    x, y, chi_d, rate, _ = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny, ls)
+    x, y, chi_d, rate, _ = _command(opts, lp, cp, vp, s, u, nx, ny, ls)
     if not STAGE_RATE:  # a compile-time constant: the unread rate becomes dead code
         rate = 0.0
         u[1] = 0.0
@@ -78,10 +88,10 @@ def _inner_stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls)
 
 
 @nb.njit(inline="always")
-def _stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
+def _stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
     # a step end: the derivative, the geometry and ė (for the events and metrics), and the
     # law's memory after this control cycle
-    x, y, chi_d, rate, ls_new = _command(ideal, rate_native, lp, cp, vp, s, u, nx, ny, ls)
+    x, y, chi_d, rate, ls_new = _command(opts, lp, cp, vp, s, u, nx, ny, ls)
     d, g, e, r1 = _geometry(cp, x, y, u)  # r(γ) = d − e
     w, sat = RHS(vp, t, s, u, sdot, aux)
     px = x - cp[1]
@@ -96,11 +106,170 @@ def _stage(ideal, rate_native, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
     return e, edot, d, g, w, sat, chi_d, rate, ls_new
 
 
+@nb.njit(inline="always")
+def _in_window(opts, t):
+    # t [s] lies in the final window of the steady-state statistics
+    return t >= opts.n_steps * opts.dt - opts.t_ss - 1e-12
+
+
+@nb.njit(inline="always")
+def _first_sample(opts, eps, e, d, w, sat, chi_d, rate, aux, stats):
+    # the statistics' start values at t = 0 and the start's status (the law undefined there:
+    # infeasible, which stops the run before its first step)
+    status = STATUS_OK
+    if not math.isfinite(chi_d) or not math.isfinite(rate):
+        status = STATUS_INFEASIBLE
+    inside = abs(e) <= eps
+    at0 = 0.0 if inside else math.nan
+    in_ss = opts.n_steps * opts.dt - opts.t_ss <= 0.0
+    aux_max, aux_min, aux_mean, aux_ss = stats
+    for m in range(opts.naux):
+        aux_ss[m] = abs(aux[m]) if in_ss else 0.0
+        aux_max[m] = aux[m]
+        aux_min[m] = aux[m]
+        aux_mean[m] = aux[m]
+    tally = Tally(inside, at0, math.nan, at0, abs(w), float(sat), 1.0, 0.0, 0.0,
+                  abs(e) if in_ss else 0.0, 1.0 if in_ss else 0.0, d, d, e)
+    return status, tally
+
+
+@nb.njit(inline="always")
+def _stop_status(s, e, d, sat, chi_d, rate, sdot, dt, v_max):
+    # the status of a step end at which the run stops (the first cause that applies), else ok
+    if not (math.isfinite(chi_d) and math.isfinite(rate)):
+        return STATUS_INFEASIBLE
+    if sat < 0.0:
+        return STATUS_LOST
+    finite = True
+    for m in range(s.size):
+        if not math.isfinite(s[m]):
+            finite = False
+    if not finite or not math.isfinite(e):
+        return STATUS_NONFINITE
+    gspeed = math.sqrt(sdot[0] * sdot[0] + sdot[1] * sdot[1])
+    if gspeed > v_max:
+        return STATUS_DIVERGED
+    # the LOS angle is undefined at the centre, and γ̇ = V sin λ / d is unresolvable once the
+    # vehicle is within two steps of it: stop with the status that says which
+    if d <= CENTRE_FRACTION * (d - e):
+        return STATUS_CENTRE
+    if d < 2.0 * dt * gspeed:
+        return STATUS_COARSE
+    return STATUS_OK
+
+
+@nb.njit(inline="always")
+def _extremes(tally, d):
+    # the range's extremes, which also describe the step end an early stop refers to
+    tl = tally
+    return Tally(tl.inside, tl.first, tl.last_exit, tl.settle, tl.peak, tl.nsat, tl.nsamp,
+                 tl.path, tl.effort, tl.ss_sum, tl.ss_n, d if d < tl.minr else tl.minr,
+                 d if d > tl.maxr else tl.maxr, tl.e0)
+
+
+@nb.njit(inline="always")
+def _accumulate(opts, tally, i, eps, e_old, ed_old, e, ed, w, sat, aux, stats):
+    # step end i > 0: the tube events over the step just taken and the running statistics
+    tl = tally
+    dt = opts.dt
+    inside, first, last_exit, settle = tube_step(tl.inside, tl.first, tl.last_exit, tl.settle,
+                                                 (i - 1) * dt, dt, e_old, ed_old, e, ed, eps)
+    aw = abs(w)
+    ss_sum = tl.ss_sum
+    ss_n = tl.ss_n
+    aux_max, aux_min, aux_mean, aux_ss = stats
+    in_ss = _in_window(opts, i * dt)
+    if in_ss:
+        ss_sum += abs(e)
+        ss_n += 1.0
+    for m in range(opts.naux):
+        a = aux[m]
+        if in_ss:
+            aux_ss[m] += abs(a)
+        if a > aux_max[m]:
+            aux_max[m] = a
+        if a < aux_min[m]:
+            aux_min[m] = a
+        aux_mean[m] += a
+    return Tally(inside, first, last_exit, settle, aw if aw > tl.peak else tl.peak,
+                 tl.nsat + sat, tl.nsamp + 1.0, tl.path, tl.effort, ss_sum, ss_n, tl.minr,
+                 tl.maxr, tl.e0)
+
+
+@nb.njit(inline="always")
+def _inner_stages(opts, lp, cp, vp, t, w6, u, aux, nx, ny, ls, w):
+    # RK4 stages 2-4 in one loop (one copy of the inlined law and vehicle): stage q + 2 at
+    # t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1; returns the step's speed and ω² sums
+    # (RK weights, stage 1 included) and whether the law was defined at every stage
+    s = w6[0]
+    tmp = w6[1]
+    k1 = w6[2]
+    dt = opts.dt
+    sp_sum = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
+    w2_sum = w * w
+    feasible = True
+    for q in range(3):
+        c = 1.0 if q == 2 else 0.5
+        kq = w6[2 + q]
+        kn = w6[3 + q]
+        for m in range(s.size):
+            tmp[m] = s[m] + c * dt * kq[m]
+        wq, cq, rq = _inner_stage(opts, lp, cp, vp, t + c * dt, tmp, u, kn, aux, nx, ny, ls)
+        wt = 1.0 if q == 2 else 2.0
+        sp_sum += wt * math.sqrt(kn[0] * kn[0] + kn[1] * kn[1])
+        w2_sum += wt * wq * wq
+        feasible = feasible and math.isfinite(cq) and math.isfinite(rq)
+    return sp_sum, w2_sum, feasible
+
+
+@nb.njit(inline="always")
+def _advance(tally, w6, dt, sp_sum, w2_sum):
+    # the RK4 update of the state, the path length and the turn effort
+    s, k1, k2, k3, k4 = w6[0], w6[2], w6[3], w6[4], w6[5]
+    for m in range(s.size):
+        s[m] = s[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+    tl = tally
+    return Tally(tl.inside, tl.first, tl.last_exit, tl.settle, tl.peak, tl.nsat, tl.nsamp,
+                 tl.path + dt / 6.0 * sp_sum, tl.effort + dt / 6.0 * w2_sum, tl.ss_sum,
+                 tl.ss_n, tl.minr, tl.maxr, tl.e0)
+
+
+@nb.njit(inline="always")
+def _noise(std, seed, i):
+    # the measurement noise (n_x, n_y) [m] held over step i (std 0: off)
+    if std > 0.0:
+        return position_noise(seed, i, std)
+    return 0.0, 0.0
+
+
+@nb.njit(inline="always")
+def _finish(met, tally, stats, naux, status, t, e):
+    # the metrics row of a run that stopped at t [s] with error e [m]
+    tl = tally
+    aux_max, aux_min, aux_mean, aux_ss = stats
+    for m in range(naux):
+        aux_mean[m] /= tl.nsamp
+        aux_ss[m] = aux_ss[m] / tl.ss_n if tl.ss_n > 0 else math.nan
+    met[M_FIRST] = tl.first
+    met[M_LAST_EXIT] = tl.last_exit
+    met[M_SETTLE] = tl.settle
+    met[M_PEAK] = tl.peak
+    met[M_SATFRAC] = tl.nsat / tl.nsamp
+    met[M_PATH] = tl.path
+    met[M_EFFORT] = tl.effort
+    met[M_E0] = tl.e0
+    met[M_EF] = e
+    met[M_ESS] = tl.ss_sum / tl.ss_n if tl.ss_n > 0 else math.nan
+    met[M_STATUS] = status
+    met[M_TEND] = t
+    met[M_MINR] = tl.minr
+    met[M_MAXR] = tl.maxr
+
+
 @nb.njit(cache=CACHE)
-def run_one(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
-            rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, aux_ss,
-            noise_std, noise_seed, v_max, work, u, aux):
-    """Integrate one run; fill ``met`` (metrics), aux statistics and, if asked, ``rec``.
+def run_one(opts, runs, out, j, work, u, aux):
+    """Integrate run ``j`` of ``runs``; fill its row of ``out`` (metrics, aux statistics and,
+    if ``opts.do_rec``, the record) and return the steps integrated.
 
     The run stops early with the status that names the cause: the law undefined
     (``infeasible``), a NaN/inf state or error (``non-finite``), the vehicle lost
@@ -116,205 +285,66 @@ def run_one(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
     ``aux`` are scratch arrays owned by the caller; every array is used through a borrowed
     (not reference-counted) view, see :mod:`glass_guidance.sim.borrow`.
     """
-    ns = s0.size
-    lp = borrowed(lp)
-    cp = borrowed(cp)
-    vp = borrowed(vp)
-    rec = borrowed(rec)
-    met = borrowed(met)
-    aux_max = borrowed(aux_max)
-    aux_min = borrowed(aux_min)
-    aux_mean = borrowed(aux_mean)
-    aux_ss = borrowed(aux_ss)
-    u = borrowed(u)
-    aux = borrowed(aux)
-    w6 = borrowed(work)
-    s = w6[0]
-    tmp = w6[1]
-    k1 = w6[2]
-    k2 = w6[3]
-    k3 = w6[4]
-    k4 = w6[5]
-    for m in range(ns):
-        s[m] = s0[m]
+    lp, cp, vp = borrowed(runs.lp[j]), borrowed(runs.cp[j]), borrowed(runs.vp[j])
+    eps, v_max, dt = runs.eps[j], runs.v_max[j], opts.dt
+    std, seed = runs.noise_std[j], runs.noise_seed[j]
+    rec = borrowed(out.rec[j] if opts.do_rec else out.rec[0])
+    met = borrowed(out.met[j])
+    stats = (borrowed(out.aux_max[j]), borrowed(out.aux_min[j]), borrowed(out.aux_mean[j]),
+             borrowed(out.aux_ss[j]))
+    u, aux, w6 = borrowed(u), borrowed(aux), borrowed(work)
+    s, k1 = w6[0], w6[2]
+    s[:] = runs.s0[j]
     aux[:] = 0.0
-    t_final = n_steps * dt
-    noisy = noise_std > 0.0
-    nx = 0.0
-    ny = 0.0
-    if noisy:
-        nx, ny = position_noise(noise_seed, 0, noise_std)
-
-    status = STATUS_OK
-    ls = 0.0  # the law's memory (stateful laws)
-    e = 0.0
-    ed = 0.0
-    inside = False
-    first = math.nan
-    last_exit = math.nan
-    settle = math.nan
-    peak = 0.0
-    nsat = 0.0
-    nsamp = 0.0
-    path = 0.0
-    effort = 0.0
-    ss_sum = 0.0
-    ss_n = 0.0
-    minr = 0.0
-    maxr = 0.0
-    e0 = 0.0
-    t = 0.0
-    i = 0
+    nx, ny = _noise(std, seed, 0)
+    status, ls, e, ed, t, i = STATUS_OK, 0.0, 0.0, 0.0, 0.0, 0
+    tally = Tally(False, math.nan, math.nan, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                  0.0, 0.0)
     while True:
         # step end i (i = 0: the start): derivative, geometry and ė, then the events and
         # metrics; one call site, so the law and vehicle are inlined once here
-        e_old = e
-        ed_old = ed
-        e, ed, d, g, w, sat, chi_d, rate, ls = _stage(ideal, rate_native, lp, cp, vp, i * dt,
-                                                     s, u, k1, aux, nx, ny, ls)
+        e_old, ed_old = e, ed
+        e, ed, d, g, w, sat, chi_d, rate, ls = _stage(opts, lp, cp, vp, i * dt, s, u, k1, aux,
+                                                     nx, ny, ls)
+        if opts.do_rec and i % opts.rec_every == 0:  # also the sample an early stop describes
+            _record(rec, i // opts.rec_every, s, aux, e, d, g, w, chi_d, rate, k1, s.size,
+                    opts.naux)
         if i == 0:
-            if not math.isfinite(chi_d) or not math.isfinite(rate):
-                status = STATUS_INFEASIBLE
-            inside = abs(e) <= eps
-            first = 0.0 if inside else math.nan
-            settle = 0.0 if inside else math.nan
-            peak = abs(w)
-            nsat = sat
-            nsamp = 1.0
-            if t_final - t_ss <= 0.0:
-                ss_sum = abs(e)
-                ss_n = 1.0
-            for m in range(naux):
-                aux_ss[m] = abs(aux[m]) if t_final - t_ss <= 0.0 else 0.0
-            minr = d
-            maxr = d
-            e0 = e
-            for m in range(naux):
-                aux_max[m] = aux[m]
-                aux_min[m] = aux[m]
-                aux_mean[m] = aux[m]
-            if do_rec:
-                _record(rec, 0, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
+            status, tally = _first_sample(opts, eps, e, d, w, sat, chi_d, rate, aux, stats)
         else:
             t = i * dt  # the metrics of an early stop refer to this step
-            if do_rec and i % rec_every == 0:  # also the sample an early stop describes
-                _record(rec, i // rec_every, s, aux, e, d, g, w, chi_d, rate, k1, ns, naux)
-            if d < minr:
-                minr = d
-            if d > maxr:
-                maxr = d
-            if not (math.isfinite(chi_d) and math.isfinite(rate)):
-                status = STATUS_INFEASIBLE
+            tally = _extremes(tally, d)
+            status = _stop_status(s, e, d, sat, chi_d, rate, k1, dt, v_max)
+            if status != STATUS_OK:
                 break
-            if sat < 0.0:
-                status = STATUS_LOST
-                break
-            finite = True
-            for m in range(ns):
-                if not math.isfinite(s[m]):
-                    finite = False
-            if not finite or not math.isfinite(e):
-                status = STATUS_NONFINITE
-                break
-            gspeed = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
-            if gspeed > v_max:
-                status = STATUS_DIVERGED
-                break
-            # the LOS angle is undefined at the centre, and γ̇ = V sin λ / d is unresolvable
-            # once the vehicle is within two steps of it: stop with the status that says which
-            if d <= CENTRE_FRACTION * (d - e):
-                status = STATUS_CENTRE
-                break
-            if d < 2.0 * dt * gspeed:
-                status = STATUS_COARSE
-                break
-            inside, first, last_exit, settle = tube_step(inside, first, last_exit, settle,
-                                                         (i - 1) * dt, dt, e_old, ed_old, e,
-                                                         ed, eps)
-            aw = abs(w)
-            if aw > peak:
-                peak = aw
-            nsat += sat
-            nsamp += 1.0
-            if t >= t_final - t_ss - 1e-12:
-                ss_sum += abs(e)
-                ss_n += 1.0
-                for m in range(naux):
-                    aux_ss[m] += abs(aux[m])
-            for m in range(naux):
-                a = aux[m]
-                if a > aux_max[m]:
-                    aux_max[m] = a
-                if a < aux_min[m]:
-                    aux_min[m] = a
-                aux_mean[m] += a
-        if i >= n_steps or status != STATUS_OK:
+            tally = _accumulate(opts, tally, i, eps, e_old, ed_old, e, ed, w, sat, aux, stats)
+        if i >= opts.n_steps or status != STATUS_OK:
             break
-        # the three inner stages in one loop (one copy of the inlined law and vehicle):
-        # stage q + 2 at t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1
-        sp_sum = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
-        w2_sum = w * w
-        feasible = True
-        for q in range(3):
-            c = 1.0 if q == 2 else 0.5
-            kq = w6[2 + q]
-            kn = w6[3 + q]
-            for m in range(ns):
-                tmp[m] = s[m] + c * dt * kq[m]
-            wq, cq, rq = _inner_stage(ideal, rate_native, lp, cp, vp, t + c * dt, tmp, u, kn,
-                                      aux, nx, ny, ls)
-            wt = 1.0 if q == 2 else 2.0
-            sp_sum += wt * math.sqrt(kn[0] * kn[0] + kn[1] * kn[1])
-            w2_sum += wt * wq * wq
-            feasible = feasible and math.isfinite(cq) and math.isfinite(rq)
+        sp_sum, w2_sum, feasible = _inner_stages(opts, lp, cp, vp, t, w6, u, aux, nx, ny, ls,
+                                                 w)
         if not feasible:
             status = STATUS_INFEASIBLE
             break
-        for m in range(ns):
-            s[m] = s[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
-        path += dt / 6.0 * sp_sum
-        effort += dt / 6.0 * w2_sum
+        tally = _advance(tally, w6, dt, sp_sum, w2_sum)
         i += 1
-        if noisy:
-            nx, ny = position_noise(noise_seed, i, noise_std)
-    for m in range(naux):
-        aux_mean[m] /= nsamp
-        aux_ss[m] = aux_ss[m] / ss_n if ss_n > 0 else math.nan
-    met[M_FIRST] = first
-    met[M_LAST_EXIT] = last_exit
-    met[M_SETTLE] = settle
-    met[M_PEAK] = peak
-    met[M_SATFRAC] = nsat / nsamp
-    met[M_PATH] = path
-    met[M_EFFORT] = effort
-    met[M_E0] = e0
-    met[M_EF] = e
-    met[M_ESS] = ss_sum / ss_n if ss_n > 0 else math.nan
-    met[M_STATUS] = status
-    met[M_TEND] = t
-    met[M_MINR] = minr
-    met[M_MAXR] = maxr
+        nx, ny = _noise(std, seed, i)
+    _finish(met, tally, stats, opts.naux, status, t, e)
     return i
 
 
 @nb.njit(nogil=True, cache=CACHE)
-def run_batch(ideal, rate_native, lp, cp, vp, s0, eps, n_steps, dt,
-              rec_every, do_rec, rec, t_ss, naux, met, aux_max, aux_min, aux_mean, aux_ss,
-              n_done, noise_std, noise_seed, v_max):
-    """Integrate ``s0.shape[0]`` independent runs (see :func:`run_one`); releases the GIL.
+def run_batch(opts, runs, out):
+    """Integrate the ``runs.s0.shape[0]`` independent runs of ``runs``
+    (:class:`~glass_guidance.sim.kernel.RunInputs`) into ``out``
+    (:class:`~glass_guidance.sim.kernel.RunOutputs`) with the shared ``opts``
+    (:class:`~glass_guidance.sim.kernel.RunOptions`), see :func:`run_one`; releases the GIL.
 
-    ``noise_std`` [m] (float64) and ``noise_seed`` (uint64) are per-run arrays. The scratch
-    arrays live here for the whole batch, which keeps the borrowed views inside
+    The scratch arrays live here for the whole batch, which keeps the borrowed views inside
     :func:`run_one` valid.
     """
-    n = s0.shape[0]
-    work = np.empty((6, s0.shape[1]))
+    n = runs.s0.shape[0]
+    work = np.empty((6, runs.s0.shape[1]))
     u = np.empty(U_LEN)
-    aux = np.zeros(max(naux, 1))
+    aux = np.zeros(max(opts.naux, 1))
     for j in range(n):
-        rj = rec[j] if do_rec else rec[0]
-        n_done[j] = run_one(ideal, rate_native, lp[j], cp[j], vp[j], s0[j],
-                            eps[j], n_steps, dt, rec_every, do_rec, rj, t_ss, naux, met[j],
-                            aux_max[j], aux_min[j], aux_mean[j], aux_ss[j], noise_std[j],
-                            noise_seed[j], v_max[j], work, u, aux)
-
+        out.n_done[j] = run_one(opts, runs, out, j, work, u, aux)

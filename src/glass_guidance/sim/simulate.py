@@ -154,6 +154,109 @@ def _check_layout(what: str, arr: NDArray[np.float64], layout: tuple[str, ...], 
                          f"({', '.join(layout)}), got shape {arr.shape}")
 
 
+def _packed_rows(law_type: type[GuidanceLaw], vehicle_type: type[Vehicle], lp: ArrayLike,
+                 cp: ArrayLike, vp: ArrayLike, s0: ArrayLike
+                 ) -> tuple[NDArray[np.float64], ...]:
+    """The packed parameters and initial states as kernel arrays, checked against their
+    declared layouts."""
+    s0 = _kernel_array(np.atleast_2d(np.asarray(s0, dtype=float)))
+    n = s0.shape[0]
+    if n == 0:
+        raise ValueError("initial states: no runs (0 rows)")
+    lp = _as_rows(lp, n, "law parameters")
+    cp = _as_rows(cp, n, "curve parameters")
+    vp = _as_rows(vp, n, "vehicle parameters")
+    _check_layout("law parameters", lp, law_type.packed_layout, law_type.__name__)
+    _check_layout("curve parameters", cp, Curve.packed_layout, "a curve")
+    _check_layout("vehicle parameters", vp, vehicle_type.packed_layout, vehicle_type.__name__)
+    _check_layout("initial states", s0, vehicle_type.state_names, vehicle_type.__name__)
+    return lp, cp, vp, s0
+
+
+def _checked_options(t_final: float, dt: float, record: bool, record_dt: float | None,
+                     steady_window: float, threads: int | None
+                     ) -> tuple[float, float, bool, float | None, float]:
+    """The run options, checked (one-line errors naming the argument)."""
+    t_final = check_number("t_final", t_final, gt=0.0)
+    dt = check_number("dt", dt, gt=0.0)
+    record = check_bool("record", record)
+    if record_dt is not None:
+        record_dt = check_number("record_dt", record_dt, gt=0.0)
+    steady_window = check_number("steady_window", steady_window, gt=0.0)
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    return t_final, dt, record, record_dt, steady_window
+
+
+def _steps(t_final: float, dt: float, record_dt: float | None) -> tuple[int, float, int]:
+    """``(n_steps, step h [s], steps between recorded samples)``: ``dt`` shortened so that
+    ``n_steps`` whole steps end at ``t_final``."""
+    if dt > t_final:
+        raise ValueError(f"run.dt: step {dt!r} s is longer than run.t_final {t_final!r} s")
+    if t_final / dt > MAX_STEPS:
+        raise ValueError(f"run.t_final: {t_final!r} s at dt = {dt!r} s needs more than "
+                         f"{MAX_STEPS:.0e} steps")
+    n_steps = max(1, int(math.ceil(t_final / dt - 1e-9)))
+    h = t_final / n_steps
+    # a record_dt beyond t_final records the start and the end
+    rec_every = 1 if record_dt is None else max(1, int(round(min(record_dt / h, n_steps))))
+    return n_steps, h, rec_every
+
+
+def _outputs(n: int, n_state: int, opts: _k.RunOptions) -> _k.RunOutputs:
+    """The batch's output arrays (the record only when recording, within MAX_RECORD_BYTES)."""
+    nch = _k.N_BASE_CHANNELS + n_state + opts.naux
+    n_rec = opts.n_steps // opts.rec_every + 1
+    if opts.do_rec and n * n_rec * nch * 8 > MAX_RECORD_BYTES:
+        raise ValueError(
+            f"run.record_dt: recording {n} run(s) x {n_rec} samples x {nch} channels needs "
+            f"{n * n_rec * nch * 8 / 1e9:.1f} GB (limit {MAX_RECORD_BYTES / 1e9:.0f} GB); "
+            "record less often or do not record")
+    amax = np.zeros((n, max(opts.naux, 1)))
+    return _k.RunOutputs(np.empty((n, _k.N_METRICS)), amax, np.zeros_like(amax),
+                         np.zeros_like(amax), np.zeros_like(amax), np.zeros(n, dtype=np.int64),
+                         np.full((n, n_rec, nch) if opts.do_rec else (1, 1, nch), np.nan))
+
+
+def _batch_key(law_type: type[GuidanceLaw], vehicle_type: type[Vehicle],
+               vp: NDArray[np.float64]) -> _integrator.IntegratorKey:
+    """The compiled integrator a batch of ``law_type`` × ``vehicle_type`` runs on."""
+    stage_rate = bool(law_type.rate_native) or vehicle_type.reads_command_rate(vp)
+    stateful = law_type.stateful_kernel is not None
+    return _integrator.integrator_key(law_type.stateful_kernel if stateful else law_type.kernel,
+                                      vehicle_type, stage_rate=stage_rate, stateful=stateful)
+
+
+def _result(vehicle_type: type[Vehicle], opts: _k.RunOptions, out: _k.RunOutputs,
+            meta: SimInfo) -> SimResult:
+    """The batch's outputs as a :class:`SimResult` (metrics table, records, aux statistics)."""
+    import pandas as pd  # imported where used: `import glass_guidance` stays light
+
+    metrics = pd.DataFrame(out.met, columns=list(METRIC_NAMES))
+    metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
+    nch = out.rec.shape[2]
+    channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
+        + vehicle_type.aux_names
+    aux_stats = {name: AuxStat(out.aux_max[:, m], out.aux_min[:, m], out.aux_mean[:, m],
+                               out.aux_ss[:, m])
+                 for m, name in enumerate(vehicle_type.aux_names)}
+    extra = aux_metric_columns(vehicle_type, aux_stats)
+    if extra:  # the vehicle's declared metrics, before the status column
+        status_col = metrics.pop("status")
+        metrics = pd.concat([metrics, pd.DataFrame(extra), status_col], axis=1)
+    n_rec = opts.n_steps // opts.rec_every + 1
+    return SimResult(
+        metrics=metrics,
+        time=np.arange(n_rec, dtype=np.float64) * (opts.dt * opts.rec_every)
+        if opts.do_rec else None,
+        records=out.rec if opts.do_rec else None,
+        channels=channels if len(channels) == nch else tuple(f"c{i}" for i in range(nch)),
+        aux_stats=aux_stats,
+        info=meta,
+    )
+
+
 def simulate_packed(
     law_type: type[GuidanceLaw],
     vehicle_type: type[Vehicle],
@@ -188,94 +291,34 @@ def simulate_packed(
     run's ``noise_seed`` (uint64) with a counter-based generator, so it depends on the seed only,
     never on batching or ``threads`` (number of worker threads; default one per core).
     """
-    s0 = _kernel_array(np.atleast_2d(np.asarray(s0, dtype=float)))
+    lp, cp, vp, s0 = _packed_rows(law_type, vehicle_type, lp, cp, vp, s0)
     n = s0.shape[0]
-    if n == 0:
-        raise ValueError("initial states: no runs (0 rows)")
-    lp = _as_rows(lp, n, "law parameters")
-    cp = _as_rows(cp, n, "curve parameters")
-    vp = _as_rows(vp, n, "vehicle parameters")
-    _check_layout("law parameters", lp, law_type.packed_layout, law_type.__name__)
-    _check_layout("curve parameters", cp, Curve.packed_layout, "a curve")
-    _check_layout("vehicle parameters", vp, vehicle_type.packed_layout, vehicle_type.__name__)
-    _check_layout("initial states", s0, vehicle_type.state_names, vehicle_type.__name__)
-    rate_native = bool(law_type.rate_native)
     speeds = _per_run("speed", check_numbers("speed", speed, gt=0.0, allow_nan=True), n).copy()
     v_max = _kernel_array(np.where(np.isfinite(speeds) & (speeds > 0), 100.0 * speeds + 100.0,
                                    np.inf))
     eps = _kernel_array(_per_run("tube", check_numbers("tube", tube, gt=0.0), n))
-    t_final = check_number("t_final", t_final, gt=0.0)
-    dt = check_number("dt", dt, gt=0.0)
-    record = check_bool("record", record)
-    if record_dt is not None:
-        record_dt = check_number("record_dt", record_dt, gt=0.0)
-    steady_window = check_number("steady_window", steady_window, gt=0.0)
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
-                                or threads < 1):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    t_final, dt, record, record_dt, steady_window = _checked_options(
+        t_final, dt, record, record_dt, steady_window, threads)
     nstd = _kernel_array(_per_run("noise_std", check_numbers(
         "noise_std", 0.0 if noise_std is None else noise_std, ge=0.0), n))
     nseed = _kernel_array(_per_run("noise_seed", _seeds(noise_seed), n))
-    if dt > t_final:
-        raise ValueError(f"run.dt: step {dt!r} s is longer than run.t_final {t_final!r} s")
-    if t_final / dt > MAX_STEPS:
-        raise ValueError(f"run.t_final: {t_final!r} s at dt = {dt!r} s needs more than "
-                         f"{MAX_STEPS:.0e} steps")
-    n_steps = max(1, int(math.ceil(t_final / dt - 1e-9)))
-    h = t_final / n_steps
-    # a record_dt beyond t_final records the start and the end
-    rec_every = 1 if record_dt is None else max(1, int(round(min(record_dt / h, n_steps))))
-    naux = len(vehicle_type.aux_names)
-    ns = s0.shape[1]
-    nch = _k.N_BASE_CHANNELS + ns + naux
-    n_rec = n_steps // rec_every + 1
-    if record and n * n_rec * nch * 8 > MAX_RECORD_BYTES:
-        raise ValueError(
-            f"run.record_dt: recording {n} run(s) x {n_rec} samples x {nch} channels needs "
-            f"{n * n_rec * nch * 8 / 1e9:.1f} GB (limit {MAX_RECORD_BYTES / 1e9:.0f} GB); "
-            "record less often or do not record")
-    rec = np.full((n, n_rec, nch) if record else (1, 1, nch), np.nan)
-    met = np.empty((n, _k.N_METRICS))
-    amax = np.zeros((n, max(naux, 1)))
-    amin = np.zeros_like(amax)
-    amean = np.zeros_like(amax)
-    ass = np.zeros_like(amax)
-    done = np.zeros(n, dtype=np.int64)
-    ideal = bool(vehicle_type.ideal_course and not rate_native)
-    stage_rate = bool(rate_native) or vehicle_type.reads_command_rate(vp)
-    stateful = law_type.stateful_kernel is not None
-    key = _integrator.integrator_key(law_type.stateful_kernel if stateful else law_type.kernel,
-                                     vehicle_type, stage_rate=stage_rate, stateful=stateful)
-    ran = _vector.call_batch(key, ideal, 1.0 if rate_native else 0.0, lp, cp, vp, s0, eps,
-                             n_steps, h, rec_every, record, rec, float(steady_window), naux,
-                             met, amax, amin, amean, ass, done, nstd, nseed, v_max,
-                             threads=threads)  # the vector path when the batch allows it
-    import pandas as pd  # imported where used: `import glass_guidance` stays light
-
-    metrics = pd.DataFrame(met, columns=list(METRIC_NAMES))
-    metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
-    channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
-        + vehicle_type.aux_names
-    aux_stats = {name: AuxStat(amax[:, m], amin[:, m], amean[:, m], ass[:, m])
-                 for m, name in enumerate(vehicle_type.aux_names)}
-    extra = aux_metric_columns(vehicle_type, aux_stats)
-    if extra:  # the vehicle's declared metrics, before the status column
-        status_col = metrics.pop("status")
-        metrics = pd.concat([metrics, pd.DataFrame(extra), status_col], axis=1)
+    n_steps, h, rec_every = _steps(t_final, dt, record_dt)
+    rate_native = bool(law_type.rate_native)
+    opts = _k.RunOptions(bool(vehicle_type.ideal_course and not rate_native),
+                         1.0 if rate_native else 0.0, n_steps, h, rec_every, record,
+                         float(steady_window), len(vehicle_type.aux_names))
+    out = _outputs(n, s0.shape[1], opts)
+    runs = _k.RunInputs(lp, cp, vp, s0, eps, v_max, nstd, nseed)
+    # the vector path when the batch allows it
+    ran = _vector.call_batch(_batch_key(law_type, vehicle_type, vp), opts, runs, out,
+                             threads=threads)
     meta = info if info is not None else SimInfo(dt=h, t_final=float(t_final))
     meta.dt = h
     meta.t_final = float(t_final)
     meta.speed = speeds
     meta.steady_window = float(steady_window)
     meta.extra.update(ran)  # "path": "vector" | "scalar" (sim/vector.py)
-    return SimResult(
-        metrics=metrics,
-        time=np.arange(n_rec, dtype=np.float64) * (h * rec_every) if record else None,
-        records=rec if record else None,
-        channels=channels if len(channels) == nch else tuple(f"c{i}" for i in range(nch)),
-        aux_stats=aux_stats,
-        info=meta,
-    )
+    return _result(vehicle_type, opts, out, meta)
 
 
 def simulate(

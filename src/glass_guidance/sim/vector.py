@@ -34,6 +34,8 @@ from numpy.typing import NDArray
 from glass_guidance.core.specialise import importable_name, specialise
 from glass_guidance.geometry.kernels import CIRCLE
 from glass_guidance.sim import integrator as _integrator
+from glass_guidance.sim.integrator import slice_outputs, slice_runs
+from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 from glass_guidance.sim.vector_lanes import BLOCK, LANES, PARAM_SLOTS, POLAR_LANES
 
 __all__ = ["VectorKey", "vector_plan", "block_kernel", "call_batch"]
@@ -69,18 +71,17 @@ def _name(fn: Any) -> str | None:
     return None if found is None else ".".join(found)
 
 
-def vector_plan(key: _integrator.IntegratorKey, ideal: bool, rate_native: float,
-                lp: NDArray[np.float64], cp: NDArray[np.float64], vp: NDArray[np.float64],
-                record: bool, naux: int, noise_std: NDArray[np.float64]
+def vector_plan(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInputs
                 ) -> tuple[dict[int, VectorKey] | None, str]:
     """The vector keys of a batch by curve kind, or None and the reason it runs scalar."""
+    lp, cp, vp = runs.lp, runs.cp, runs.vp
     if os.environ.get("GLASS_GUIDANCE_VECTOR", "").strip().lower() in ("off", "0", "scalar"):
         return None, "GLASS_GUIDANCE_VECTOR=off"
-    if record:
+    if opts.do_rec:
         return None, "recording"
-    if np.any(noise_std > 0.0):
+    if np.any(runs.noise_std > 0.0):
         return None, "measurement noise"
-    if rate_native or key.stateful or naux or key.rhs is None:
+    if opts.rate_native or key.stateful or opts.naux or key.rhs is None:
         return None, "law or vehicle without lane kernels"
     law = LANES.get(_name(key.law) or "")
     veh = LANES.get(_name(key.rhs) or "")
@@ -97,17 +98,16 @@ def vector_plan(key: _integrator.IntegratorKey, ideal: bool, rate_native: float,
     wind = bool(np.any(vp[:, rows] != 0.0))
     pose = veh[3] if wind else veh[2]
     return {int(k): VectorKey(law, pose, veh[1], POLAR_LANES[int(k)], bool(key.stage_rate),
-                              bool(ideal), lp.shape[1], vp.shape[1]) for k in kinds}, ""
+                              bool(opts.ideal), lp.shape[1], vp.shape[1]) for k in kinds}, ""
 
 
-def _run_vector(vkey: VectorKey, lp: Any, cp: Any, vp: Any, s0: Any, eps: Any, v_max: Any,
-                n_steps: int, dt: float, t_ss: float, met: Any, done: Any, redo: Any,
-                threads: int) -> None:
+def _run_vector(vkey: VectorKey, opts: RunOptions, runs: RunInputs, out: RunOutputs,
+                redo: NDArray[np.int64], threads: int) -> None:
     run_blocks = block_kernel(vkey)
-    n = s0.shape[0]
+    n = runs.s0.shape[0]
     threads = max(1, min(threads, -(-n // BLOCK)))
     if threads == 1:
-        run_blocks(lp, cp, vp, s0, eps, v_max, n_steps, dt, t_ss, met, done, redo)
+        run_blocks(opts, runs, out, redo)
         return
     from concurrent.futures import ThreadPoolExecutor
 
@@ -117,57 +117,58 @@ def _run_vector(vkey: VectorKey, lp: Any, cp: Any, vp: Any, s0: Any, eps: Any, v
     def part(i: int) -> None:
         a, b = bounds[i], bounds[i + 1]
         if b > a:
-            run_blocks(lp[a:b], cp[a:b], vp[a:b], s0[a:b], eps[a:b], v_max[a:b], n_steps, dt,
-                       t_ss, met[a:b], done[a:b], redo[a:b])
+            run_blocks(opts, slice_runs(runs, a, b), slice_outputs(out, a, b, False),
+                       redo[a:b])
 
     with ThreadPoolExecutor(threads) as pool:
         list(pool.map(part, range(threads)))
 
 
-def call_batch(key: _integrator.IntegratorKey, ideal: bool, rate_native: float, *args: Any,
-               threads: int | None = None) -> dict[str, Any]:
+def _take_runs(runs: RunInputs, idx: NDArray[np.intp]) -> RunInputs:
+    # the runs ``idx`` of a batch (contiguous copies)
+    return RunInputs(*(np.ascontiguousarray(x[idx]) for x in runs))
+
+
+def _take_outputs(out: RunOutputs, idx: NDArray[np.intp]) -> RunOutputs:
+    # the rows ``idx`` of the outputs (copies; the record is never per run on the vector path)
+    return RunOutputs(*(np.ascontiguousarray(x[idx]) for x in out[:-1]), out.rec)
+
+
+def _put_outputs(out: RunOutputs, idx: NDArray[np.intp], part: RunOutputs) -> None:
+    # write the rows of ``part`` back into rows ``idx`` of ``out``
+    for full, rows in zip(out[:-1], part[:-1], strict=True):
+        full[idx] = rows
+
+
+def call_batch(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInputs,
+               out: RunOutputs, *, threads: int | None = None) -> dict[str, Any]:
     """Run a batch on the vector path when it allows, else on the scalar path.
 
     Same arguments as :func:`glass_guidance.sim.integrator.call_run_batch`. Returns what ran:
     ``{"path": "vector" | "scalar", "scalar_runs": runs integrated on the scalar path,
     "why_scalar": the reason a batch ran scalar ("" for the vector path)}``.
     """
-    (lp, cp, vp, s0, eps, n_steps, dt, rec_every, do_rec, rec, t_ss, naux, met, aux_max,
-     aux_min, aux_mean, aux_ss, n_done, noise_std, noise_seed, v_max) = args
-    n = s0.shape[0]
+    n = runs.s0.shape[0]
     nthreads = threads or min(os.cpu_count() or 1, 8)
-    plan, why = vector_plan(key, ideal, rate_native, lp, cp, vp, do_rec, naux, noise_std)
+    plan, why = vector_plan(key, opts, runs)
     if plan is None:
-        _integrator.call_run_batch(key, ideal, rate_native, *args, threads=threads)
+        _integrator.call_run_batch(key, opts, runs, out, threads=threads)
         return {"path": "scalar", "scalar_runs": n, "why_scalar": why}
     redo = np.zeros(n, dtype=np.int64)
-    kind = cp[:, 0]
+    kind = runs.cp[:, 0]
     for k, vkey in plan.items():
         if len(plan) == 1:
-            _run_vector(vkey, lp, cp, vp, s0, eps, v_max, n_steps, dt, t_ss, met, n_done, redo,
-                        nthreads)
+            _run_vector(vkey, opts, runs, out, redo, nthreads)
             continue
         idx = np.flatnonzero(kind == k)
-        sub_met = met[idx]
-        sub_done = n_done[idx]
+        sub_out = _take_outputs(out, idx)
         sub_redo = redo[idx]
-        _run_vector(vkey, lp[idx], cp[idx], vp[idx], s0[idx], eps[idx], v_max[idx], n_steps,
-                    dt, t_ss, sub_met, sub_done, sub_redo, nthreads)
-        met[idx] = sub_met
-        n_done[idx] = sub_done
+        _run_vector(vkey, opts, _take_runs(runs, idx), sub_out, sub_redo, nthreads)
+        _put_outputs(out, idx, sub_out)
         redo[idx] = sub_redo
     idx = np.flatnonzero(redo)
     if idx.size:  # the runs that left the ok path: the scalar path decides their status
-        sub = [np.ascontiguousarray(a[idx]) for a in (met, aux_max, aux_min, aux_mean, aux_ss,
-                                                      n_done)]
-        _integrator.call_run_batch(
-            key, ideal, rate_native, np.ascontiguousarray(lp[idx]),
-            np.ascontiguousarray(cp[idx]), np.ascontiguousarray(vp[idx]),
-            np.ascontiguousarray(s0[idx]), np.ascontiguousarray(eps[idx]), n_steps, dt,
-            rec_every, do_rec, rec, t_ss, naux, *sub[:5], sub[5],
-            np.ascontiguousarray(noise_std[idx]), np.ascontiguousarray(noise_seed[idx]),
-            np.ascontiguousarray(v_max[idx]), threads=threads)
-        for full, part in zip((met, aux_max, aux_min, aux_mean, aux_ss, n_done), sub,
-                              strict=True):
-            full[idx] = part
+        sub_out = _take_outputs(out, idx)
+        _integrator.call_run_batch(key, opts, _take_runs(runs, idx), sub_out, threads=threads)
+        _put_outputs(out, idx, sub_out)
     return {"path": "vector", "scalar_runs": int(idx.size), "why_scalar": ""}

@@ -284,49 +284,63 @@ def run_block(blk, n_steps, dt, t_ss):
     return nsamp, ss_n
 
 
-@nb.njit(nogil=True, error_model="numpy", cache=CACHE)
-def run_blocks(lp, cp, vp, s0, eps, v_max, n_steps, dt, t_ss, met, n_done, redo):
-    """Integrate ``s0.shape[0]`` runs in blocks of ``BLOCK`` lanes (releases the GIL).
+@nb.njit(inline="always", error_model="numpy")
+def _load(blk, runs, a):
+    # runs a .. a + BLOCK - 1 into the block's rows (a short last block repeats its last run)
+    n = runs.s0.shape[0]
+    blk[:] = 0.0
+    for j in range(B):
+        r = min(a + j, n - 1)
+        for m in range(runs.s0.shape[1]):
+            blk[(R_S + m) * B + j] = runs.s0[r, m]
+        for m in range(NL):
+            blk[(R_LP + m) * B + j] = runs.lp[r, m]
+        for m in range(7):
+            blk[(R_CP + m) * B + j] = runs.cp[r, m]
+        for m in range(NV):
+            blk[(R_VP + m) * B + j] = runs.vp[r, m]
+        blk[R_EPS * B + j] = runs.eps[r]
+        blk[R_VMAX * B + j] = runs.v_max[r]
 
-    Fills ``met`` and ``n_done`` of the runs that end ``ok``; sets ``redo`` (1) for the others,
-    whose rows are left to the scalar path.
+
+@nb.njit(inline="always", error_model="numpy")
+def _store(blk, opts, out, redo, a, nsamp, ss_n):
+    # the metrics of the block's runs that stayed ok; the others are marked in redo
+    met = out.met
+    for j in range(min(B, met.shape[0] - a)):
+        r = a + j
+        if blk[R_BAD * B + j] != 0.0:
+            redo[r] = 1
+            continue
+        redo[r] = 0
+        met[r, M_FIRST] = blk[R_FIRST * B + j]
+        met[r, M_LAST_EXIT] = blk[R_LAST * B + j]
+        met[r, M_SETTLE] = blk[R_SETTLE * B + j]
+        met[r, M_PEAK] = blk[R_PEAK * B + j]
+        met[r, M_SATFRAC] = blk[R_NSAT * B + j] / nsamp
+        met[r, M_PATH] = blk[R_PATH * B + j]
+        met[r, M_EFFORT] = blk[R_EFFORT * B + j]
+        met[r, M_E0] = blk[R_E0 * B + j]
+        met[r, M_EF] = blk[R_E * B + j]
+        met[r, M_ESS] = blk[R_SS * B + j] / ss_n if ss_n > 0 else math.nan
+        met[r, M_STATUS] = STATUS_OK
+        met[r, M_TEND] = opts.n_steps * opts.dt
+        met[r, M_MINR] = blk[R_MINR * B + j]
+        met[r, M_MAXR] = blk[R_MAXR * B + j]
+        out.n_done[r] = opts.n_steps
+
+
+@nb.njit(nogil=True, error_model="numpy", cache=CACHE)
+def run_blocks(opts, runs, out, redo):
+    """Integrate the ``runs.s0.shape[0]`` runs of ``runs``
+    (:class:`~glass_guidance.sim.kernel.RunInputs`) in blocks of ``BLOCK`` lanes with the
+    shared ``opts`` (:class:`~glass_guidance.sim.kernel.RunOptions`); releases the GIL.
+
+    Fills ``out.met`` and ``out.n_done`` of the runs that end ``ok``; sets ``redo`` (1) for the
+    others, whose rows are left to the scalar path.
     """
-    n = s0.shape[0]
-    ns = s0.shape[1]
     blk = np.zeros(N_ROWS * B)
-    for a in range(0, n, B):
-        blk[:] = 0.0
-        for j in range(B):
-            r = min(a + j, n - 1)  # a short last block repeats its last run
-            for m in range(ns):
-                blk[(R_S + m) * B + j] = s0[r, m]
-            for m in range(NL):
-                blk[(R_LP + m) * B + j] = lp[r, m]
-            for m in range(7):
-                blk[(R_CP + m) * B + j] = cp[r, m]
-            for m in range(NV):
-                blk[(R_VP + m) * B + j] = vp[r, m]
-            blk[R_EPS * B + j] = eps[r]
-            blk[R_VMAX * B + j] = v_max[r]
-        nsamp, ss_n = run_block(blk, n_steps, dt, t_ss)
-        for j in range(min(B, n - a)):
-            r = a + j
-            if blk[R_BAD * B + j] != 0.0:
-                redo[r] = 1
-                continue
-            redo[r] = 0
-            met[r, M_FIRST] = blk[R_FIRST * B + j]
-            met[r, M_LAST_EXIT] = blk[R_LAST * B + j]
-            met[r, M_SETTLE] = blk[R_SETTLE * B + j]
-            met[r, M_PEAK] = blk[R_PEAK * B + j]
-            met[r, M_SATFRAC] = blk[R_NSAT * B + j] / nsamp
-            met[r, M_PATH] = blk[R_PATH * B + j]
-            met[r, M_EFFORT] = blk[R_EFFORT * B + j]
-            met[r, M_E0] = blk[R_E0 * B + j]
-            met[r, M_EF] = blk[R_E * B + j]
-            met[r, M_ESS] = blk[R_SS * B + j] / ss_n if ss_n > 0 else math.nan
-            met[r, M_STATUS] = STATUS_OK
-            met[r, M_TEND] = n_steps * dt
-            met[r, M_MINR] = blk[R_MINR * B + j]
-            met[r, M_MAXR] = blk[R_MAXR * B + j]
-            n_done[r] = n_steps
+    for a in range(0, runs.s0.shape[0], B):
+        _load(blk, runs, a)
+        nsamp, ss_n = run_block(blk, opts.n_steps, opts.dt, opts.t_ss)
+        _store(blk, opts, out, redo, a, nsamp, ss_n)
