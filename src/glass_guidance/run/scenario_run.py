@@ -198,10 +198,12 @@ def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) 
     if figure:
         from glass_guidance.plots import has_vehicle_states, scenario_figure, vehicle_state_figure
 
+        title = Path(result.scenario.source).name
+        if result.scenario.track is not None or result.scenario.curve.velocity is not None:
+            title += " (positions in the frame moving with the curve's centre)"
         fig = write_figure_safely(lambda: scenario_figure(
             RunTimeSeries(result.timeseries), result.law.curve, tube=result.scenario.run.tube,
-            omega_max=result.vehicle.turn_rate_limit(),
-            title=Path(result.scenario.source).name), out / "figure.png")
+            omega_max=result.vehicle.turn_rate_limit(), title=title), out / "figure.png")
         if fig is not None:
             written.append(fig)
         desc = result.vehicle.describe()
