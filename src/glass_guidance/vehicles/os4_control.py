@@ -184,6 +184,207 @@ def _tilt(ax, ay, gz, psi):
 _JET_H = 0.01
 
 
+@nb.njit(inline="always")
+def _course_channel(vp, u, chi, chif, improved):
+    # the command filter and the course loop: (χ̇_f, χ̇, 1.0 when ω_max is active)
+    if u[U_RATE_NATIVE] > 0.5:
+        # rate-native law (autopilot loiter laws): its turn-rate command drives the virtual
+        # course directly, as in the planar course loop; the filter state follows χ
+        fdot = wrap_angle(chi - chif) / vp[C_TAU]
+        raw = u[U_RATE]
+    else:
+        fdot = wrap_angle(u[U_CHI_D] - chif) / vp[C_TAU]
+        raw = vp[C_KCHI] * wrap_angle(chif - chi)
+        if improved:
+            fdot += u[U_RATE]
+            raw += fdot
+    omax = vp[C_OMAX]
+    chi_dot = saturate(raw, omax)
+    csat = 1.0 if abs(raw) >= omax else 0.0
+    return fdot, chi_dot, csat
+
+
+@nb.njit(inline="always")
+def _course_derivatives(vp, s, u, sdot, fdot, chi_dot, csat, improved):
+    # χ̈, χ⃛ of the virtual course (improved mode; else 0): χ̈_d, χ⃛_d from three cascaded
+    # first-order filters of χ̇_d (lag cancelled to O(τ³), O(τ²)), then through the filter and
+    # the course loop; writes the filters' derivatives
+    chidd = 0.0
+    chiddd = 0.0
+    if improved:
+        taud = vp[C_TAUD]
+        df1 = (u[U_RATE] - s[S_RF1]) / taud
+        df2 = (df1 - s[S_RF2]) / taud
+        df3 = (df2 - s[S_RF3]) / taud
+        sdot[S_RF1] = df1
+        sdot[S_RF2] = df2
+        sdot[S_RF3] = df3
+        if u[U_RATE_NATIVE] < 0.5 and csat == 0.0:
+            cdd = df1 + taud * df2 + taud * taud * df3  # χ̈_d
+            cddd = df2 + 2.0 * taud * df3  # χ⃛_d
+            fdd = cdd + (u[U_RATE] - fdot) / vp[C_TAU]  # χ̈_f
+            fddd = cddd + (cdd - fdd) / vp[C_TAU]  # χ⃛_f
+            chidd = fdd + vp[C_KCHI] * (fdot - chi_dot)
+            chiddd = fddd + vp[C_KCHI] * (fdd - chidd)
+    else:
+        sdot[S_RF1] = 0.0
+        sdot[S_RF2] = 0.0
+        sdot[S_RF3] = 0.0
+    return chidd, chiddd
+
+
+@nb.njit(inline="always")
+def _tangential_speed(vp, s, u, cg, sg):
+    # the phase-locked tangential speed: (γ̇, ξ̇, V_t, V̇_t)
+    gam = u[U_GAMMA]
+    dist = u[U_D]
+    rr = dist - u[U_E]
+    sdir = 1.0 if math.sin(u[U_CHI_D] - gam) >= 0.0 else -1.0
+    gdot = (cg * s[S_VY] - sg * s[S_VX]) / dist
+    v0 = vp[C_V0]
+    xidot = gdot - sdir * v0 / rr
+    vt = v0
+    vtdot = 0.0
+    if vp[C_PL] > 0.5:
+        vraw = v0 - sdir * vp[C_KGAM] * rr * wrap_angle(s[S_XI])
+        vt = clip(vraw, vp[C_VMIN], vp[C_VMAX])
+        if vp[C_VMIN] < vraw < vp[C_VMAX]:
+            vtdot = -sdir * vp[C_KGAM] * rr * xidot
+    return gdot, xidot, vt, vtdot
+
+
+@nb.njit(inline="always")
+def _velocity_loop(vp, s, u, cg, sg, ct, st, gdot, vt, vtdot, chi_dot, improved):
+    # the velocity reference's P loop (with its feed-forward in improved mode and the known
+    # wind's drag cancelled), limited to a_max: (a_x, a_y, β = c/m or 0, limited)
+    vx = s[S_VX]
+    vy = s[S_VY]
+    e = u[U_E]
+    krad = vp[C_KRAD]
+    kv = vp[C_KV]
+    ax = kv * (vt * ct - krad * e * cg - vx)
+    ay = kv * (vt * st - krad * e * sg - vy)
+    if improved:
+        edot = cg * vx + sg * vy - u[U_R1] * gdot  # ė = ḋ − r'(γ) γ̇
+        ax += vtdot * ct - vt * chi_dot * st - krad * (edot * cg - e * gdot * sg)
+        ay += vtdot * st + vt * chi_dot * ct - krad * (edot * sg + e * gdot * cg)
+    # the drag the plant will feel on the air velocity, cancelled with the known wind
+    beta = 0.0
+    if vp[vp.size + P_WCOMP] > 0.5 and vp[vp.size + P_CDRAG] > 0.0:
+        beta = vp[vp.size + P_CDRAG] / vp[P_M]
+        ax += beta * (vx - vp[vp.size + P_WX])
+        ay += beta * (vy - vp[vp.size + P_WY])
+    an = math.hypot(ax, ay)
+    amax = vp[C_AMAX]
+    limited = an > amax
+    if limited:
+        ax *= amax / an
+        ay *= amax / an
+    return ax, ay, beta, limited
+
+
+@nb.njit(inline="always")
+def _thrust_and_tilt(vp, s, ax, ay, cpsi, spsi, limited, improved):
+    # acceleration -> thrust U1 and attitude (φ_d, θ_d); improved mode limits the tilt and
+    # returns the vertical g + a_z (paper mode: g): (a_x, a_y, g_z, U1, φ_d, θ_d, z_d − z,
+    # limited)
+    m = vp[P_M]
+    g = vp[P_G]
+    vz = s[S_VZ]
+    zerr = vp[C_ZD] - s[S_Z]
+    gz = g
+    if improved:
+        az = saturate(vp[C_KZ] * zerr - vp[C_KVZ] * vz, vp[C_AZMAX])
+        gz = g + az
+        hmax = gz * math.tan(min(vp[C_PHIMAX], vp[C_THMAX]))
+        h = math.hypot(ax, ay)
+        if h > hmax:
+            limited = True
+            ax *= hmax / h
+            ay *= hmax / h
+        u1 = m * math.sqrt(ax * ax + ay * ay + gz * gz)
+        phi_d = math.asin(clip(m * (ax * spsi - ay * cpsi) / u1, -1.0, 1.0))
+        th_d = math.atan2(ax * cpsi + ay * spsi, gz)
+    else:
+        th_d = saturate((ax * cpsi + ay * spsi) / g, vp[C_THMAX])
+        phi_d = saturate((ax * spsi - ay * cpsi) / g, vp[C_PHIMAX])
+        u1 = max(m * (g + vp[C_KZ] * zerr - vp[C_KVZ] * vz), 0.0)
+    return ax, ay, gz, u1, phi_d, th_d, zerr, limited
+
+
+@nb.njit(inline="always")
+def _attitude_jet(vp, s, ax, ay, gz, ct, st, vt, chi_dot, chidd, chiddd, beta, psdd, phi_d,
+                  th_d):
+    # the feed-forward of (φ̈_d, θ̈_d): rates and accelerations of (φ_d, θ_d) along the
+    # second-order jet in time of the centripetal feed-forward a + ȧ τ + ä τ²/2 and the yaw
+    # ψ + ψ̇ τ + ψ̈ τ²/2 (central differences at τ = ±h, exact to O(h²))
+    ct2 = chi_dot * chi_dot
+    dax = -vt * (chidd * st + ct2 * ct)
+    day = vt * (chidd * ct - ct2 * st)
+    ddax = vt * (-chiddd * st - 3.0 * chi_dot * chidd * ct + ct2 * chi_dot * st)
+    dday = vt * (chiddd * ct - 3.0 * chi_dot * chidd * st - ct2 * chi_dot * ct)
+    if beta > 0.0:  # the drag compensation's own derivatives, β v̇ and β v̈
+        ddax += beta * dax
+        dday += beta * day
+        dax += -beta * vt * chi_dot * st
+        day += beta * vt * chi_dot * ct
+    hj = _JET_H
+    hh = 0.5 * hj * hj
+    psi = s[S_PSI]
+    r = s[S_R]
+    pp, tp = _tilt(ax + hj * dax + hh * ddax, ay + hj * day + hh * dday, gz,
+                   psi + hj * r + hh * psdd)
+    pm, tm = _tilt(ax - hj * dax + hh * ddax, ay - hj * day + hh * dday, gz,
+                   psi - hj * r + hh * psdd)
+    # (φ_d, θ_d themselves are the jet's centre, equal to _tilt's to rounding)
+    return ((pp - 2.0 * phi_d + pm) / (hj * hj) + vp[C_KDPHI] * (pp - pm) / (2.0 * hj),
+            (tp - 2.0 * th_d + tm) / (hj * hj) + vp[C_KDTH] * (tp - tm) / (2.0 * hj))
+
+
+@nb.njit(inline="always")
+def _attitude_loops(vp, s, phi_d, th_d, psi_d, chi_dot, chidd, improved):
+    # the attitude PD loops (improved mode: the yaw loop with χ̇ and χ̈ fed forward and its
+    # acceleration limited): (φ̈, θ̈, ψ̈) commanded
+    phdd = vp[C_KPPHI] * (phi_d - s[S_PHI]) - vp[C_KDPHI] * s[S_P]
+    thdd = vp[C_KPTH] * (th_d - s[S_TH]) - vp[C_KDTH] * s[S_Q]
+    if improved:
+        yaw = vp[C_KPPSI] * wrap_angle(psi_d - s[S_PSI]) + vp[C_KDPSI] * (chi_dot - s[S_R])
+        psdd = saturate(yaw + chidd, vp[C_YAWACC])
+    else:
+        psdd = vp[C_KPPSI] * wrap_angle(psi_d - s[S_PSI]) - vp[C_KDPSI] * s[S_R]
+    return phdd, thdd, psdd
+
+
+@nb.njit(inline="always")
+def _rotors(vp, s, u1, phdd, thdd, psdd, improved):
+    # moments by model inversion, then the rotor speeds: improved mode compensates the
+    # gyroscopic moment once and mixes with priorities; paper mode commands the unconstrained
+    # allocation (the plant clips it). Returns (act, the allocation's Ω² min and max)
+    ix = vp[P_IX]
+    iy = vp[P_IY]
+    iz = vp[P_IZ]
+    arm = vp[P_L]
+    p = s[S_P]
+    q = s[S_Q]
+    r = s[S_R]
+    u2 = ix / arm * (phdd - q * r * (iy - iz) / ix)
+    u3 = iy / arm * (thdd - p * r * (iz - ix) / iy)
+    u4 = iz * (psdd - p * q * (ix - iy) / iz)
+    q1, q2, q3, q4 = allocate(vp, u1, u2, u3, u4)
+    if improved:
+        # one-pass gyroscopic compensation with the speeds this command would need
+        m1, m2, m3, m4 = _priority_mix(vp, u1, u2, u3, u4)
+        om_hat = residual_speed(math.sqrt(m1), math.sqrt(m2), math.sqrt(m3), math.sqrt(m4))
+        u2 += vp[P_JR] / arm * q * om_hat
+        u3 -= vp[P_JR] / arm * p * om_hat
+        q1, q2, q3, q4 = allocate(vp, u1, u2, u3, u4)
+        m1, m2, m3, m4 = _priority_mix(vp, u1, u2, u3, u4)
+        act = (u1, u2, u3, u4, math.sqrt(m1), math.sqrt(m2), math.sqrt(m3), math.sqrt(m4))
+    else:
+        act = (u1, u2, u3, u4, _ssqrt(q1), _ssqrt(q2), _ssqrt(q3), _ssqrt(q4))
+    return act, min(min(q1, q2), min(q3, q4)), max(max(q1, q2), max(q3, q4))
+
+
 @nb.njit(cache=True)
 def os4_controller(vp, t, s, u, sdot, aux):
     """Controller kernel of the OS4 (the cascade of the module docstring).
@@ -214,197 +415,40 @@ def os4_controller(vp, t, s, u, sdot, aux):
         Actuator command ``(U1, U2, U3, U4, Omega_1..Omega_4)`` [N, N, N, N m, rad/s]
         (:mod:`glass_guidance.vehicles.os4_model`).
     """
-    m = vp[P_M]
-    g = vp[P_G]
-    ix = vp[P_IX]
-    iy = vp[P_IY]
-    iz = vp[P_IZ]
-    arm = vp[P_L]
-    jr = vp[P_JR]
-    wmax2 = vp[P_WMAX] * vp[P_WMAX]
-    wmin2 = vp[P_WMIN] * vp[P_WMIN]
     improved = vp[C_MODE] > 0.5
-    chi_d = u[U_CHI_D]
-    e = u[U_E]
-    gam = u[U_GAMMA]
-    dist = u[U_D]
-    vx = s[S_VX]
-    vy = s[S_VY]
-    vz = s[S_VZ]
     chi = s[S_CHI]
-    chif = s[S_CHIF]
     psi = s[S_PSI]
-    phi = s[S_PHI]
-    th = s[S_TH]
-    p = s[S_P]
-    q = s[S_Q]
-    r = s[S_R]
-
-    # --- course channel -------------------------------------------------------------------
-    if u[U_RATE_NATIVE] > 0.5:
-        # rate-native law (autopilot loiter laws): its turn-rate command drives the virtual
-        # course directly, as in the planar course loop; the filter state follows χ
-        fdot = wrap_angle(chi - chif) / vp[C_TAU]
-        raw = u[U_RATE]
-    else:
-        fdot = wrap_angle(chi_d - chif) / vp[C_TAU]
-        raw = vp[C_KCHI] * wrap_angle(chif - chi)
-        if improved:
-            fdot += u[U_RATE]
-            raw += fdot
-    omax = vp[C_OMAX]
-    chi_dot = saturate(raw, omax)
-    csat = 1.0 if abs(raw) >= omax else 0.0
-
-    # --- derivatives of the course rate (improved mode) ---------------------------------------
-    # χ̈_d, χ⃛_d from three cascaded first-order filters of χ̇_d (lag cancelled to O(τ³), O(τ²));
-    # then χ̈, χ⃛ of the virtual course through the filter and the course loop
-    chidd = 0.0
-    chiddd = 0.0
-    if improved:
-        taud = vp[C_TAUD]
-        df1 = (u[U_RATE] - s[S_RF1]) / taud
-        df2 = (df1 - s[S_RF2]) / taud
-        df3 = (df2 - s[S_RF3]) / taud
-        sdot[S_RF1] = df1
-        sdot[S_RF2] = df2
-        sdot[S_RF3] = df3
-        if u[U_RATE_NATIVE] < 0.5 and csat == 0.0:
-            cdd = df1 + taud * df2 + taud * taud * df3  # χ̈_d
-            cddd = df2 + 2.0 * taud * df3  # χ⃛_d
-            fdd = cdd + (u[U_RATE] - fdot) / vp[C_TAU]  # χ̈_f
-            fddd = cddd + (cdd - fdd) / vp[C_TAU]  # χ⃛_f
-            chidd = fdd + vp[C_KCHI] * (fdot - chi_dot)
-            chiddd = fddd + vp[C_KCHI] * (fdd - chidd)
-    else:
-        sdot[S_RF1] = 0.0
-        sdot[S_RF2] = 0.0
-        sdot[S_RF3] = 0.0
-
-    # --- phase-locked tangential speed ------------------------------------------------------
-    cg = math.cos(gam)
-    sg = math.sin(gam)
-    rr = dist - e
-    sdir = 1.0 if math.sin(chi_d - gam) >= 0.0 else -1.0
-    gdot = (cg * vy - sg * vx) / dist
-    v0 = vp[C_V0]
-    xidot = gdot - sdir * v0 / rr
-    vt = v0
-    vtdot = 0.0
-    if vp[C_PL] > 0.5:
-        vraw = v0 - sdir * vp[C_KGAM] * rr * wrap_angle(s[S_XI])
-        vt = clip(vraw, vp[C_VMIN], vp[C_VMAX])
-        if vp[C_VMIN] < vraw < vp[C_VMAX]:
-            vtdot = -sdir * vp[C_KGAM] * rr * xidot
-
-    # --- velocity reference and P loop ------------------------------------------------------
+    fdot, chi_dot, csat = _course_channel(vp, u, chi, s[S_CHIF], improved)
+    chidd, chiddd = _course_derivatives(vp, s, u, sdot, fdot, chi_dot, csat, improved)
+    cg = math.cos(u[U_GAMMA])
+    sg = math.sin(u[U_GAMMA])
+    gdot, xidot, vt, vtdot = _tangential_speed(vp, s, u, cg, sg)
     ct = math.cos(chi)
     st = math.sin(chi)
-    krad = vp[C_KRAD]
-    kv = vp[C_KV]
-    ax = kv * (vt * ct - krad * e * cg - vx)
-    ay = kv * (vt * st - krad * e * sg - vy)
-    if improved:
-        edot = cg * vx + sg * vy - u[U_R1] * gdot  # ė = ḋ − r'(γ) γ̇
-        ax += vtdot * ct - vt * chi_dot * st - krad * (edot * cg - e * gdot * sg)
-        ay += vtdot * st + vt * chi_dot * ct - krad * (edot * sg + e * gdot * cg)
-    # the drag the plant will feel on the air velocity, cancelled with the known wind
-    beta = 0.0
-    if vp[vp.size + P_WCOMP] > 0.5 and vp[vp.size + P_CDRAG] > 0.0:
-        beta = vp[vp.size + P_CDRAG] / m
-        ax += beta * (vx - vp[vp.size + P_WX])
-        ay += beta * (vy - vp[vp.size + P_WY])
-    an = math.hypot(ax, ay)
-    amax = vp[C_AMAX]
-    limited = an > amax
-    if limited:
-        ax *= amax / an
-        ay *= amax / an
-
-    # --- acceleration -> attitude and thrust --------------------------------------------------
+    ax, ay, beta, limited = _velocity_loop(vp, s, u, cg, sg, ct, st, gdot, vt, vtdot, chi_dot,
+                                           improved)
     cpsi = math.cos(psi)
     spsi = math.sin(psi)
-    zerr = vp[C_ZD] - s[S_Z]
-    if improved:
-        az = saturate(vp[C_KZ] * zerr - vp[C_KVZ] * vz, vp[C_AZMAX])
-        gz = g + az
-        hmax = gz * math.tan(min(vp[C_PHIMAX], vp[C_THMAX]))
-        h = math.hypot(ax, ay)
-        if h > hmax:
-            limited = True
-            ax *= hmax / h
-            ay *= hmax / h
-        u1 = m * math.sqrt(ax * ax + ay * ay + gz * gz)
-        phi_d = math.asin(clip(m * (ax * spsi - ay * cpsi) / u1, -1.0, 1.0))
-        th_d = math.atan2(ax * cpsi + ay * spsi, gz)
-    else:
-        th_d = saturate((ax * cpsi + ay * spsi) / g, vp[C_THMAX])
-        phi_d = saturate((ax * spsi - ay * cpsi) / g, vp[C_PHIMAX])
-        u1 = max(m * (g + vp[C_KZ] * zerr - vp[C_KVZ] * vz), 0.0)
+    ax, ay, gz, u1, phi_d, th_d, zerr, limited = _thrust_and_tilt(vp, s, ax, ay, cpsi, spsi,
+                                                                  limited, improved)
     psi_d = chi
-
-    # --- attitude loops -------------------------------------------------------------------
-    if improved:
-        psdd = saturate(vp[C_KPPSI] * wrap_angle(psi_d - psi) + vp[C_KDPSI] * (chi_dot - r)
-                        + chidd, vp[C_YAWACC])
-        phdd = vp[C_KPPHI] * (phi_d - phi) - vp[C_KDPHI] * p
-        thdd = vp[C_KPTH] * (th_d - th) - vp[C_KDTH] * q
-        if not limited:
-            # rates and accelerations of (φ_d, θ_d) along the second-order jet in time of the
-            # centripetal feed-forward a + ȧ τ + ä τ²/2 and the yaw ψ + ψ̇ τ + ψ̈ τ²/2
-            # (central differences at τ = ±h, exact to O(h²))
-            ct2 = chi_dot * chi_dot
-            dax = -vt * (chidd * st + ct2 * ct)
-            day = vt * (chidd * ct - ct2 * st)
-            ddax = vt * (-chiddd * st - 3.0 * chi_dot * chidd * ct + ct2 * chi_dot * st)
-            dday = vt * (chiddd * ct - 3.0 * chi_dot * chidd * st - ct2 * chi_dot * ct)
-            if beta > 0.0:  # the drag compensation's own derivatives, β v̇ and β v̈
-                ddax += beta * dax
-                dday += beta * day
-                dax += -beta * vt * chi_dot * st
-                day += beta * vt * chi_dot * ct
-            hj = _JET_H
-            hh = 0.5 * hj * hj
-            pp, tp = _tilt(ax + hj * dax + hh * ddax, ay + hj * day + hh * dday, gz,
-                           psi + hj * r + hh * psdd)
-            pm, tm = _tilt(ax - hj * dax + hh * ddax, ay - hj * day + hh * dday, gz,
-                           psi - hj * r + hh * psdd)
-            # (φ_d, θ_d themselves are the jet's centre, equal to _tilt's to rounding)
-            phdd += (pp - 2.0 * phi_d + pm) / (hj * hj) + vp[C_KDPHI] * (pp - pm) / (2.0 * hj)
-            thdd += (tp - 2.0 * th_d + tm) / (hj * hj) + vp[C_KDTH] * (tp - tm) / (2.0 * hj)
-    else:
-        phdd = vp[C_KPPHI] * (phi_d - phi) - vp[C_KDPHI] * p
-        thdd = vp[C_KPTH] * (th_d - th) - vp[C_KDTH] * q
-        psdd = vp[C_KPPSI] * wrap_angle(psi_d - psi) - vp[C_KDPSI] * r
-    u2 = ix / arm * (phdd - q * r * (iy - iz) / ix)
-    u3 = iy / arm * (thdd - p * r * (iz - ix) / iy)
-    u4 = iz * (psdd - p * q * (ix - iy) / iz)
-    q1, q2, q3, q4 = allocate(vp, u1, u2, u3, u4)
-    if improved:
-        # one-pass gyroscopic compensation with the speeds this command would need
-        m1, m2, m3, m4 = _priority_mix(vp, u1, u2, u3, u4)
-        om_hat = residual_speed(math.sqrt(m1), math.sqrt(m2), math.sqrt(m3), math.sqrt(m4))
-        u2 += jr / arm * q * om_hat
-        u3 -= jr / arm * p * om_hat
-        q1, q2, q3, q4 = allocate(vp, u1, u2, u3, u4)
-        m1, m2, m3, m4 = _priority_mix(vp, u1, u2, u3, u4)
-        act = (u1, u2, u3, u4, math.sqrt(m1), math.sqrt(m2), math.sqrt(m3), math.sqrt(m4))
-    else:
-        # paper mode: the unconstrained allocation is the command (the plant clips it)
-        act = (u1, u2, u3, u4, _ssqrt(q1), _ssqrt(q2), _ssqrt(q3), _ssqrt(q4))
-    qmin = min(min(q1, q2), min(q3, q4))
-    qmax = max(max(q1, q2), max(q3, q4))
-    rsat = 1.0 if (qmin < wmin2 or qmax > wmax2) else 0.0
+    phdd, thdd, psdd = _attitude_loops(vp, s, phi_d, th_d, psi_d, chi_dot, chidd, improved)
+    if improved and not limited:
+        jet_phi, jet_th = _attitude_jet(vp, s, ax, ay, gz, ct, st, vt, chi_dot, chidd, chiddd,
+                                        beta, psdd, phi_d, th_d)
+        phdd += jet_phi
+        thdd += jet_th
+    act, qmin, qmax = _rotors(vp, s, u1, phdd, thdd, psdd, improved)
     sdot[S_CHI] = chi_dot
     sdot[S_CHIF] = fdot
     sdot[S_XI] = xidot
-
     aux[A_PHID] = phi_d
     aux[A_THD] = th_d
     aux[A_PSID] = psi_d
     aux[A_TILTC] = max(abs(phi_d), abs(th_d))
     aux[A_WCMIN] = _ssqrt(qmin)
     aux[A_WCMAX] = _ssqrt(qmax)
-    aux[A_RSAT] = rsat
+    aux[A_RSAT] = 1.0 if (qmin < vp[P_WMIN] * vp[P_WMIN] or qmax > vp[P_WMAX] * vp[P_WMAX]) \
+        else 0.0
     aux[A_ZERR] = -zerr
     return chi_dot, csat, act
