@@ -186,19 +186,26 @@ _JET_H = 0.01
 
 @nb.njit(inline="always")
 def _course_channel(vp, u, chi, chif, improved):
-    # the command filter and the course loop: (χ̇_f, χ̇, 1.0 when ω_max is active)
-    if u[U_RATE_NATIVE] > 0.5:
+    # the command filter and the course loop: (χ̇_f, χ̇, 1.0 when ω_max is active). Every
+    # array entry is read first (in every helper here): an array read only inside a branch
+    # keeps a reference count, which this kernel would pay per call
+    tau = vp[C_TAU]
+    kchi = vp[C_KCHI]
+    omax = vp[C_OMAX]
+    native = u[U_RATE_NATIVE]
+    rate = u[U_RATE]
+    chi_d = u[U_CHI_D]
+    if native > 0.5:
         # rate-native law (autopilot loiter laws): its turn-rate command drives the virtual
         # course directly, as in the planar course loop; the filter state follows χ
-        fdot = wrap_angle(chi - chif) / vp[C_TAU]
-        raw = u[U_RATE]
+        fdot = wrap_angle(chi - chif) / tau
+        raw = rate
     else:
-        fdot = wrap_angle(u[U_CHI_D] - chif) / vp[C_TAU]
-        raw = vp[C_KCHI] * wrap_angle(chif - chi)
+        fdot = wrap_angle(chi_d - chif) / tau
+        raw = kchi * wrap_angle(chif - chi)
         if improved:
-            fdot += u[U_RATE]
+            fdot += rate
             raw += fdot
-    omax = vp[C_OMAX]
     chi_dot = saturate(raw, omax)
     csat = 1.0 if abs(raw) >= omax else 0.0
     return fdot, chi_dot, csat
@@ -209,27 +216,33 @@ def _course_derivatives(vp, s, u, sdot, fdot, chi_dot, csat, improved):
     # χ̈, χ⃛ of the virtual course (improved mode; else 0): χ̈_d, χ⃛_d from three cascaded
     # first-order filters of χ̇_d (lag cancelled to O(τ³), O(τ²)), then through the filter and
     # the course loop; writes the filters' derivatives
+    taud = vp[C_TAUD]
+    tau = vp[C_TAU]
+    kchi = vp[C_KCHI]
+    rate = u[U_RATE]
+    native = u[U_RATE_NATIVE]
+    rf1 = s[S_RF1]
+    rf2 = s[S_RF2]
+    rf3 = s[S_RF3]
     chidd = 0.0
     chiddd = 0.0
+    df1 = 0.0
+    df2 = 0.0
+    df3 = 0.0
     if improved:
-        taud = vp[C_TAUD]
-        df1 = (u[U_RATE] - s[S_RF1]) / taud
-        df2 = (df1 - s[S_RF2]) / taud
-        df3 = (df2 - s[S_RF3]) / taud
-        sdot[S_RF1] = df1
-        sdot[S_RF2] = df2
-        sdot[S_RF3] = df3
-        if u[U_RATE_NATIVE] < 0.5 and csat == 0.0:
+        df1 = (rate - rf1) / taud
+        df2 = (df1 - rf2) / taud
+        df3 = (df2 - rf3) / taud
+        if native < 0.5 and csat == 0.0:
             cdd = df1 + taud * df2 + taud * taud * df3  # χ̈_d
             cddd = df2 + 2.0 * taud * df3  # χ⃛_d
-            fdd = cdd + (u[U_RATE] - fdot) / vp[C_TAU]  # χ̈_f
-            fddd = cddd + (cdd - fdd) / vp[C_TAU]  # χ⃛_f
-            chidd = fdd + vp[C_KCHI] * (fdot - chi_dot)
-            chiddd = fddd + vp[C_KCHI] * (fdd - chidd)
-    else:
-        sdot[S_RF1] = 0.0
-        sdot[S_RF2] = 0.0
-        sdot[S_RF3] = 0.0
+            fdd = cdd + (rate - fdot) / tau  # χ̈_f
+            fddd = cddd + (cdd - fdd) / tau  # χ⃛_f
+            chidd = fdd + kchi * (fdot - chi_dot)
+            chiddd = fddd + kchi * (fdd - chidd)
+    sdot[S_RF1] = df1
+    sdot[S_RF2] = df2
+    sdot[S_RF3] = df3
     return chidd, chiddd
 
 
@@ -239,17 +252,25 @@ def _tangential_speed(vp, s, u, cg, sg):
     gam = u[U_GAMMA]
     dist = u[U_D]
     rr = dist - u[U_E]
-    sdir = 1.0 if math.sin(u[U_CHI_D] - gam) >= 0.0 else -1.0
-    gdot = (cg * s[S_VY] - sg * s[S_VX]) / dist
+    chi_d = u[U_CHI_D]
+    vx = s[S_VX]
+    vy = s[S_VY]
+    xi = s[S_XI]
     v0 = vp[C_V0]
+    lock = vp[C_PL]
+    kgam = vp[C_KGAM]
+    vmin = vp[C_VMIN]
+    vmax = vp[C_VMAX]
+    sdir = 1.0 if math.sin(chi_d - gam) >= 0.0 else -1.0
+    gdot = (cg * vy - sg * vx) / dist
     xidot = gdot - sdir * v0 / rr
     vt = v0
     vtdot = 0.0
-    if vp[C_PL] > 0.5:
-        vraw = v0 - sdir * vp[C_KGAM] * rr * wrap_angle(s[S_XI])
-        vt = clip(vraw, vp[C_VMIN], vp[C_VMAX])
-        if vp[C_VMIN] < vraw < vp[C_VMAX]:
-            vtdot = -sdir * vp[C_KGAM] * rr * xidot
+    if lock > 0.5:
+        vraw = v0 - sdir * kgam * rr * wrap_angle(xi)
+        vt = clip(vraw, vmin, vmax)
+        if vmin < vraw < vmax:
+            vtdot = -sdir * kgam * rr * xidot
     return gdot, xidot, vt, vtdot
 
 
@@ -260,22 +281,28 @@ def _velocity_loop(vp, s, u, cg, sg, ct, st, gdot, vt, vtdot, chi_dot, improved)
     vx = s[S_VX]
     vy = s[S_VY]
     e = u[U_E]
+    r1 = u[U_R1]
     krad = vp[C_KRAD]
     kv = vp[C_KV]
+    amax = vp[C_AMAX]
+    m = vp[P_M]
+    comp = vp[vp.size + P_WCOMP]
+    cdrag = vp[vp.size + P_CDRAG]
+    wx = vp[vp.size + P_WX]
+    wy = vp[vp.size + P_WY]
     ax = kv * (vt * ct - krad * e * cg - vx)
     ay = kv * (vt * st - krad * e * sg - vy)
     if improved:
-        edot = cg * vx + sg * vy - u[U_R1] * gdot  # ė = ḋ − r'(γ) γ̇
+        edot = cg * vx + sg * vy - r1 * gdot  # ė = ḋ − r'(γ) γ̇
         ax += vtdot * ct - vt * chi_dot * st - krad * (edot * cg - e * gdot * sg)
         ay += vtdot * st + vt * chi_dot * ct - krad * (edot * sg + e * gdot * cg)
     # the drag the plant will feel on the air velocity, cancelled with the known wind
     beta = 0.0
-    if vp[vp.size + P_WCOMP] > 0.5 and vp[vp.size + P_CDRAG] > 0.0:
-        beta = vp[vp.size + P_CDRAG] / vp[P_M]
-        ax += beta * (vx - vp[vp.size + P_WX])
-        ay += beta * (vy - vp[vp.size + P_WY])
+    if comp > 0.5 and cdrag > 0.0:
+        beta = cdrag / m
+        ax += beta * (vx - wx)
+        ay += beta * (vy - wy)
     an = math.hypot(ax, ay)
-    amax = vp[C_AMAX]
     limited = an > amax
     if limited:
         ax *= amax / an
@@ -318,6 +345,10 @@ def _attitude_jet(vp, s, ax, ay, gz, ct, st, vt, chi_dot, chidd, chiddd, beta, p
     # the feed-forward of (φ̈_d, θ̈_d): rates and accelerations of (φ_d, θ_d) along the
     # second-order jet in time of the centripetal feed-forward a + ȧ τ + ä τ²/2 and the yaw
     # ψ + ψ̇ τ + ψ̈ τ²/2 (central differences at τ = ±h, exact to O(h²))
+    psi = s[S_PSI]
+    r = s[S_R]
+    kd_phi = vp[C_KDPHI]
+    kd_th = vp[C_KDTH]
     ct2 = chi_dot * chi_dot
     dax = -vt * (chidd * st + ct2 * ct)
     day = vt * (chidd * ct - ct2 * st)
@@ -330,15 +361,13 @@ def _attitude_jet(vp, s, ax, ay, gz, ct, st, vt, chi_dot, chidd, chiddd, beta, p
         day += beta * vt * chi_dot * ct
     hj = _JET_H
     hh = 0.5 * hj * hj
-    psi = s[S_PSI]
-    r = s[S_R]
     pp, tp = _tilt(ax + hj * dax + hh * ddax, ay + hj * day + hh * dday, gz,
                    psi + hj * r + hh * psdd)
     pm, tm = _tilt(ax - hj * dax + hh * ddax, ay - hj * day + hh * dday, gz,
                    psi - hj * r + hh * psdd)
     # (φ_d, θ_d themselves are the jet's centre, equal to _tilt's to rounding)
-    return ((pp - 2.0 * phi_d + pm) / (hj * hj) + vp[C_KDPHI] * (pp - pm) / (2.0 * hj),
-            (tp - 2.0 * th_d + tm) / (hj * hj) + vp[C_KDTH] * (tp - tm) / (2.0 * hj))
+    return ((pp - 2.0 * phi_d + pm) / (hj * hj) + kd_phi * (pp - pm) / (2.0 * hj),
+            (tp - 2.0 * th_d + tm) / (hj * hj) + kd_th * (tp - tm) / (2.0 * hj))
 
 
 @nb.njit(inline="always")
@@ -364,6 +393,7 @@ def _rotors(vp, s, u1, phdd, thdd, psdd, improved):
     iy = vp[P_IY]
     iz = vp[P_IZ]
     arm = vp[P_L]
+    jr = vp[P_JR]
     p = s[S_P]
     q = s[S_Q]
     r = s[S_R]
@@ -375,8 +405,8 @@ def _rotors(vp, s, u1, phdd, thdd, psdd, improved):
         # one-pass gyroscopic compensation with the speeds this command would need
         m1, m2, m3, m4 = _priority_mix(vp, u1, u2, u3, u4)
         om_hat = residual_speed(math.sqrt(m1), math.sqrt(m2), math.sqrt(m3), math.sqrt(m4))
-        u2 += vp[P_JR] / arm * q * om_hat
-        u3 -= vp[P_JR] / arm * p * om_hat
+        u2 += jr / arm * q * om_hat
+        u3 -= jr / arm * p * om_hat
         q1, q2, q3, q4 = allocate(vp, u1, u2, u3, u4)
         m1, m2, m3, m4 = _priority_mix(vp, u1, u2, u3, u4)
         act = (u1, u2, u3, u4, math.sqrt(m1), math.sqrt(m2), math.sqrt(m3), math.sqrt(m4))
