@@ -51,10 +51,12 @@ def run_cmd(scenario: Path, out: Path, no_figure: bool) -> None:
     for leg in s.get("legs", []) if scn.legs else []:
         alt = leg.get("altitude_settle_time_s", "absent")
         alt_txt = "" if alt == "absent" else f", altitude settled {_fmt(alt)} s"
+        # a leg no longer than the steady window: its "steady" error is its mean |e|
+        short = leg["end_s"] - leg["start_s"] <= scn.run.steady_window
+        err = "mean |e| over the leg" if short else "steady error"
         click.echo(f"  {leg['name']} ({leg['start_s']:g}-{leg['end_s']:g} s): status "
                    f"{leg['status']}, tube entry {_fmt(leg['tube_entry_time_s'])} s{alt_txt}, "
-                   f"{leg['orbits']:.2f} orbit(s), steady error "
-                   f"{_fmt(leg['steady_state_error_m'])} m")
+                   f"{leg['orbits']:.2f} orbit(s), {err} {_fmt(leg['steady_state_error_m'])} m")
 
 
 def _fmt(v: float | None) -> str:
