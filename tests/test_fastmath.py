@@ -56,7 +56,8 @@ def _loop2(f):
 
 
 FUNCS = {name: _loop1(getattr(fm, name)) for name in ("exp", "tanh", "sin", "cos", "atan",
-                                                        "acos", "wrap_angle_small")}
+                                                        "acos", "wrap_angle_small",
+                                                        "atan_exp")}
 ATAN2 = _loop2(fm.atan2)
 
 
@@ -86,6 +87,11 @@ CASES = [
     ("cos", np.cos, [_uniform(-10.0, 10.0), _uniform(-fm.TRIG_LIMIT, fm.TRIG_LIMIT),
                      _log_magnitude(-320, 6)], 1.0),
     ("atan", np.arctan, [_uniform(-3.0, 3.0), _log_magnitude(-320, 308)], 1.0),
+    # atan(e^u) against NumPy's composition (itself rounded twice), over every u where e^u is
+    # not 0 (subnormal results included) and into the range where it rounds to π/2
+    ("atan_exp", lambda x: np.arctan(np.exp(x)), [_uniform(-745.1, 50.0), _uniform(-5.0, 5.0),
+                                                  _uniform(-745.1, -700.0),
+                                                  _log_magnitude(-320, 1)], 4.0),
     ("acos", np.arccos, [_uniform(-1.0, 1.0), 1.0 - 10.0 ** _RNG.uniform(-16, 0, _N),
                          -1.0 + 10.0 ** _RNG.uniform(-16, 0, _N)], 3.0),
 ]
@@ -129,6 +135,8 @@ def test_special_values():
         assert _same(FUNCS["exp"](edges), np.exp(edges))
     assert _same(FUNCS["tanh"](specials), [0.0, -0.0, 1.0, -1.0, nan])
     assert _same(FUNCS["atan"](specials), [0.0, -0.0, math.pi / 2, -math.pi / 2, nan])
+    assert _same(FUNCS["atan_exp"](specials), [math.pi / 4, math.pi / 4, math.pi / 2, 0.0, nan])
+    assert _same(FUNCS["atan_exp"]([-746.0, 40.0, 1e300]), [0.0, math.pi / 2, math.pi / 2])
     assert _same(FUNCS["sin"]([0.0, -0.0, nan]), [0.0, -0.0, nan])
     assert _same(FUNCS["cos"]([0.0, -0.0, nan]), [1.0, 1.0, nan])
     assert _same(FUNCS["acos"]([1.0, -1.0, 1.5, nan]), [0.0, math.pi, nan, nan])
@@ -166,7 +174,7 @@ def test_the_functions_are_call_free_so_a_loop_of_them_vectorises():
         for i in range(x.size):
             s, c = fm.sincos(x[i])
             t, e = fm.tanh_exp(x[i])
-            out[i] = s + c + t + e + fm.atan2(s, c) + fm.atan(x[i])
+            out[i] = s + c + t + e + fm.atan2(s, c) + fm.atan(x[i]) + fm.atan_exp(x[i])
 
     x = np.linspace(-3.0, 3.0, 64)
     out = np.empty_like(x)
@@ -176,5 +184,13 @@ def test_the_functions_are_call_free_so_a_loop_of_them_vectorises():
     for name in ("sin", "cos", "atan2", "atan", "tanh", "exp"):
         assert not re.search(rf"call\w*\s+\S*\b{name}\b", asm), f"calls {name}"
     expected = (np.sin(x) + np.cos(x) + np.tanh(x) + np.exp(-2 * np.abs(x))
-                + np.arctan2(np.sin(x), np.cos(x)) + np.arctan(x))
+                + np.arctan2(np.sin(x), np.cos(x)) + np.arctan(x) + np.arctan(np.exp(x)))
     assert np.allclose(out, expected, rtol=1e-14, atol=1e-14)
+
+
+def test_twice_atan_exp_is_glass_approach_angle():
+    # the identity the circle lane uses: 2·atan(e^u) = acos(−tanh u), here in the scalar law's
+    # well-conditioned form atan2(sech u, −tanh u) (tanh rounds to ±1 long before it ends)
+    u = np.concatenate([_uniform(-30.0, 30.0), _uniform(-1.0, 1.0)])
+    ref = np.arctan2(1.0 / np.cosh(u), -np.tanh(u))
+    assert np.max(_ulp(2.0 * FUNCS["atan_exp"](u), ref)) <= 8.0

@@ -131,6 +131,61 @@ def test_a_batch_of_circles_and_ellipses_runs_by_kind(monkeypatch):
                        equal_nan=True)
 
 
+def _plan_flags(law, veh, n=4):
+    from glass_guidance.sim.kernel import RunInputs
+    from glass_guidance.sim.simulate import _batch_key
+
+    lp = np.tile(law.params(), (n, 1))
+    cp = np.tile(law.curve.params(), (n, 1))
+    vp = np.tile(veh.params(), (n, 1))
+    key = _batch_key(type(law), type(veh), vp)
+    opts = _FakeOpts()
+    runs = RunInputs(*(np.zeros((n, 1)) for _ in RunInputs._fields))._replace(
+        lp=lp, cp=cp, vp=vp, noise_std=np.zeros(n))
+    plan, why = vec.vector_plan(key, opts, runs)
+    assert plan is not None, why
+    (vkey,) = plan.values()
+    return vkey.read_rate, vkey.filtered
+
+
+class _FakeOpts:
+    do_rec = False
+    rate_native = False
+    naux = 0
+    ideal = False
+
+
+def test_the_plan_leaves_out_what_no_run_reads():
+    # the law's rate is computed only for a vehicle that reads it (feed-forward without a
+    # filter, ideal kinematics) or a curve other than a circle; the filter only if a run has one
+    circle = Glass(Circle(radius=200.0), k=0.02)
+    ellipse = Glass(Ellipse(a=250.0, b=120.0), k=0.02)
+    assert _plan_flags(circle, CourseLoop(speed=20.0)) == (False, False)
+    assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True)) == (True, False)
+    assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True, tau_filter=0.1)) == (
+        False, True)
+    assert _plan_flags(ellipse, CourseLoop(speed=20.0)) == (True, False)
+    assert _plan_flags(circle, Kinematic(speed=20.0)) == (True, False)
+
+
+def test_a_batch_mixing_filters_and_feedforward_matches(monkeypatch):
+    # one batch whose runs differ in τ and feed-forward: the general lane (rate read, filter
+    # selected per lane) against the scalar path
+    law = Glass(Circle(radius=200.0), k=0.02)
+    vehs = [CourseLoop(speed=20.0, k_chi=20.0, omega_max=0.5, feedforward=ff, tau_filter=tau)
+            for ff, tau in ((False, 0.0), (True, 0.0), (True, 0.2), (False, 0.2))]
+    pos, crs = _starts(64, 7)
+    s0 = np.array([vehs[i % 4].initial_state(p, c, c)
+                   for i, (p, c) in enumerate(zip(pos, crs, strict=True))])
+    vp = np.array([vehs[i % 4].params() for i in range(64)])
+    out = {}
+    for mode in ("auto", "off"):
+        monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", mode)
+        out[mode] = simulate_packed(Glass, CourseLoop, law.params(), law.curve.params(), vp,
+                                    s0, 0.5, 30.0, 0.02, speed=20.0)
+    _assert_same(out["auto"], out["off"])
+
+
 def test_runs_that_stop_early_get_the_scalar_status(monkeypatch):
     # the paper's printed sign diverges: the runs end on the vector path's stop conditions and
     # are handed to the scalar path, which names the status

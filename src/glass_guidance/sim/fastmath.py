@@ -9,7 +9,8 @@ the same minimax polynomials); ``tanh`` uses its Taylor series near 0 and ``exp`
 
 Accuracy against NumPy (glibc), measured in ``tests/test_fastmath.py`` over each function's
 whole supported range: ≤ 1 ulp for ``exp``, ``sin``, ``cos``, ``atan``; ≤ 2 ulp for ``atan2``,
-``tanh``; ``acos`` (through ``atan2``) within 2 ulp plus the rounding of ``(1 − x)(1 + x)``.
+``tanh``; ≤ 4 ulp for ``atan_exp`` (atan(e^u) with one division); ``acos`` (through ``atan2``)
+within 2 ulp plus the rounding of ``(1 − x)(1 + x)``.
 
 Supported ranges and special values:
 
@@ -18,6 +19,8 @@ Supported ranges and special values:
 * ``sincos(x)``: |x| ≤ :data:`TRIG_LIMIT` (1e6 rad), where the three-part reduction by π/2 is
   exact; outside it (``±inf`` included) both results are NaN (the integrator then hands the run
   to the scalar path). ``sin(±0) = ±0``.
+* ``atan_exp(u)``: every float; 0 below −745.13 (where e^u is 0), π/2 above 40 (where
+  atan(e^u) rounds to it), ``atan_exp(nan) = nan``.
 * ``atan``, ``atan2``, ``tanh``, ``acos``: every float, with the IEEE special values (signed
   zeros, ``atan2`` of infinities, ``tanh(±inf) = ±1``); NaN in, NaN out.
 * ``wrap_angle_small(a)``: :func:`glass_guidance.core.angles.wrap_angle` for |a| ≤ 1e6
@@ -30,10 +33,11 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["exp", "tanh", "tanh_exp", "sincos", "sin", "cos", "atan", "atan2", "acos",
+__all__ = ["exp", "tanh", "tanh_exp", "atan_exp", "sincos", "sin", "cos", "atan", "atan2", "acos",
            "wrap_angle_small", "TRIG_LIMIT", "WRAP_LIMIT"]
 
 #: |x| beyond which :func:`sincos` returns NaN (its reduction by π/2 is exact up to here) [rad]
@@ -163,6 +167,26 @@ def exp(x):
 
 
 @nb.njit(inline="always", error_model="numpy")
+def atan_exp(u):
+    """atan(e^u) (≤ 4 ulp; 0 below −745.13, π/2 for large u), with one division: exp's
+    rational kernel e^r = N/D is handed to the arc tangent as the ratio (2^k N)/D instead of
+    being divided out first. ``2·atan_exp(u) = acos(−tanh u)``, GLASS's approach angle."""
+    uc = min(max(u, -746.0), 40.0)  # beyond 40, atan(e^u) rounds to π/2
+    kf = (uc * _INV_LN2 + _MAGIC) - _MAGIC
+    hi = uc - kf * _LN2_HI
+    lo = kf * _LN2_LO
+    r = hi - lo
+    t = r * r
+    c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
+    den = 2.0 - c
+    num = (1.0 - (lo - hi)) * den + r * c  # e^r = 1 + r + r c/(2 − c) = num/den
+    k = int(kf)
+    k1 = k >> 1
+    a = _atan_ratio(num * _pow2(k1) * _pow2(k - k1), den)
+    return a if u == u else u
+
+
+@nb.njit(inline="always", error_model="numpy")
 def _tanh_series(x):
     z = x * x
     p = _T12 + z * (_T13 + z * (_T14 + z * (_T15 + z * _T16)))
@@ -226,7 +250,7 @@ def sincos(x):
     y0 = s + tail
     bb = y0 - s
     y1 = (s - (y0 - bb)) + (tail - bb)
-    fq = fn - 4.0 * math.floor(fn * 0.25)  # the quadrant 0..3, as a float (no switch)
+    fq = fn - 4.0 * np.floor(fn * 0.25)  # the quadrant 0..3, as a float (no switch)
     sv = _ksin(y0, y1)
     cv = _kcos(y0, y1)
     odd = (fq == 1.0) | (fq == 3.0)
@@ -323,7 +347,7 @@ def wrap_angle_small(angle):
     branch-free and without its division (a multiplication by 1/2π), NaN beyond. The result
     is the same to the bit except where (angle + π)/2π is within an ulp of an integer (angle
     at the branch cut ±π mod 2π): then both lie in [−π, π) and differ by at most 1 ulp of 2π."""
-    w = angle - _TWO_PI * math.floor((angle + math.pi) * _INV_TWO_PI)
+    w = angle - _TWO_PI * np.floor((angle + math.pi) * _INV_TWO_PI)  # a float floor
     w = w - _TWO_PI if w >= math.pi else (w + _TWO_PI if w < -math.pi else w)
     return w if abs(angle) <= WRAP_LIMIT else math.nan
 

@@ -55,6 +55,8 @@ class VectorKey:
     ideal: bool
     n_law: int
     n_vehicle: int
+    read_rate: bool = True  # the vehicle reads the law's rate (False: it is not computed)
+    filtered: bool = True  # some run filters its command (False: the filter is left out)
 
 
 @functools.cache
@@ -62,7 +64,8 @@ def block_kernel(key: VectorKey) -> Any:
     """The compiled ``run_blocks`` for ``key`` (built once per process, cached per machine)."""
     kernels = {"LAW": key.law, "POSE": key.pose, "RHS": key.rhs, "POLAR": key.polar}
     header = (f"STAGE_RATE = {key.stage_rate}\nIDEAL = {key.ideal}\nNL = {key.n_law}\n"
-              f"NV = {key.n_vehicle}\nROUND = {key.polar is POLAR_LANES[CIRCLE]}\n")
+              f"NV = {key.n_vehicle}\nROUND = {key.polar is POLAR_LANES[CIRCLE]}\n"
+              f"READ_RATE = {key.read_rate}\nFILTERED = {key.filtered}\n")
     return specialise(_TEMPLATE, kernels, header)["run_blocks"]
 
 
@@ -97,8 +100,16 @@ def vector_plan(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInput
     rows = list(veh[4])
     wind = bool(np.any(vp[:, rows] != 0.0))
     pose = veh[3] if wind else veh[2]
+    filtered = veh[5](vp)
+    # the law's rate is left out when the vehicle does not read it (the integrator key's
+    # stage_rate) and it is finite whenever the course is (a circle, parameters of sane
+    # magnitude): the scalar path stops a run on a non-finite rate, read or not
+    read_rate = key.stage_rate or not bool(np.all(np.abs(lp) < 1e50)
+                                          and np.all(np.abs(vp) < 1e50))
     return {int(k): VectorKey(law, pose, veh[1], POLAR_LANES[int(k)], bool(key.stage_rate),
-                              bool(opts.ideal), lp.shape[1], vp.shape[1]) for k in kinds}, ""
+                              bool(opts.ideal), lp.shape[1], vp.shape[1],
+                              read_rate or int(k) != CIRCLE, filtered)
+            for k in kinds}, ""
 
 
 def _run_vector(vkey: VectorKey, opts: RunOptions, runs: RunInputs, out: RunOutputs,

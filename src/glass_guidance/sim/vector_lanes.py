@@ -2,20 +2,26 @@
 
 The scalar kernels (``glass_kernel``, ``curve_polar``, ``course_loop_rhs`` ...) read packed
 arrays and call the C library's maths, so a loop over runs built from them stays scalar. The
-lane kernels below compute the same quantities **with the same operations in the same order**
-from scalars and tuples of scalars (a lane's packed parameters, padded to
-:data:`PARAM_SLOTS` entries; no arrays, whose reference counting would stay a call inside the
-loop), using the call-free maths of :mod:`glass_guidance.sim.fastmath`, so the loop over a
-block's runs vectorises. Their results differ from the scalar kernels only by the elementary
-functions' last-bit differences (``tests/test_vector_path.py`` compares whole batches, event
-times and metrics, against the scalar path).
+lane kernels below compute the same quantities from scalars and tuples of scalars (a lane's
+packed parameters, padded to :data:`PARAM_SLOTS` entries; no arrays, whose reference counting
+would stay a call inside the loop), using the call-free maths of
+:mod:`glass_guidance.sim.fastmath`, so the loop over a block's runs vectorises: with the same
+operations in the same order, except where a compile-time flag says a quantity is never read
+(the law's rate for a vehicle without feed-forward, the command filter no run uses) and the
+work for it is left out, or a shorter form of the same angle is cheaper (GLASS about a circle
+without its rate). Their results differ from the scalar kernels only in the last bits
+(``tests/test_vector_path.py`` compares whole batches, event times and metrics, against the
+scalar path).
 
 Signatures (``lp``, ``cp``, ``vp``: the lane's law, curve and vehicle parameters)::
 
     polar(cp, x, y) -> (d, gamma, e, r1, r2)
-    law(lp, d, gamma, e, r1, r2, chi, speed, ideal, round_curve) -> (chi_d, rate)
+    law(lp, d, gamma, e, r1, r2, chi, speed, ideal, round_curve, read_rate) -> (chi_d, rate)
     pose(vp, s0, s1, s2, s3) -> (x, y, chi, speed)
-    rhs(vp, s0, s1, s2, s3, chi_d, rate) -> (ds0, ds1, ds2, ds3, turn_rate, saturated)
+    rhs(vp, s0, s1, s2, s3, chi_d, rate, filtered_any) -> (ds0, ds1, ds2, ds3, turn_rate,
+                                                         saturated)
+
+(``ideal``, ``round_curve``, ``read_rate``, ``filtered_any``: compile-time flags.)
 
 The block has room for four state variables; a vehicle with three ignores the fourth.
 :data:`LANES` maps a scalar kernel (by its importable name) to its lane kernel:
@@ -29,10 +35,12 @@ import math
 from typing import Any
 
 import numba as nb
+import numpy as np
 
 from glass_guidance.sim.fastmath import (
     atan,
     atan2,
+    atan_exp,
     sincos,
     tanh_exp,
     wrap_angle_small,
@@ -90,13 +98,27 @@ def ellipse_polar(cp, x, y):
 
 
 @nb.njit(inline="always", error_model="numpy")
-def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal, round_curve):
+def _glass_round_course(k, s, sgn, g, e):
+    # the course GLASS commands about a circle without its rate: λ = s·acos(−tanh(k e)·sgn)
+    # = s·2·atan(exp(u)), u = k e sgn (cos 2 atan E = (1 − E²)/(1 + E²) = −tanh u), so one
+    # atan_exp (a single division) replaces tanh, sech², a square root and atan2
+    return g + s * (2.0 * atan_exp(k * e * sgn))
+
+
+@nb.njit(inline="always", error_model="numpy")
+def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal, round_curve, read_rate):
     """``glass_kernel`` on one lane (lp: k_G, s, sign). ``round_curve`` (compile-time): the
     curve is a circle, r' = r'' = 0, and the terms in a = r'/d drop out (exactly: they are
-    zeros in the scalar kernel)."""
+    zeros in the scalar kernel). ``read_rate`` (compile-time): False when the vehicle never
+    reads the law's rate; on a circle the rate is then 0.0 and the course is taken in the
+    shorter form of :func:`_glass_round_course` (the same angle to a few ulp). The course is
+    returned unwrapped, in (−3π, 3π]: the vehicle lanes read it only through 2π-periodic
+    functions (a wrapped difference, a sine and cosine), so wrapping it first is wasted."""
     k = lp[0]
     s = lp[1]
     sgn = lp[2]
+    if round_curve and not read_rate:
+        return _glass_round_course(k, s, sgn, g, e), 0.0
     if round_curve:
         a = 0.0
         at = 0.0
@@ -114,6 +136,8 @@ def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal, round_curve):
     den = math.sqrt(a * a + sech2)
     lam_d = -at + s * atan2(den, sig)
     chi_d = g + lam_d
+    if not read_rate:
+        return chi_d, 0.0
     if ideal:
         chi = chi_d
     sl, cl = sincos(chi - g)
@@ -129,7 +153,7 @@ def glass_lane(lp, d, g, e, r1, r2, chi, speed, ideal, round_curve):
         num = sigdot - sig * a * adot / onea
         dacos = 0.0 if den == 0.0 else -num / den
         rate = gdot - adot / onea + s * dacos
-    return wrap_angle_small(chi_d), rate
+    return chi_d, rate
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -156,24 +180,35 @@ def course_loop_pose_wind(vp, s0, s1, s2, s3):
 
 
 @nb.njit(inline="always", error_model="numpy")
-def course_loop_lane(vp, s0, s1, s2, s3, chi_d, rate):
+def course_loop_lane(vp, s0, s1, s2, s3, chi_d, rate, filtered_any):
     """``course_loop_rhs`` driven by a course law (vp rows: V, k_chi, omega_max, tau,
-    feedforward, w_x, w_y)."""
+    feedforward, w_x, w_y). ``filtered_any`` (compile-time): some run of the batch filters
+    its command (τ > 0); if none does, the filter's division and selects are left out."""
     v = vp[0]
     k = vp[1]
     wmax = vp[2]
-    tau = vp[3]
-    filtered = tau > 0.0
-    fdot = wrap_angle_small(chi_d - s3) / tau
-    ds3 = fdot if filtered else 0.0
-    cmd = s3 if filtered else chi_d
-    ff = fdot if filtered else rate
+    if filtered_any:
+        tau = vp[3]
+        filtered = tau > 0.0
+        fdot = wrap_angle_small(chi_d - s3) / tau
+        ds3 = fdot if filtered else 0.0
+        cmd = s3 if filtered else chi_d
+        ff = fdot if filtered else rate
+    else:
+        ds3 = 0.0
+        cmd = chi_d
+        ff = rate
     raw = vp[4] * ff + k * wrap_angle_small(cmd - s2)
     w = saturate(raw, wmax)
     sn, cs = sincos(s2)
     ds0 = v * cs + vp[5]
     ds1 = v * sn + vp[6]
     return ds0, ds1, w, ds3, w, (1.0 if abs(raw) >= wmax else 0.0)
+
+
+def course_loop_filters(vp: Any) -> bool:
+    """Whether some run of packed rows ``vp`` filters its command (τ > 0)."""
+    return bool(np.any(vp[:, 3] > 0.0))
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -190,25 +225,32 @@ def kinematic_pose_wind(vp, s0, s1, s2, s3):
 
 
 @nb.njit(inline="always", error_model="numpy")
-def kinematic_lane(vp, s0, s1, s2, s3, chi_d, rate):
-    """``kinematic_rhs`` driven by a course law (vp rows: V, w_x, w_y)."""
+def kinematic_lane(vp, s0, s1, s2, s3, chi_d, rate, filtered_any):
+    """``kinematic_rhs`` driven by a course law (vp rows: V, w_x, w_y); it turns at the law's
+    rate, which it always reads (``filtered_any`` is unused)."""
     v = vp[0]
     sn, cs = sincos(chi_d)
     return (v * cs + vp[1], v * sn + vp[2], rate, 0.0,
             rate, 0.0)
 
 
+def kinematic_filters(vp: Any) -> bool:
+    """Ideal kinematics have no command filter."""
+    return False
+
+
 #: lane kernels by the importable name of the scalar kernel they stand for: a law kernel maps
 #: to its lane; a vehicle's rhs kernel to (the pose kernel it must come with, rhs lane, pose
-#: lane, pose lane with wind, the packed rows of the wind)
+#: lane, pose lane with wind, the packed rows of the wind, whether some run of packed rows
+#: filters its command)
 LANES: dict[str, Any] = {
     "glass_guidance.laws.glass.glass_kernel": glass_lane,
     "glass_guidance.vehicles.planar.course_loop_rhs": (
         "glass_guidance.vehicles.planar.course_loop_pose", course_loop_lane, course_loop_pose,
-        course_loop_pose_wind, (5, 6)),
+        course_loop_pose_wind, (5, 6), course_loop_filters),
     "glass_guidance.vehicles.planar.kinematic_rhs": (
         "glass_guidance.vehicles.planar.kinematic_pose", kinematic_lane, kinematic_pose,
-        kinematic_pose_wind, (1, 2)),
+        kinematic_pose_wind, (1, 2), kinematic_filters),
 }
 #: polar lanes by curve kind (``geometry.kernels``); Lamé curves run on the scalar path
 POLAR_LANES = {_CIRCLE: circle_polar, _ELLIPSE: ellipse_polar}

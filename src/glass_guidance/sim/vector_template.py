@@ -23,6 +23,8 @@ LAW = POSE = RHS = POLAR = None
 STAGE_RATE = True
 IDEAL = False
 ROUND = False
+READ_RATE = True
+FILTERED = True
 NL = 3
 NV = 7
 CACHE = False
@@ -83,20 +85,89 @@ R_VMAX = 41
 R_LP = 42        # the law's, the curve's and the vehicle's parameters, PARAM_SLOTS rows each
 R_CP = R_LP + PARAM_SLOTS
 R_VP = R_CP + PARAM_SLOTS
-N_ROWS = R_VP + PARAM_SLOTS
+R_T = R_VP + PARAM_SLOTS  # the stage's state t0..t3 and what the phases hand on:
+R_X = R_T + 4    # pose x, y, course, speed
+R_Y = R_X + 1
+R_CHI = R_X + 2
+R_SPD = R_X + 3
+R_D = R_X + 4    # polar d, γ, e, r', r''
+R_G = R_D + 1
+R_EC = R_D + 2
+R_R1 = R_D + 3
+R_R2 = R_D + 4
+R_CHID = R_D + 5  # the law's course and rate
+R_RATE = R_D + 6
+N_ROWS = R_RATE + 1
+
+# Each stage runs in three loops over the block (pose and curve, law, vehicle) that hand their
+# results on through rows of the scratch: a loop's body is then short enough for the CPU to
+# overlap its iterations (one long dependent chain per stage would leave it waiting on the
+# latency of each elementary function in turn).
 
 
 @nb.njit(inline="always", error_model="numpy")
-def _eval(lpv, cpv, vpv, s0, s1, s2, s3, inner):
-    # law and vehicle at state (s0..s3) of one lane (scalars and tuples only: no array may
-    # cross an inlined call in a lane loop, its reference count would stay a call)
-    x, y, chi, spd = POSE(vpv, s0, s1, s2, s3)
-    d, g, e, r1, r2 = POLAR(cpv, x, y)
-    chi_d, rate = LAW(lpv, d, g, e, r1, r2, chi, spd, IDEAL, ROUND)
-    if inner and not STAGE_RATE:  # compile-time: the unread rate is dead code
-        rate = 0.0
-    k0, k1, k2, k3, w, sat = RHS(vpv, s0, s1, s2, s3, chi_d, rate)
-    return x, y, d, e, r1, chi_d, rate, k0, k1, k2, k3, w, sat
+def _phase_polar(blk, cdt, kq):
+    # the stage's state s + c·dt·k (the step end's own state when kq < 0), pose and polar
+    # state of every lane (scalars and tuples only inside the loops: no array may cross an
+    # inlined call in a lane loop, its reference count would stay a call)
+    for j in range(B):
+        s0 = blk[R_S * B + j]
+        s1 = blk[(R_S + 1) * B + j]
+        s2 = blk[(R_S + 2) * B + j]
+        s3 = blk[(R_S + 3) * B + j]
+        if kq >= 0:
+            s0 = s0 + cdt * blk[kq + j]
+            s1 = s1 + cdt * blk[kq + B + j]
+            s2 = s2 + cdt * blk[kq + 2 * B + j]
+            s3 = s3 + cdt * blk[kq + 3 * B + j]
+        blk[R_T * B + j] = s0
+        blk[(R_T + 1) * B + j] = s1
+        blk[(R_T + 2) * B + j] = s2
+        blk[(R_T + 3) * B + j] = s3
+        cpv = (blk[R_CP * B + j], blk[(R_CP + 1) * B + j], blk[(R_CP + 2) * B + j],
+               blk[(R_CP + 3) * B + j], blk[(R_CP + 4) * B + j], blk[(R_CP + 5) * B + j],
+               blk[(R_CP + 6) * B + j], blk[(R_CP + 7) * B + j])
+        vpv = (blk[R_VP * B + j], blk[(R_VP + 1) * B + j], blk[(R_VP + 2) * B + j],
+               blk[(R_VP + 3) * B + j], blk[(R_VP + 4) * B + j], blk[(R_VP + 5) * B + j],
+               blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
+        x, y, chi, spd = POSE(vpv, s0, s1, s2, s3)
+        d, g, e, r1, r2 = POLAR(cpv, x, y)
+        blk[R_X * B + j] = x
+        blk[R_Y * B + j] = y
+        blk[R_CHI * B + j] = chi
+        blk[R_SPD * B + j] = spd
+        blk[R_D * B + j] = d
+        blk[R_G * B + j] = g
+        blk[R_EC * B + j] = e
+        blk[R_R1 * B + j] = r1
+        blk[R_R2 * B + j] = r2
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _phase_law(blk, inner):
+    # the law's course and rate of every lane from the polar state
+    for j in range(B):
+        lpv = (blk[R_LP * B + j], blk[(R_LP + 1) * B + j], blk[(R_LP + 2) * B + j],
+               blk[(R_LP + 3) * B + j], blk[(R_LP + 4) * B + j], blk[(R_LP + 5) * B + j],
+               blk[(R_LP + 6) * B + j], blk[(R_LP + 7) * B + j])
+        chi_d, rate = LAW(lpv, blk[R_D * B + j], blk[R_G * B + j], blk[R_EC * B + j],
+                          blk[R_R1 * B + j], blk[R_R2 * B + j], blk[R_CHI * B + j],
+                          blk[R_SPD * B + j], IDEAL, ROUND, READ_RATE)
+        if inner and not STAGE_RATE:  # compile-time: the unread rate is dead code
+            rate = 0.0
+        blk[R_CHID * B + j] = chi_d
+        blk[R_RATE * B + j] = rate
+
+
+@nb.njit(inline="always", error_model="numpy")
+def _rhs(blk, j):
+    # the vehicle's derivative of lane j at the stage's state (inlined into a lane loop: blk
+    # is the loop's own array, no reference is taken)
+    vpv = (blk[R_VP * B + j], blk[(R_VP + 1) * B + j], blk[(R_VP + 2) * B + j],
+           blk[(R_VP + 3) * B + j], blk[(R_VP + 4) * B + j], blk[(R_VP + 5) * B + j],
+           blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
+    return RHS(vpv, blk[R_T * B + j], blk[(R_T + 1) * B + j], blk[(R_T + 2) * B + j],
+               blk[(R_T + 3) * B + j], blk[R_CHID * B + j], blk[R_RATE * B + j], FILTERED)
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -108,23 +179,21 @@ def _finite(v):
 def _step_end(blk, dt, in_ss):
     # the step end of every lane: derivative k1, e and ė, the stop conditions, the metrics
     # and whether the tube events need the exact (scalar) update
+    _phase_polar(blk, 0.0, -1)
+    _phase_law(blk, False)
     for j in range(B):
         s0 = blk[R_S * B + j]
         s1 = blk[(R_S + 1) * B + j]
         s2 = blk[(R_S + 2) * B + j]
         s3 = blk[(R_S + 3) * B + j]
-        # the lane's parameters (PARAM_SLOTS each)
-        lpv = (blk[R_LP * B + j], blk[(R_LP + 1) * B + j], blk[(R_LP + 2) * B + j],
-               blk[(R_LP + 3) * B + j], blk[(R_LP + 4) * B + j], blk[(R_LP + 5) * B + j],
-               blk[(R_LP + 6) * B + j], blk[(R_LP + 7) * B + j])
-        cpv = (blk[R_CP * B + j], blk[(R_CP + 1) * B + j], blk[(R_CP + 2) * B + j],
-               blk[(R_CP + 3) * B + j], blk[(R_CP + 4) * B + j], blk[(R_CP + 5) * B + j],
-               blk[(R_CP + 6) * B + j], blk[(R_CP + 7) * B + j])
-        vpv = (blk[R_VP * B + j], blk[(R_VP + 1) * B + j], blk[(R_VP + 2) * B + j],
-               blk[(R_VP + 3) * B + j], blk[(R_VP + 4) * B + j], blk[(R_VP + 5) * B + j],
-               blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
-        x, y, d, e, r1, chi_d, rate, k0, k1, k2, k3, w, sat = _eval(lpv, cpv, vpv, s0, s1, s2,
-                                                                    s3, False)
+        k0, k1, k2, k3, w, sat = _rhs(blk, j)
+        x = blk[R_X * B + j]
+        y = blk[R_Y * B + j]
+        d = blk[R_D * B + j]
+        e = blk[R_EC * B + j]
+        r1 = blk[R_R1 * B + j]
+        chi_d = blk[R_CHID * B + j]
+        rate = blk[R_RATE * B + j]
         blk[R_K * B + j] = k0
         blk[(R_K + 1) * B + j] = k1
         blk[(R_K + 2) * B + j] = k2
@@ -132,8 +201,11 @@ def _step_end(blk, dt, in_ss):
         px = x - blk[(R_CP + 1) * B + j]
         py = y - blk[(R_CP + 2) * B + j]
         ddot = (px * k0 + py * k1) / d if d > 0.0 else math.nan
-        gdot = (px * k1 - py * k0) / (d * d) if d > 0.0 else math.nan
-        ed = ddot - r1 * gdot
+        if ROUND:  # compile-time: r' = 0 on a circle, ė = ḋ
+            ed = ddot
+        else:
+            gdot = (px * k1 - py * k0) / (d * d) if d > 0.0 else math.nan
+            ed = ddot - r1 * gdot
         e_old = blk[R_E * B + j]
         ed_old = blk[R_ED * B + j]
         blk[R_EOLD * B + j] = e_old
@@ -214,33 +286,19 @@ def _inner_stages(blk, dt):
     for q in range(3):
         c = 1.0 if q == 2 else 0.5
         wt = 1.0 if q == 2 else 2.0
-        cdt = c * dt
         kq = (R_K + 4 * q) * B
         kn = kq + 4 * B
+        _phase_polar(blk, c * dt, kq)
+        _phase_law(blk, True)
         for j in range(B):
-            s0 = blk[R_S * B + j] + cdt * blk[kq + j]
-            s1 = blk[(R_S + 1) * B + j] + cdt * blk[kq + B + j]
-            s2 = blk[(R_S + 2) * B + j] + cdt * blk[kq + 2 * B + j]
-            s3 = blk[(R_S + 3) * B + j] + cdt * blk[kq + 3 * B + j]
-            # the lane's parameters (PARAM_SLOTS each)
-            lpv = (blk[R_LP * B + j], blk[(R_LP + 1) * B + j], blk[(R_LP + 2) * B + j],
-                   blk[(R_LP + 3) * B + j], blk[(R_LP + 4) * B + j], blk[(R_LP + 5) * B + j],
-                   blk[(R_LP + 6) * B + j], blk[(R_LP + 7) * B + j])
-            cpv = (blk[R_CP * B + j], blk[(R_CP + 1) * B + j], blk[(R_CP + 2) * B + j],
-                   blk[(R_CP + 3) * B + j], blk[(R_CP + 4) * B + j], blk[(R_CP + 5) * B + j],
-                   blk[(R_CP + 6) * B + j], blk[(R_CP + 7) * B + j])
-            vpv = (blk[R_VP * B + j], blk[(R_VP + 1) * B + j], blk[(R_VP + 2) * B + j],
-                   blk[(R_VP + 3) * B + j], blk[(R_VP + 4) * B + j], blk[(R_VP + 5) * B + j],
-                   blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
-            x, y, d, e, r1, chi_d, rate, k0, k1, k2, k3, w, sat = _eval(lpv, cpv, vpv, s0, s1,
-                                                                        s2, s3, True)
+            k0, k1, k2, k3, w, sat = _rhs(blk, j)
             blk[kn + j] = k0
             blk[kn + B + j] = k1
             blk[kn + 2 * B + j] = k2
             blk[kn + 3 * B + j] = k3
             blk[R_SP * B + j] = blk[R_SP * B + j] + wt * math.sqrt(k0 * k0 + k1 * k1)
             blk[R_W2 * B + j] = blk[R_W2 * B + j] + wt * w * w
-            ok = _finite(chi_d) & _finite(rate)
+            ok = _finite(blk[R_CHID * B + j]) & _finite(blk[R_RATE * B + j])
             blk[R_BAD * B + j] = blk[R_BAD * B + j] if ok else 1.0
 
 
