@@ -234,8 +234,10 @@ def main() -> None:
         k_best[path], r_best[path] = min(kt), min(rt)
         ks = ", ".join(f"{x:.2f}" for x in kt)
         rs = ", ".join(f"{x:.2f}" for x in rt)
+        all_stages = a.runs * 4 * math.ceil(T_F / a.dt - 1e-9)
         print(f"{path} path: wall time, {a.runs} runs (best of {a.repeat}): kernel "
-              f"{k_best[path]:.3f} s ({ks}), sweep runner {r_best[path]:.3f} s ({rs})")
+              f"{k_best[path]:.3f} s ({ks}) = {k_best[path] / all_stages * 1e9:.1f} ns per RK4 "
+              f"stage on {os.cpu_count()} threads, sweep runner {r_best[path]:.3f} s ({rs})")
         print(f"  status: {table['status'].value_counts().to_dict()}, entered the tube: "
               f"{np.isfinite(t_sweep).sum()} of {a.runs}")
         t1, c1 = [], []

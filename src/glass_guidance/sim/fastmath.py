@@ -19,8 +19,8 @@ Supported ranges and special values:
 * ``sincos(x)``: |x| ≤ :data:`TRIG_LIMIT` (1e6 rad), where the three-part reduction by π/2 is
   exact; outside it (``±inf`` included) both results are NaN (the integrator then hands the run
   to the scalar path). ``sin(±0) = ±0``.
-* ``atan_exp(u)``: every float; 0 below −745.13 (where e^u is 0), π/2 above 40 (where
-  atan(e^u) rounds to it), ``atan_exp(nan) = nan``.
+* ``atan_exp(u)``: every float; 0 below −745.13 (where e^u is 0), π/2 at +inf (and from
+  u ≈ 37 on, where atan(e^u) rounds to it), ``atan_exp(nan) = nan``.
 * ``atan``, ``atan2``, ``tanh``, ``acos``: every float, with the IEEE special values (signed
   zeros, ``atan2`` of infinities, ``tanh(±inf) = ±1``); NaN in, NaN out.
 * ``wrap_angle_small(a)``: :func:`glass_guidance.core.angles.wrap_angle` for |a| ≤ 1e6
@@ -170,8 +170,9 @@ def exp(x):
 def atan_exp(u):
     """atan(e^u) (≤ 4 ulp; 0 below −745.13, π/2 for large u), with one division: exp's
     rational kernel e^r = N/D is handed to the arc tangent as the ratio (2^k N)/D instead of
-    being divided out first. ``2·atan_exp(u) = acos(−tanh u)``, GLASS's approach angle."""
-    uc = min(max(u, -746.0), 40.0)  # beyond 40, atan(e^u) rounds to π/2
+    being divided out first, for −|u| (a ratio <= 1), and atan(e^|u|) = π/2 − atan(e^−|u|).
+    ``2·atan_exp(u) = acos(−tanh u)``, GLASS's approach angle."""
+    uc = max(-abs(u), -746.0)  # e^uc <= 1
     kf = (uc * _INV_LN2 + _MAGIC) - _MAGIC
     hi = uc - kf * _LN2_HI
     lo = kf * _LN2_LO
@@ -182,7 +183,8 @@ def atan_exp(u):
     num = (1.0 - (lo - hi)) * den + r * c  # e^r = 1 + r + r c/(2 − c) = num/den
     k = int(kf)
     k1 = k >> 1
-    a = _atan_ratio(num * _pow2(k1) * _pow2(k - k1), den)
+    a = _atan_ratio(num * _pow2(k1) * _pow2(k - k1), den, False)
+    a = (_PIO2_HI - (a - _PIO2_LO)) if u > 0.0 else a
     return a if u == u else u
 
 
@@ -278,13 +280,14 @@ def cos(x):
 
 
 @nb.njit(inline="always", error_model="numpy")
-def _atan_ratio(p, q):
+def _atan_ratio(p, q, wide):
     # atan(p/q) for 0 <= p, 0 < q (q = inf allowed), with one division: fdlibm's five
     # intervals of t = p/q are chosen by comparisons of p and q (a choice off by an ulp at a
     # boundary is harmless: each reduction is accurate beyond its interval) and its reduced
-    # argument is formed from p and q directly
-    i3 = p >= 2.4375 * q
-    i2 = p >= 1.1875 * q
+    # argument is formed from p and q directly; ``wide`` (compile-time) False: the caller
+    # guarantees p <= q, and the two intervals beyond 1 are left out
+    i3 = (p >= 2.4375 * q) if wide else False
+    i2 = (p >= 1.1875 * q) if wide else False
     i1 = p >= 0.6875 * q
     i0 = p >= 0.4375 * q
     num = -q if i3 else (p - 1.5 * q if i2 else (p - q if i1 else (2.0 * p - q if i0 else p)))
@@ -304,7 +307,7 @@ def _atan_ratio(p, q):
 @nb.njit(inline="always", error_model="numpy")
 def _atan_abs(ax):
     # atan(|x|) for ax >= 0 (ax = inf gives π/2 through −1/ax = −0)
-    return _atan_ratio(ax, 1.0)
+    return _atan_ratio(ax, 1.0, True)
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -327,7 +330,7 @@ def atan2(y, x):
     scale = 2.0**-600 if den > 1e300 else (2.0**600 if den < 1e-290 else 1.0)
     p = 1.0 if both_inf else num * scale
     q = 1.0 if (both_inf | (den == 0.0)) else den * scale
-    a = _atan_ratio(p, q)
+    a = _atan_ratio(p, q, False)  # p <= q
     a = (_PIO2_HI - (a - _PIO2_LO)) if swap else a
     a = (_PI - (a - _PI_LO)) if math.copysign(1.0, x) < 0.0 else a
     a = math.copysign(a, y)

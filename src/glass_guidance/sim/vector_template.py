@@ -9,9 +9,9 @@ arrays, row offsets compile-time multiples of ``BLOCK``), so each loop over the 
 block — the step end, each inner Runge–Kutta stage, the update — is free of calls and of
 possible aliasing, and LLVM turns it into SIMD code.
 
-It integrates exactly what :mod:`glass_guidance.sim.integrator_template` integrates (RK4, the
-same operations in the same order, the tube events by
-:func:`glass_guidance.sim.events.tube_step`, the same metrics), but only for runs that end
+It integrates what :mod:`glass_guidance.sim.integrator_template` integrates (RK4 in the same
+order, the tube events by :func:`glass_guidance.sim.events.tube_step`, the same metrics; the
+lane kernels agree with the scalar ones to the last bits), but only for runs that end
 ``ok``: a lane that meets any stopping condition of the scalar loop (or an argument outside the
 supported range of the call-free maths, which gives NaN) is marked in ``redo`` and its metrics
 are not written; the caller runs those again on the scalar path, which assigns the status.
