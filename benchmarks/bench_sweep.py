@@ -249,7 +249,8 @@ def main() -> None:
         per_stage[path] = min(c1) / n_stages * 1e9
         print(f"  one thread, {n1} runs (best of {a.repeat}): {min(t1):.3f} s wall = "
               f"{min(t1) / n_stages * 1e9:.1f} ns per RK4 stage; CPU time {min(c1):.3f} s = "
-              f"{per_stage[path]:.1f} ns per stage (the CPU figure is immune to other load)")
+              f"{per_stage[path]:.1f} ns per stage (CPU time leaves out waiting for the core, "
+              "not a busy sibling hyperthread: read it with the load average)")
     d = np.abs(t_kernel["vector"] - t_kernel["scalar"])
     same_nan = np.array_equal(np.isnan(t_kernel["vector"]), np.isnan(t_kernel["scalar"]))
     print(f"vector vs scalar path, {a.runs} runs: max |dT entry| "
@@ -310,7 +311,9 @@ def main() -> None:
           f"[{r_best['scalar']:.2f} s]; {within[v]:.2f} % [{within['scalar']:.2f} %] within 1 ms "
           f"(target 99 %: {verdict(within[v] >= 99.0)}); one thread {per_stage[v]:.1f} ns "
           f"[{per_stage['scalar']:.0f} ns] per stage (target <= 15 ns: "
-          f"{verdict(per_stage[v] <= 15.0)}); ratio {ratio[v, loose]:.0f}x "
+          f"{verdict(per_stage[v] <= 15.0)}; vector/scalar per stage "
+          f"{per_stage['scalar'] / per_stage[v]:.1f}x, which other load moves less); "
+          f"ratio {ratio[v, loose]:.0f}x "
           f"[{ratio['scalar', loose]:.0f}x] against rtol {loose:g} (target >= 1000x: "
           f"{verdict(ratio[v, loose] >= 1000)}), {ratio[v, tight]:.0f}x "
           f"[{ratio['scalar', tight]:.0f}x] against rtol {tight:g} (target >= 2000x: "
