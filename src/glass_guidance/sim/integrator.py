@@ -141,7 +141,8 @@ def slice_runs(runs: RunInputs, a: int, b: int) -> RunInputs:
 
 def slice_outputs(out: RunOutputs, a: int, b: int, do_rec: bool) -> RunOutputs:
     """Rows ``a:b`` of a batch's outputs (views; the record only when recording)."""
-    return RunOutputs(*(x[a:b] for x in out[:-1]), out.rec[a:b] if do_rec else out.rec)
+    rows = {name: getattr(out, name)[a:b] for name in RunOutputs._fields[:-1]}
+    return out._replace(**rows, rec=out.rec[a:b] if do_rec else out.rec)
 
 
 def call_run_batch(key: IntegratorKey, opts: RunOptions, runs: RunInputs, out: RunOutputs, *,

@@ -142,7 +142,8 @@ def _take_runs(runs: RunInputs, idx: NDArray[np.intp]) -> RunInputs:
 
 def _take_outputs(out: RunOutputs, idx: NDArray[np.intp]) -> RunOutputs:
     # the rows ``idx`` of the outputs (copies; the record is never per run on the vector path)
-    return RunOutputs(*(np.ascontiguousarray(x[idx]) for x in out[:-1]), out.rec)
+    return out._replace(**{name: np.ascontiguousarray(getattr(out, name)[idx])
+                           for name in RunOutputs._fields[:-1]})
 
 
 def _put_outputs(out: RunOutputs, idx: NDArray[np.intp], part: RunOutputs) -> None:
