@@ -294,6 +294,14 @@ class Scenario:
         vc = self.curve.velocity if self.curve.velocity is not None else [0.0, 0.0]
         return (float(vc[0]), float(vc[1]))
 
+    def centre_offset(self, t: np.ndarray) -> np.ndarray:
+        """The centre's displacement since t = 0 [m] at times ``t`` [s], shape (len(t), 2):
+        along the track, at the constant ``[curve] velocity``, or zero."""
+        t = np.asarray(t, dtype=float)
+        if self.track is not None:
+            return self.track.offset(t)
+        return np.outer(t, self.centre_velocity())
+
     def relative_wind(self) -> tuple[float, float]:
         """The wind [m/s] in the frame of the curve's centre at t = 0: ``[wind] velocity``
         minus the centre's velocity ((0, 0) when neither is given)."""

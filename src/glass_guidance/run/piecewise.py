@@ -38,7 +38,7 @@ from glass_guidance.io.scenario import Scenario
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.online.wind_estimate import WindEstimator
 from glass_guidance.sim.noise import noise_samples, seed_at_step
-from glass_guidance.sim.result import AuxStat, SimInfo
+from glass_guidance.sim.result import AuxStat, SimInfo, series_frame
 from glass_guidance.sim.simulate import aux_metric_columns, initial_states, simulate_packed
 from glass_guidance.vehicles.base import Vehicle
 
@@ -167,8 +167,7 @@ def fly_piecewise(scenario: Scenario) -> tuple[PiecewiseFlight, list[tuple[str, 
             status = piece_status
             break
     t = np.concatenate(times)
-    centre = (scenario.track.offset(t) if scenario.track is not None else
-              np.outer(t, scenario.centre_velocity()))
+    centre = scenario.centre_offset(t)
     targets = [getattr(leg[1].build()[1], "target_altitude", None) for leg in legs]
     flight = PiecewiseFlight(t=t, records=np.concatenate(blocks), channels=channels,
                              leg=np.concatenate(leg_of), step=np.concatenate(steps),
@@ -253,12 +252,7 @@ def timeseries(flight: PiecewiseFlight, record_dt: float, speed: float, moving: 
     t = flight.t
     every = max(1, int(round(record_dt / flight.dt)))
     idx = np.unique(np.append(np.flatnonzero(flight.step % every == 0), t.size - 1))
-    df = pd.DataFrame(flight.records[idx], columns=list(flight.channels))
-    df.insert(0, "t", t[idx])
-    from glass_guidance.core.angles import wrap_angle
-
-    df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
-    df["curvature"] = df["turn_rate"].to_numpy() / speed
+    df = series_frame(t[idx], flight.records[idx], flight.channels, speed)
     df["leg"] = flight.leg[idx]
     if len(flight.targets) > 1 and flight.targets[0] is not None:
         df["target_altitude"] = np.asarray(flight.targets, dtype=float)[flight.leg[idx]]

@@ -101,20 +101,28 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     row = sim.metrics.iloc[0]
     summary: dict[str, Any] = {name: float(row[name]) for name in SUMMARY_METRICS}
     summary["status"] = str(row["status"])
-    summary.update(closed_form_summary(law, vehicle, vehicle.speed, summary["initial_error_m"],
-                                       d0, run.tube))
-    summary["tube_m"] = run.tube
-    summary["dt_s"] = sim.info.dt
-    summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
-    for am in vehicle.aux_metrics:
-        summary[am.name] = float(row[am.name])
-    summary.update(vehicle.summary_labels())
+    _describe_run(summary, law, vehicle, d0, run.tube, sim.info.dt,
+                  {am.name: float(row[am.name]) for am in vehicle.aux_metrics})
     ts = sim.run(0).to_pandas()
     if scenario.curve.velocity is not None:  # positions in the world, too
-        vcx, vcy = scenario.centre_velocity()
-        ts["x_world"] = ts["x"].to_numpy() + vcx * ts["t"].to_numpy()
-        ts["y_world"] = ts["y"].to_numpy() + vcy * ts["t"].to_numpy()
+        off = scenario.centre_offset(ts["t"].to_numpy())
+        ts["x_world"] = ts["x"].to_numpy() + off[:, 0]
+        ts["y_world"] = ts["y"].to_numpy() + off[:, 1]
     return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, sim, law, vehicle)
+
+
+def _describe_run(summary: dict[str, Any], law: GuidanceLaw, vehicle: Vehicle, d0: float,
+                  tube: float, dt: float, aux: dict[str, float] | None = None) -> None:
+    """Add what every run's summary says besides its metrics: the closed form, the tube, the
+    step, the turn-rate limit, the vehicle's ``aux`` metrics (if given) and its labels."""
+    e0 = summary.get("initial_error_m")
+    summary.update(closed_form_summary(law, vehicle, vehicle.speed,
+                                       math.nan if e0 is None else e0, d0, tube))
+    summary["tube_m"] = tube
+    summary["dt_s"] = dt
+    summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
+    summary.update(aux or {})
+    summary.update(vehicle.summary_labels())
 
 
 def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
@@ -123,28 +131,15 @@ def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
 
     if scenario.build()[1].external:  # legs only: flown by the other simulator, chained
         summary, ts, law, vehicle = pw.fly_external_legs(scenario)
-        e0 = summary.get("initial_error_m")
-        summary.update(closed_form_summary(law, vehicle, vehicle.speed,
-                                           math.nan if e0 is None else e0, d0,
-                                           scenario.run.tube))
-        summary["tube_m"] = scenario.run.tube
-        summary["dt_s"] = vehicle.default_dt()
-        summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
-        summary.update(vehicle.summary_labels())
+        _describe_run(summary, law, vehicle, d0, scenario.run.tube, vehicle.default_dt())
         return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
     flight, legs, law, vehicle = pw.fly_piecewise(scenario)
     summary = pw.flight_metrics(flight, law, vehicle, scenario)
-    e0 = summary.get("initial_error_m")
     if scenario.estimates_wind(law, vehicle):  # the closed form of the true wind
         assert scenario.wind is not None
         wx, wy = scenario.wind.velocity
         law, _ = legs[0][1].build(law_wind=(wx, wy))
-    summary.update(closed_form_summary(law, vehicle, vehicle.speed,
-                                       math.nan if e0 is None else e0, d0, scenario.run.tube))
-    summary["tube_m"] = scenario.run.tube
-    summary["dt_s"] = flight.dt
-    summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
-    summary.update(vehicle.summary_labels())
+    _describe_run(summary, law, vehicle, d0, scenario.run.tube, flight.dt)
     summary["pieces"] = flight.pieces
     if np.any(np.isfinite(flight.wind_estimate)):
         summary["final_wind_estimate_m_s"] = [float(v) for v in flight.wind_estimate[-1]]
@@ -172,13 +167,7 @@ def _run_external(scenario: Scenario, law: GuidanceLaw, vehicle: Vehicle, pos: A
                          f"model {vehicle.name!r}")
     summary, ts = fly_external(law, vehicle, pos, run.t_final, tube=run.tube,
                                steady_window=run.steady_window)
-    e0 = summary["initial_error_m"]
-    summary.update(closed_form_summary(law, vehicle, vehicle.speed,
-                                       math.nan if e0 is None else e0, d0, run.tube))
-    summary["tube_m"] = run.tube
-    summary["dt_s"] = vehicle.default_dt()
-    summary["turn_rate_limit_rad_s"] = vehicle.turn_rate_limit()
-    summary.update(vehicle.summary_labels())
+    _describe_run(summary, law, vehicle, d0, run.tube, vehicle.default_dt())
     return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
 
 

@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["SimResult", "SimInfo", "AuxStat", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES",
-           "SUMMARY_METRICS"]
+           "SUMMARY_METRICS", "series_frame"]
 
 #: Metric columns, in the order of the kernel's metric array; SI units.
 
@@ -29,6 +29,20 @@ SUMMARY_METRICS = (
 
 #: status code -> name
 STATUS_NAMES = dict(enumerate(STATUSES))
+
+
+def series_frame(t: NDArray[np.float64], block: NDArray[np.float64], channels: tuple[str, ...],
+                 speed: float) -> pd.DataFrame:
+    """The time series of one run from its recorded samples: ``t`` [s], the channels, then
+    ``lambda = χ − γ`` (wrapped) and ``curvature = χ̇ / speed`` [1/m]."""
+    import pandas as pd
+
+    df = pd.DataFrame(block, columns=list(channels))
+    df.insert(0, "t", t)
+    df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
+    with np.errstate(invalid="ignore", divide="ignore"):
+        df["curvature"] = df["turn_rate"].to_numpy() / speed
+    return df
 
 
 class AuxStat(NamedTuple):
@@ -131,17 +145,10 @@ class SimResult:
         if self.records is None or self.time is None:
             raise ValueError("time series were not recorded (simulate(..., record=True))")
         n = int(np.searchsorted(self.time, self.metrics["end_time_s"].iloc[i], side="right"))
-        block = self.records[i, :n]
-        import pandas as pd
-
-        df = pd.DataFrame(block, columns=list(self.channels))
-        df.insert(0, "t", self.time[:n])
         speeds = np.atleast_1d(np.asarray(self.info.speed, dtype=float))
         speed = float(speeds[i] if speeds.size > 1 else speeds[0])
-        df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
-        with np.errstate(invalid="ignore", divide="ignore"):
-            df["curvature"] = df["turn_rate"].to_numpy() / speed
-        return RunTimeSeries(df)
+        return RunTimeSeries(series_frame(self.time[:n], self.records[i, :n], self.channels,
+                                          speed))
 
     def to_pandas(self) -> pd.DataFrame:
         """Long table of every recorded sample with a ``run`` column."""
