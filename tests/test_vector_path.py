@@ -36,7 +36,7 @@ def _starts(n, seed, r_min=20.0, r_max=600.0):
 
 def _both(monkeypatch, law, veh, n=600, seed=1, t_final=40.0, dt=0.05, tube=0.5, **kw):
     pos, crs = _starts(n, seed)
-    monkeypatch.delenv("GLASS_GUIDANCE_VECTOR", raising=False)
+    monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", "on")
     fast = simulate(law, veh, pos, crs, t_final=t_final, dt=dt, tube=tube, record=False, **kw)
     monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", "off")
     slow = simulate(law, veh, pos, crs, t_final=t_final, dt=dt, tube=tube, record=False, **kw)
@@ -76,6 +76,7 @@ def test_results_do_not_depend_on_threads_or_batching(monkeypatch):
     veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
     pos, crs = _starts(101, 3)  # not a multiple of the block
     kw = dict(t_final=20.0, dt=0.05, tube=0.5, record=False)
+    monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", "on")
     whole = simulate(law, veh, pos, crs, **kw).metrics
     s0 = np.array([veh.initial_state(p, c, c) for p, c in zip(pos, crs, strict=True)])
     parts = [simulate_packed(Glass, CourseLoop, law.params(), law.curve.params(), veh.params(),
@@ -119,14 +120,14 @@ def test_a_batch_of_circles_and_ellipses_runs_by_kind(monkeypatch):
     s0 = np.array([veh.initial_state(p, c, c) for p, c in zip(pos, crs, strict=True)])
     cp = np.array([(circle if i % 3 else ellipse).curve.params() for i in range(90)])
     out = {}
-    for mode in ("auto", "off"):
+    for mode in ("on", "off"):
         monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", mode)
         out[mode] = simulate_packed(Glass, CourseLoop, circle.params(), cp, veh.params(), s0,
                                     0.5, 30.0, 0.05, speed=20.0)
-    _assert_same(out["auto"], out["off"])
+    _assert_same(out["on"], out["off"])
     alone = simulate(ellipse, veh, pos[::3], crs[::3], t_final=30.0, dt=0.05, tube=0.5,
                      record=False).metrics
-    assert np.allclose(out["auto"].metrics["tube_entry_time_s"].to_numpy()[::3],
+    assert np.allclose(out["on"].metrics["tube_entry_time_s"].to_numpy()[::3],
                        alone["tube_entry_time_s"].to_numpy(), rtol=0, atol=1e-12,
                        equal_nan=True)
 
@@ -153,6 +154,7 @@ class _FakeOpts:
     rate_native = False
     naux = 0
     ideal = False
+    n_steps = 10**6  # big enough for the auto mode
 
 
 def test_the_plan_leaves_out_what_no_run_reads():
@@ -179,11 +181,32 @@ def test_a_batch_mixing_filters_and_feedforward_matches(monkeypatch):
                    for i, (p, c) in enumerate(zip(pos, crs, strict=True))])
     vp = np.array([vehs[i % 4].params() for i in range(64)])
     out = {}
-    for mode in ("auto", "off"):
+    for mode in ("on", "off"):
         monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", mode)
         out[mode] = simulate_packed(Glass, CourseLoop, law.params(), law.curve.params(), vp,
                                     s0, 0.5, 30.0, 0.02, speed=20.0)
-    _assert_same(out["auto"], out["off"])
+    _assert_same(out["on"], out["off"])
+
+
+def test_auto_sends_only_big_batches_to_the_vector_path(monkeypatch):
+    # below AUTO_MIN_RUN_STEPS the vector integrator's compile would not pay: the scalar path
+    # runs it, says why, and gives the same metrics
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+    monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", "auto")
+    steps = 400  # t_final 20 s at dt 0.05 s
+    small = -(-vec.AUTO_MIN_RUN_STEPS // (steps + 1)) - 1
+    pos, crs = _starts(small + 1, 11)
+    kw = dict(t_final=20.0, dt=0.05, tube=0.5, record=False)
+    below = simulate(law, veh, pos[:small], crs[:small], **kw)
+    assert below.info.extra["path"] == "scalar"
+    assert "small batch" in below.info.extra["why_scalar"]
+    at = simulate(law, veh, pos, crs, **kw)
+    assert at.info.extra["path"] == "vector"
+    x = at.metrics["tube_entry_time_s"].to_numpy()[:small]
+    y = below.metrics["tube_entry_time_s"].to_numpy()
+    assert np.array_equal(np.isnan(x), np.isnan(y))
+    assert np.nanmax(np.abs(x - y)) <= TIME_TOL
 
 
 def test_runs_that_stop_early_get_the_scalar_status(monkeypatch):

@@ -11,13 +11,20 @@ otherwise. The vector path covers:
   LANES`): GLASS (corrected or paper sign, both directions) on the course loop (with or without
   feed-forward, command filter and wind) and on ideal kinematics;
 * circles and ellipses (a batch with a Lamé curve runs scalar);
-* no recorded time series, no measurement noise.
+* no recorded time series, no measurement noise;
+* batches big enough to pay for the vector integrator's one-time compile: at least
+  :data:`AUTO_MIN_RUN_STEPS` run-steps (runs × steps). The vector integrator of one law ×
+  vehicle × curve kind takes 10–50 s to compile on a cold machine (once per machine; loaded in
+  well under a second after that), while the scalar path, which every batch needs anyway for
+  the runs that leave the ``ok`` path, integrates that many run-steps in about a second.
 
 Runs that do not end ``ok`` on the vector path (the law undefined, the centre, a non-finite or
 diverging state, an argument beyond the call-free maths' range) are run again on the scalar
 path, which gives them their status and metrics; so every status keeps its meaning and every
 ``ok`` run's metrics agree with the scalar path's to the last bits of the elementary functions.
-``$GLASS_GUIDANCE_VECTOR=off`` forces the scalar path (for comparisons).
+``$GLASS_GUIDANCE_VECTOR`` chooses: ``auto`` (the default, the rules above), ``on`` (the vector
+path for every batch it covers, whatever its size) or ``off`` (the scalar path, for
+comparisons).
 """
 
 from __future__ import annotations
@@ -38,7 +45,10 @@ from glass_guidance.sim.integrator import slice_outputs, slice_runs
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 from glass_guidance.sim.vector_lanes import BLOCK, LANES, PARAM_SLOTS, POLAR_LANES
 
-__all__ = ["VectorKey", "vector_plan", "block_kernel", "call_batch"]
+__all__ = ["AUTO_MIN_RUN_STEPS", "VectorKey", "vector_plan", "block_kernel", "call_batch"]
+
+#: Smallest batch (runs × steps) the ``auto`` mode sends to the vector path.
+AUTO_MIN_RUN_STEPS = 2_000_000
 
 _TEMPLATE = Path(__file__).with_name("vector_template.py")
 
@@ -78,7 +88,8 @@ def vector_plan(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInput
                 ) -> tuple[dict[int, VectorKey] | None, str]:
     """The vector keys of a batch by curve kind, or None and the reason it runs scalar."""
     lp, cp, vp = runs.lp, runs.cp, runs.vp
-    if os.environ.get("GLASS_GUIDANCE_VECTOR", "").strip().lower() in ("off", "0", "scalar"):
+    mode = os.environ.get("GLASS_GUIDANCE_VECTOR", "").strip().lower()
+    if mode in ("off", "0", "scalar"):
         return None, "GLASS_GUIDANCE_VECTOR=off"
     if opts.do_rec:
         return None, "recording"
@@ -97,6 +108,12 @@ def vector_plan(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInput
     kinds = np.unique(cp[:, 0])
     if not all(float(k) in POLAR_LANES for k in kinds):
         return None, "curve without a lane kernel (Lamé)"
+    # what it covers, but too small to pay for the compile (checked last: the reasons above
+    # name what the vector path lacks)
+    size = runs.s0.shape[0] * (opts.n_steps + 1)
+    if mode not in ("on", "1", "vector") and size < AUTO_MIN_RUN_STEPS:
+        return None, (f"small batch ({size:,} run-steps < {AUTO_MIN_RUN_STEPS:,}: the vector "
+                      "integrator's compile would not pay)")
     rows = list(veh[4])
     wind = bool(np.any(vp[:, rows] != 0.0))
     pose = veh[3] if wind else veh[2]

@@ -16,6 +16,13 @@ lane kernels agree with the scalar ones to the last bits), but only for runs tha
 supported range of the call-free maths, which gives NaN) is marked in ``redo`` and its metrics
 are not written; the caller runs those again on the scalar path, which assigns the status.
 No recording, no measurement noise, no auxiliary outputs, course laws only.
+
+Compile time: the lane kernels are inlined (``inline="always"``) into the lane loops that call
+them, but the phases of a step (the step end, the inner stages, the update, loading and storing
+a block) are ordinary compiled functions called once per step: Numba's IR-level inlining copies
+the whole IR of an inlined function at every level it is inlined through, so inlining the
+phases into the step loop too cost about a third more compile time (measured 16 → 11 s for
+the course-loop variant) and nothing per stage (14.5 vs 15.0 ns).
 """
 
 # >>> bindings (generated per kernel; see glass_guidance.sim.vector)
@@ -175,7 +182,7 @@ def _finite(v):
     return (v - v) == 0.0
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _step_end(blk, dt, in_ss):
     # the step end of every lane: derivative k1, e and ė, the stop conditions, the metrics
     # and whether the tube events need the exact (scalar) update
@@ -241,7 +248,7 @@ def _step_end(blk, dt, in_ss):
         blk[R_FLAG * B + j] = 1.0 if (flag & ok) else 0.0
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _start(blk):
     # the statistics before the first step end, and the tube state at the start after it
     for j in range(B):
@@ -249,7 +256,7 @@ def _start(blk):
         blk[R_MAXR * B + j] = -math.inf
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _started(blk):
     for j in range(B):
         now_in = abs(blk[R_E * B + j]) <= blk[R_EPS * B + j]
@@ -261,7 +268,7 @@ def _started(blk):
         blk[R_FLAG * B + j] = 0.0
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _events(blk, i, dt):
     # the rare lanes whose last step may hold a tube event: the shared scalar update
     alive = 0
@@ -280,7 +287,7 @@ def _events(blk, i, dt):
     return alive
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _inner_stages(blk, dt):
     # stages 2..4 at t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1
     for q in range(3):
@@ -302,7 +309,7 @@ def _inner_stages(blk, dt):
             blk[R_BAD * B + j] = blk[R_BAD * B + j] if ok else 1.0
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _update(blk, dt):
     h6 = dt / 6.0
     for m in range(4):
@@ -342,7 +349,7 @@ def run_block(blk, n_steps, dt, t_ss):
     return nsamp, ss_n
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _load(blk, runs, a):
     # runs a .. a + BLOCK - 1 into the block's rows (a short last block repeats its last run)
     n = runs.s0.shape[0]
@@ -361,7 +368,7 @@ def _load(blk, runs, a):
         blk[R_VMAX * B + j] = runs.v_max[r]
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(error_model="numpy")
 def _store(blk, opts, out, redo, a, nsamp, ss_n):
     # the metrics of the block's runs that stayed ok; the others are marked in redo
     met = out.met
