@@ -54,6 +54,29 @@ def test_registry_runs_in_order_and_survives_a_failing_section(tmp_path):
     assert path.name == "report.md" and path.exists()
 
 
+def test_sections_in_worker_processes_give_the_same_report(tmp_path):
+    # jobs=2: the named sections run in two spawned workers, the callable one here; the report
+    # keeps the registry's order, a failing worker section is reported, and the tables are the
+    # ones the sections write in order in this process
+    named = [("Table 1", "table1"), ("Sign", "paper_sign")]
+    sections = [*named, ("Local", _ok), ("Missing module", "no_such_section_module")]
+    with pytest.raises(ReproductionError, match="1 section"):
+        reproduce(tmp_path / "par", progress=False, sections=sections, jobs=2)
+    reproduce(tmp_path / "seq", progress=False, sections=named, jobs=1)
+    report = (tmp_path / "par" / "report.md").read_text()
+    order = [report.index(f"## {i}. {t}") for i, (t, _) in enumerate(sections, 1)]
+    assert order == sorted(order)
+    assert "2 sections at once" in report and "No module named" in report
+    assert (tmp_path / "par" / "ok.txt").exists()
+    for name in ("table1_initial_conditions", "paper_sign"):
+        par = pd.read_csv(tmp_path / "par" / "tables" / f"{name}.csv")
+        seq = pd.read_csv(tmp_path / "seq" / "tables" / f"{name}.csv")
+        pd.testing.assert_frame_equal(par, seq)
+    status = json.loads((tmp_path / "par" / "reproduce.json").read_text())
+    assert status["jobs"] == 2 and [s["ok"] for s in status["sections"]] == [
+        True, True, True, False]
+
+
 def test_registry_entries_resolve():
     for title, entry in SECTIONS:
         fn = resolve_section(entry)
@@ -66,7 +89,7 @@ def test_registry_entries_resolve():
 @pytest.fixture(scope="module")
 def out(tmp_path_factory):
     d = tmp_path_factory.mktemp("reproduce")
-    report = reproduce(d, progress=False)
+    report = reproduce(d, progress=False, jobs=2)  # as `glass reproduce` runs it
     assert report == d / "report.md"
     return d
 

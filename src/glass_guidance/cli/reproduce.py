@@ -17,8 +17,12 @@ __all__ = ["reproduce_cmd"]
 @click.option("--out", "out", type=click.Path(path_type=Path, file_okay=False), required=True,
               help="Output directory for tables, figures and report.md.")
 @click.option("--no-progress", is_flag=True, help="Hide the progress bar.")
-def reproduce_cmd(out: Path, no_progress: bool) -> None:
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
+              help="Sections run at once, each in its own process [default: one per CPU core].")
+def reproduce_cmd(out: Path, no_progress: bool, jobs: int | None) -> None:
     """Regenerate the paper's tables and figures and a report comparing them with the paper."""
+    import os
+
     from glass_guidance.reproduce import ReproductionError, reproduce
 
     with user_errors():
@@ -26,7 +30,7 @@ def reproduce_cmd(out: Path, no_progress: bool) -> None:
     created = not out.exists()
     try:
         with output_errors(out):
-            report = reproduce(out, progress=not no_progress)
+            report = reproduce(out, progress=not no_progress, jobs=jobs or os.cpu_count() or 1)
     except ReproductionError as exc:  # a bug, not a user mistake: the report says which section
         click.echo(f"glass: reproduction incomplete: {exc} (see {out / 'report.md'})", err=True)
         sys.exit(1)

@@ -29,7 +29,7 @@ def plan_figure(plan: Any) -> Figure:
     fp = plan.footprint
     d = plan.standoff
     m, cm = plan.metrics, plan.circle_metrics
-    fig = Figure(figsize=(12.0, 5.6))
+    fig = Figure(figsize=(12.0, 5.6), layout="tight")
     ax, side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.25, 1.0]})
 
     band = fp.polygon.buffer(d + max(m["max_excess_m"], 0.0), quad_segs=32).difference(
@@ -101,5 +101,4 @@ def plan_figure(plan: Any) -> Figure:
     side.set_xlim(span[0] - d, span[1] + 2.5 * d)
     side.grid(True, lw=0.3)
     side.legend(loc="upper left", fontsize=7)
-    fig.tight_layout()
     return fig

@@ -40,7 +40,7 @@ from glass_guidance.reproduce.errata_notes import errata_markdown
 from glass_guidance.reproduce.report_html import write_report_html
 
 __all__ = ["reproduce", "SECTIONS", "SectionFn", "SectionOutcome", "ReproductionError",
-           "resolve_section", "run_sections"]
+           "resolve_section", "run_section", "run_sections"]
 
 SectionFn = Callable[[Path, bool], str]
 
@@ -89,31 +89,65 @@ def resolve_section(entry: SectionFn | str) -> SectionFn:
     return getattr(importlib.import_module(module), func or "section")
 
 
+def run_section(out_dir: Path, title: str, entry: SectionFn | str,
+                progress: bool = False) -> SectionOutcome:
+    """Run one section, catching its failure (the outcome then holds the error)."""
+    t0 = time.perf_counter()
+    try:
+        markdown = resolve_section(entry)(out_dir, progress)
+        error = None
+    except Exception as exc:  # noqa: BLE001 - reported in the report, re-raised at the end
+        error = f"{type(exc).__name__}: {exc}"
+        tb = traceback.format_exc(limit=6)
+        markdown = (f"**This section failed:** `{error}`\n\n```text\n{tb}```\n")
+    return SectionOutcome(title, markdown, time.perf_counter() - t0, error)
+
+
 def run_sections(
     out_dir: Path,
     sections: Sequence[tuple[str, SectionFn | str]],
     progress: bool = True,
+    jobs: int = 1,
 ) -> list[SectionOutcome]:
-    """Run ``sections`` in order, catching each one's failure; show a tqdm bar if asked."""
-    outcomes = []
-    bar = tqdm(sections, desc="reproduce", unit="section", disable=not progress,
+    """Run ``sections``, catching each one's failure; show a tqdm bar if asked.
+
+    With ``jobs`` > 1 the sections given by name run in that many worker processes at once
+    (they write disjoint files; a compiled integrator one of them builds is cached for all);
+    sections given as callables, and every section when ``jobs`` is 1, run here in order.
+    The outcomes are in the order of ``sections`` either way.
+    """
+    sections = list(sections)
+    named = [i for i, (_, entry) in enumerate(sections) if isinstance(entry, str)]
+    jobs = max(1, min(int(jobs), len(named)))
+    if jobs == 1:
+        named = []
+    outcomes: dict[int, SectionOutcome] = {}
+    bar = tqdm(total=len(sections), desc="reproduce", unit="section", disable=not progress,
                dynamic_ncols=True)
-    for title, entry in bar:
+    if named:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        # spawned workers: a fork would copy this process's threads' locks mid-state
+        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(run_section, out_dir, *sections[i]): i for i in named}
+            for fut in as_completed(futures):
+                i = futures[fut]
+                outcomes[i] = fut.result()
+                bar.set_postfix_str(sections[i][0][:40])
+                bar.update()
+    for i, (title, entry) in enumerate(sections):
+        if i in outcomes:
+            continue
         bar.set_postfix_str(title[:40])
-        t0 = time.perf_counter()
-        try:
-            markdown = resolve_section(entry)(out_dir, progress)
-            error = None
-        except Exception as exc:  # noqa: BLE001 - reported in the report, re-raised at the end
-            error = f"{type(exc).__name__}: {exc}"
-            tb = traceback.format_exc(limit=6)
-            markdown = (f"**This section failed:** `{error}`\n\n```text\n{tb}```\n")
-        outcomes.append(SectionOutcome(title, markdown, time.perf_counter() - t0, error))
+        outcomes[i] = run_section(out_dir, title, entry, progress)
+        bar.update()
     bar.close()
-    return outcomes
+    return [outcomes[i] for i in range(len(sections))]
 
 
-def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime) -> str:
+def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime,
+            jobs: int = 1) -> str:
     from glass_guidance import __version__
 
     lines = [
@@ -121,7 +155,8 @@ def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime) -
         "",
         f"Generated {started.strftime('%Y-%m-%d %H:%M:%S UTC')} by `glass reproduce` "
         f"(glass-guidance {__version__}, Python {platform.python_version()}, "
-        f"{os.cpu_count()} CPU cores) in **{total_s:.1f} s**, every number computed in this run.",
+        f"{os.cpu_count()} CPU cores, {jobs} section{'s' if jobs > 1 else ''} at once) in "
+        f"**{total_s:.1f} s**, every number computed in this run.",
         "",
         "How to read: *ours* = computed now by this package; *paper* = printed in "
         "the paper; *authors' code* / *errata* = the reference values of the errata page of "
@@ -147,6 +182,7 @@ def reproduce(
     progress: bool = True,
     sections: Sequence[tuple[str, SectionFn | str]] | None = None,
     strict: bool = True,
+    jobs: int = 1,
 ) -> Path:
     """Regenerate the paper's tables and figures; write ``out_dir/report.md`` and ``report.html``.
 
@@ -160,6 +196,9 @@ def reproduce(
         Sections to run; default :data:`SECTIONS`.
     strict : bool
         Raise :class:`ReproductionError` after writing the report if a section failed.
+    jobs : int
+        Sections run at once, each in its own worker process (1: in order, in this process;
+        ``glass reproduce`` uses one per CPU core). The numbers do not depend on it.
 
     Returns
     -------
@@ -170,15 +209,17 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     started = datetime.now(timezone.utc)
     t0 = time.perf_counter()
-    outcomes = run_sections(out, list(SECTIONS if sections is None else sections), progress)
+    outcomes = run_sections(out, list(SECTIONS if sections is None else sections), progress,
+                            jobs)
     total = time.perf_counter() - t0
-    text = _report(outcomes, total, started)
+    text = _report(outcomes, total, started, jobs)
     report = write_text(text, out / "report.md")
     write_report_html(text, out)
     write_json({
         "started_utc": started.isoformat(),
         "total_seconds": total,
         "cpu_count": os.cpu_count(),
+        "jobs": jobs,
         "sections": [{"title": o.title, "ok": o.ok, "seconds": o.seconds, "error": o.error}
                      for o in outcomes],
     }, out / "reproduce.json")
