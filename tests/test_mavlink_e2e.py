@@ -167,7 +167,8 @@ def test_ctrl_c_leaves_the_vehicle_in_hold(tmp_path):
                       "OFFBOARD")
             time.sleep(0.5)
             p.send_signal(signal.SIGINT)
-            out, err = p.communicate(timeout=10)
+            # generous: on a cold compile cache the exit's summary compiles its kernels
+            out, err = p.communicate(timeout=90)
         finally:
             _kill(p)
         _wait_for(lambda: _modes(_events(events))[-1:] == [("AUTO_LOITER", "command")], 5.0,

@@ -294,8 +294,12 @@ def run_one(opts, runs, out, j, work, u, aux):
              borrowed(out.aux_ss[j]))
     u, aux, w6 = borrowed(u), borrowed(aux), borrowed(work)
     s, k1 = w6[0], w6[2]
-    s[:] = runs.s0[j]
-    aux[:] = 0.0
+    # element loops, not slice assignment: an array slice assignment compiles Numba's
+    # shape-mismatch error message (string formatting, ~5 s once per process)
+    for m in range(s.size):
+        s[m] = runs.s0[j, m]
+    for m in range(aux.size):
+        aux[m] = 0.0
     nx, ny = _noise(std, seed, 0)
     status, ls, e, ed, t, i = STATUS_OK, 0.0, 0.0, 0.0, 0.0, 0
     tally = Tally(False, math.nan, math.nan, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,

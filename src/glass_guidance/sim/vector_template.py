@@ -353,7 +353,8 @@ def run_block(blk, n_steps, dt, t_ss):
 def _load(blk, runs, a):
     # runs a .. a + BLOCK - 1 into the block's rows (a short last block repeats its last run)
     n = runs.s0.shape[0]
-    blk[:] = 0.0
+    for m in range(blk.size):  # not a slice assignment (see the scalar template's run_one)
+        blk[m] = 0.0
     for j in range(B):
         r = min(a + j, n - 1)
         for m in range(runs.s0.shape[1]):
