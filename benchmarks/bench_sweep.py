@@ -85,7 +85,7 @@ def use_path(path: str) -> None:
     """Select the batch path for the following calls (``GLASS_GUIDANCE_VECTOR``)."""
     import os
 
-    os.environ["GLASS_GUIDANCE_VECTOR"] = "auto" if path == "vector" else "off"
+    os.environ["GLASS_GUIDANCE_VECTOR"] = "on" if path == "vector" else "off"
 
 
 def kernel_run(law, veh, s0, dt, t_final=T_F, threads=None, path="vector"):

@@ -140,13 +140,13 @@ def _int_as_float(typingctx, bits):  # pragma: no cover - compiled
     return types.float64(types.int64), codegen
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def _pow2(k):
     # 2^k for an integer k in [-1022, 1023], from its exponent bits
     return _int_as_float((k + 1023) << 52)
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def exp(x):
     """e^x (fdlibm's reduction x = k ln 2 + r and rational kernel; ≤ 1 ulp)."""
     xc = min(max(x, -746.0), 710.0)
@@ -166,7 +166,7 @@ def exp(x):
     return out if x == x else x
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def atan_exp(u):
     """atan(e^u) (≤ 4 ulp; 0 below −745.13, π/2 for large u), with one division: exp's
     rational kernel e^r = N/D is handed to the arc tangent as the ratio (2^k N)/D instead of
@@ -188,7 +188,7 @@ def atan_exp(u):
     return a if u == u else u
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def _tanh_series(x):
     z = x * x
     p = _T12 + z * (_T13 + z * (_T14 + z * (_T15 + z * _T16)))
@@ -197,7 +197,7 @@ def _tanh_series(x):
     return x + x * z * p
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def tanh_exp(x):
     """``(tanh x, exp(−2|x|))``: the hyperbolic tangent (≤ 2 ulp) and the exponential it is
     built from (callers derive sech² x = 4E/(1 + E)² from it without cancellation)."""
@@ -208,14 +208,14 @@ def tanh_exp(x):
     return (t if x == x else x), big_e
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def tanh(x):
     """Hyperbolic tangent (≤ 2 ulp; ``tanh(±inf) = ±1``)."""
     t, _ = tanh_exp(x)
     return t
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def _ksin(x, y):
     # sin(x + y) on |x| <= π/4, y the tail of x (fdlibm __kernel_sin with iy = 1)
     z = x * x
@@ -224,7 +224,7 @@ def _ksin(x, y):
     return x - ((z * (0.5 * y - v * r) - y) - v * _S1)
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def _kcos(x, y):
     # cos(x + y) on |x| <= π/4 (fdlibm __kernel_cos)
     z = x * x
@@ -235,7 +235,7 @@ def _kcos(x, y):
     return w + (((1.0 - w) - hz) + (z * r - x * y))
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def sincos(x):
     """``(sin x, cos x)`` with one reduction by π/2 (≤ 1 ulp; NaN for |x| > :data:`TRIG_LIMIT`)."""
     ok = abs(x) <= TRIG_LIMIT
@@ -265,21 +265,21 @@ def sincos(x):
     return (x if x == 0.0 else sn), cs  # sin(±0) = ±0
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def sin(x):
     """Sine (≤ 1 ulp; NaN for |x| > :data:`TRIG_LIMIT`)."""
     s, _ = sincos(x)
     return s
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def cos(x):
     """Cosine (≤ 1 ulp; NaN for |x| > :data:`TRIG_LIMIT`)."""
     _, c = sincos(x)
     return c
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def _atan_ratio(p, q, wide):
     # atan(p/q) for 0 <= p, 0 < q (q = inf allowed), with one division: fdlibm's five
     # intervals of t = p/q are chosen by comparisons of p and q (a choice off by an ulp at a
@@ -304,20 +304,20 @@ def _atan_ratio(p, q, wide):
     return hi - ((xr * (s1 + s2) - lo) - xr)
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def _atan_abs(ax):
     # atan(|x|) for ax >= 0 (ax = inf gives π/2 through −1/ax = −0)
     return _atan_ratio(ax, 1.0, True)
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def atan(x):
     """Arc tangent (≤ 1 ulp), in (−π/2, π/2); ``atan(±inf) = ±π/2``."""
     a = math.copysign(_atan_abs(abs(x)), x)
     return a if x == x else x
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def atan2(y, x):
     """Angle of (x, y) in [−π, π] (≤ 2 ulp), with IEEE signed zeros and infinities."""
     ax = abs(x)
@@ -337,14 +337,14 @@ def atan2(y, x):
     return a if ((x == x) & (y == y)) else x + y
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def acos(x):
     """Arc cosine through :func:`atan2` (NaN outside [−1, 1])."""
     s = math.sqrt((1.0 - x) * (1.0 + x))
     return atan2(s, x)
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def wrap_angle_small(angle):
     """:func:`~glass_guidance.core.angles.wrap_angle` for |angle| ≤ :data:`WRAP_LIMIT`,
     branch-free and without its division (a multiplication by 1/2π), NaN beyond. The result
@@ -355,7 +355,7 @@ def wrap_angle_small(angle):
     return w if abs(angle) <= WRAP_LIMIT else math.nan
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def saturate_small(value, limit):
     """:func:`~glass_guidance.core.angles.saturate` as selects (the same result)."""
     return limit if value > limit else (-limit if value < -limit else value)

@@ -93,7 +93,7 @@ def _header(key: IntegratorKey) -> str:
         lines.append("LAW_S = LAW")
     else:
         lines += ["", "",
-                  "@nb.njit(inline='always')",
+                  "@nb.njit(forceinline=True)",
                   "def LAW_S(lp, cp, x, y, chi, speed, ideal, state):",
                   "    chi_d, rate = LAW(lp, cp, x, y, chi, speed, ideal)",
                   "    return chi_d, rate, state", ""]

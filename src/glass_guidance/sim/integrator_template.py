@@ -9,13 +9,21 @@ inlined into the run loop. The file is also valid Python as it stands (its bindi
 placeholders), so linters read it like any module; it is never called as it stands.
 
 Layout: :func:`run_batch` (the batch: scratch arrays, one :func:`run_one` per run) →
-:func:`run_one` (one run's loop) → small ``inline="always"`` helpers, each one piece of a step:
+:func:`run_one` (one run's loop) → small ``forceinline`` helpers, each one piece of a step:
 :func:`_stage` (a step end: law, vehicle, geometry, ė), :func:`_first_sample` (the metrics'
 start values), :func:`_stop_status` (the early stops), :func:`_accumulate` (tube events and
 metrics), :func:`_inner_stages` (RK4 stages 2-4), :func:`_advance` (the RK4 update),
 :func:`_noise` (the step's measurement noise) and :func:`_finish` (the metrics row). The
 helpers are inlined, so the compiled loop is what one long function would be; the running
 metrics travel as a :class:`~glass_guidance.sim.kernel.Tally` of scalars (kept in registers).
+
+The helpers are inlined by LLVM (``forceinline=True``: compiled once each, then marked
+``alwaysinline``), not by Numba (``inline="always"``, which copies a function's whole IR,
+everything it has inlined included, into every caller, at every level): the law kernel is then
+inlined at the IR level once, into :func:`_command`, and the pair compiles in about half the
+time for the same speed per stage (measured: 110–113 vs 110–126 ns). Only arrays borrowed
+from the batch (:mod:`glass_guidance.sim.borrow`) cross these calls, so they cost no
+reference counting.
 """
 
 # >>> bindings (generated per integrator; see glass_guidance.sim.integrator)
@@ -62,7 +70,7 @@ from glass_guidance.sim.noise import position_noise  # noqa: E402
 from glass_guidance.vehicles.base import U_LEN  # noqa: E402
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _command(opts, lp, cp, vp, s, u, nx, ny, ls):
     # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
     # law sees [m] (e and the events use the truth); ls: the law's memory
@@ -74,7 +82,7 @@ def _command(opts, lp, cp, vp, s, u, nx, ny, ls):
     return x, y, chi_d, rate, ls_new
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _inner_stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
     # an inner Runge–Kutta stage: the derivative only (the geometry only for vehicles that
     # read it in u); returns (turn rate, command, its rate); the law's memory is not advanced
@@ -87,7 +95,7 @@ def _inner_stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
     return w, chi_d, rate
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
     # a step end: the derivative, the geometry and ė (for the events and metrics), and the
     # law's memory after this control cycle
@@ -106,13 +114,13 @@ def _stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
     return e, edot, d, g, w, sat, chi_d, rate, ls_new
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _in_window(opts, t):
     # t [s] lies in the final window of the steady-state statistics
     return t >= opts.n_steps * opts.dt - opts.t_ss - 1e-12
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _first_sample(opts, eps, e, d, w, sat, chi_d, rate, aux, stats):
     # the statistics' start values at t = 0 and the start's status (the law undefined there:
     # infeasible, which stops the run before its first step)
@@ -133,7 +141,7 @@ def _first_sample(opts, eps, e, d, w, sat, chi_d, rate, aux, stats):
     return status, tally
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _stop_status(s, e, d, sat, chi_d, rate, sdot, dt, v_max):
     # the status of a step end at which the run stops (the first cause that applies), else ok
     if not (math.isfinite(chi_d) and math.isfinite(rate)):
@@ -158,7 +166,7 @@ def _stop_status(s, e, d, sat, chi_d, rate, sdot, dt, v_max):
     return STATUS_OK
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _extremes(tally, d):
     # the range's extremes, which also describe the step end an early stop refers to
     tl = tally
@@ -167,7 +175,7 @@ def _extremes(tally, d):
                  d if d > tl.maxr else tl.maxr, tl.e0)
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _accumulate(opts, tally, i, eps, e_old, ed_old, e, ed, w, sat, aux, stats):
     # step end i > 0: the tube events over the step just taken and the running statistics
     tl = tally
@@ -196,7 +204,7 @@ def _accumulate(opts, tally, i, eps, e_old, ed_old, e, ed, w, sat, aux, stats):
                  tl.maxr, tl.e0)
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _inner_stages(opts, lp, cp, vp, t, w6, u, aux, nx, ny, ls, w):
     # RK4 stages 2-4 in one loop (one copy of the inlined law and vehicle): stage q + 2 at
     # t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1; returns the step's speed and ω² sums
@@ -222,7 +230,7 @@ def _inner_stages(opts, lp, cp, vp, t, w6, u, aux, nx, ny, ls, w):
     return sp_sum, w2_sum, feasible
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _advance(tally, w6, dt, sp_sum, w2_sum):
     # the RK4 update of the state, the path length and the turn effort
     s, k1, k2, k3, k4 = w6[0], w6[2], w6[3], w6[4], w6[5]
@@ -234,7 +242,7 @@ def _advance(tally, w6, dt, sp_sum, w2_sum):
                  tl.ss_n, tl.minr, tl.maxr, tl.e0)
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _noise(std, seed, i):
     # the measurement noise (n_x, n_y) [m] held over step i (std 0: off)
     if std > 0.0:
@@ -242,7 +250,7 @@ def _noise(std, seed, i):
     return 0.0, 0.0
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _finish(met, tally, stats, naux, status, t, e):
     # the metrics row of a run that stopped at t [s] with error e [m]
     tl = tally

@@ -157,7 +157,7 @@ class Tally(NamedTuple):
     e0: float
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _geometry(cp, x, y, u):
     # the standoff geometry of (x, y) into u[3:7]
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
@@ -168,7 +168,7 @@ def _geometry(cp, x, y, u):
     return d, g, e, r1
 
 
-@nb.njit(inline="always")
+@nb.njit(forceinline=True)
 def _no_geometry(cp, x, y, u):
     # inner stages of vehicles that do not read the geometry in u
     return 0.0, 0.0, 0.0, 0.0

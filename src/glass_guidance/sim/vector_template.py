@@ -17,12 +17,16 @@ supported range of the call-free maths, which gives NaN) is marked in ``redo`` a
 are not written; the caller runs those again on the scalar path, which assigns the status.
 No recording, no measurement noise, no auxiliary outputs, course laws only.
 
-Compile time: the lane kernels are inlined (``inline="always"``) into the lane loops that call
-them, but the phases of a step (the step end, the inner stages, the update, loading and storing
-a block) are ordinary compiled functions called once per step: Numba's IR-level inlining copies
-the whole IR of an inlined function at every level it is inlined through, so inlining the
-phases into the step loop too cost about a third more compile time (measured 16 → 11 s for
-the course-loop variant) and nothing per stage (14.5 vs 15.0 ns).
+Compile time: the lane kernels are inlined by Numba (``inline="always"``) into the lane loops
+that call them, and the elementary functions (:mod:`glass_guidance.sim.fastmath`) by LLVM
+(``forceinline``); the phases of a step (the step end, the inner stages, the update, loading
+and storing a block) are ordinary compiled functions called once per step. Numba's IR-level
+inlining copies the whole IR of an inlined function at every level it is inlined through:
+inlining the phases into the step loop too, and the elementary functions at the IR level,
+made the course-loop variant compile in about 16 s instead of 8 for the same speed per stage
+(14.5–15.1 ns). The lane kernels and the two phases that run lane loops stay IR-inlined: as
+LLVM-inlined calls they measured 19–28 ns per stage (``blk`` crossing a call in a lane loop
+is reference counted).
 """
 
 # >>> bindings (generated per kernel; see glass_guidance.sim.vector)
@@ -166,7 +170,7 @@ def _phase_law(blk, inner):
         blk[R_RATE * B + j] = rate
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(inline="always", error_model="numpy")  # takes blk: no call in a lane loop
 def _rhs(blk, j):
     # the vehicle's derivative of lane j at the stage's state (inlined into a lane loop: blk
     # is the loop's own array, no reference is taken)
@@ -177,7 +181,7 @@ def _rhs(blk, j):
                blk[(R_T + 3) * B + j], blk[R_CHID * B + j], blk[R_RATE * B + j], FILTERED)
 
 
-@nb.njit(inline="always", error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy")
 def _finite(v):
     return (v - v) == 0.0
 
