@@ -60,6 +60,12 @@ SECTIONS: list[tuple[str, SectionFn | str]] = [
 ]
 
 
+#: Seconds each section took on a cold compile cache (2-core machine), used only to start the
+#: longest first when sections run in parallel (a section not listed counts as 1 s).
+COLD_SECONDS: dict[str, float] = {"comparison": 55.0, "arcsine_study": 18.0, "table3": 15.0,
+                                  "os4": 11.0, "table2": 10.0, "curves": 5.0}
+
+
 class ReproductionError(RuntimeError):
     """One or more report sections failed (the report was still written)."""
 
@@ -111,8 +117,9 @@ def run_sections(
 ) -> list[SectionOutcome]:
     """Run ``sections``, catching each one's failure; show a tqdm bar if asked.
 
-    With ``jobs`` > 1 the sections given by name run in that many worker processes at once
-    (they write disjoint files; a compiled integrator one of them builds is cached for all);
+    With ``jobs`` > 1 the sections given by name run in that many worker processes at once,
+    the longest first (:data:`COLD_SECONDS`; they write disjoint files, and a compiled
+    integrator one of them builds is cached for all);
     sections given as callables, and every section when ``jobs`` is 1, run here in order.
     The outcomes are in the order of ``sections`` either way.
     """
@@ -130,6 +137,7 @@ def run_sections(
 
         # spawned workers: a fork would copy this process's threads' locks mid-state
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            named.sort(key=lambda i: -COLD_SECONDS.get(str(sections[i][1]), 1.0))
             futures = {pool.submit(run_section, out_dir, *sections[i]): i for i in named}
             for fut in as_completed(futures):
                 i = futures[fut]
