@@ -160,15 +160,16 @@ def test_telemetry_loss_holds_within_0_6_s(tmp_path):
 
 def test_ctrl_c_leaves_the_vehicle_in_hold(tmp_path):
     with sim_vehicle(tmp_path) as (url, events, veh):
+        # SIGINT's default disposition, even when the test run was started in the background
         p = subprocess.Popen([*GLASS, "fly", str(SCENARIO), "--connect", url, "--autopilot",
-                              "px4"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                              "px4"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         try:
             _wait_for(lambda: ("OFFBOARD", "command") in _modes(_events(events)), 30.0,
                       "OFFBOARD")
             time.sleep(0.5)
             p.send_signal(signal.SIGINT)
-            # generous: on a cold compile cache the exit's summary compiles its kernels
-            out, err = p.communicate(timeout=90)
+            out, err = p.communicate(timeout=10)
         finally:
             _kill(p)
         _wait_for(lambda: _modes(_events(events))[-1:] == [("AUTO_LOITER", "command")], 5.0,

@@ -77,6 +77,32 @@ def test_sections_in_worker_processes_give_the_same_report(tmp_path):
         True, True, True, False]
 
 
+def test_sections_run_here_when_no_worker_can_start(tmp_path, monkeypatch):
+    # e.g. `python -` as the main script: spawned workers cannot import it and the pool breaks;
+    # the sections then run in this process and the report is whole
+    import concurrent.futures
+    from concurrent.futures.process import BrokenProcessPool
+
+    class _Broken:
+        def __init__(self, *a, **k):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def submit(self, *a, **k):
+            raise BrokenProcessPool("no worker could start")
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", _Broken)
+    reproduce(tmp_path, progress=False, sections=[("Table 1", "table1"), ("Local", _ok)], jobs=2)
+    assert (tmp_path / "tables" / "table1_initial_conditions.csv").exists()
+    status = json.loads((tmp_path / "reproduce.json").read_text())
+    assert [s["ok"] for s in status["sections"]] == [True, True]
+
+
 def test_registry_entries_resolve():
     for title, entry in SECTIONS:
         fn = resolve_section(entry)

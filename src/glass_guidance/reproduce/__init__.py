@@ -134,16 +134,23 @@ def run_sections(
     if named:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
         # spawned workers: a fork would copy this process's threads' locks mid-state
-        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            named.sort(key=lambda i: -COLD_SECONDS.get(str(sections[i][1]), 1.0))
-            futures = {pool.submit(run_section, out_dir, *sections[i]): i for i in named}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                outcomes[i] = fut.result()
-                bar.set_postfix_str(sections[i][0][:40])
-                bar.update()
+        try:
+            with ProcessPoolExecutor(jobs,
+                                     mp_context=multiprocessing.get_context("spawn")) as pool:
+                named.sort(key=lambda i: -COLD_SECONDS.get(str(sections[i][1]), 1.0))
+                futures = {pool.submit(run_section, out_dir, *sections[i]): i for i in named}
+                for fut in as_completed(futures):
+                    i = futures[fut]
+                    outcomes[i] = fut.result()
+                    bar.set_postfix_str(sections[i][0][:40])
+                    bar.update()
+        except BrokenProcessPool:
+            # a worker could not start (a main script a spawned process cannot import, such
+            # as ``python -``) or died: the sections without an outcome run here, below
+            pass
     for i, (title, entry) in enumerate(sections):
         if i in outcomes:
             continue
