@@ -272,17 +272,16 @@ def write_parquet(df: pd.DataFrame, path: str | os.PathLike) -> Path:
 def write_figure(fig: Any, path: str | os.PathLike, dpi: int = 130) -> Path:
     """Save a matplotlib figure (format from the suffix) and close it.
 
-    A figure with a layout engine (constrained or tight layout, as every figure of the package
-    has) is saved as laid out; one without is cropped to its contents (``bbox_inches="tight"``,
-    which costs a second full draw).
+    The saved area is the figure's contents (``bbox_inches="tight"``): a layout engine places
+    the axes but does not shrink a title or label wider than the figure, which would otherwise
+    be cut off at the edge (it costs a second draw).
     """
     import matplotlib.pyplot as plt
 
     suffix = Path(path).suffix.lstrip(".") or "png"
-    bbox = None if fig.get_layout_engine() is not None else "tight"
     try:
         return atomic_write(path, lambda p: fig.savefig(p, dpi=dpi, format=suffix,
-                                                         bbox_inches=bbox))
+                                                         bbox_inches="tight"))
     finally:
         plt.close(fig)
 
