@@ -204,7 +204,10 @@ def test_pilot_takeover_stops_streaming_at_once(tmp_path):
 
 @pytest.mark.slow
 def test_ardupilot_guided_then_brake_and_the_geofence(tmp_path):
-    with sim_vehicle(tmp_path, "--autopilot", "ardupilot") as (url, events, veh):
+    # the fence trips on the first cycle, so no setpoint follows GUIDED: a vehicle failsafe
+    # longer than a loaded CI machine's mode round trip, so the hold seen is the one fly sends
+    with sim_vehicle(tmp_path, "--autopilot", "ardupilot", "--setpoint-timeout", "5") as (
+            url, events, veh):
         res = _fly(url, "--autopilot", "ardupilot", "--duration", "1.5", "--hold", "BRAKE")
         _wait_for(lambda: len(_modes(_events(events))) == 2, 5.0, "the brake")
         assert res.returncode == 0, res.stderr
