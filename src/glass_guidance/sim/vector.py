@@ -14,9 +14,10 @@ otherwise. The vector path covers:
 * no recorded time series, no measurement noise;
 * batches big enough to pay for the vector integrator's one-time compile: at least
   :data:`AUTO_MIN_RUN_STEPS` run-steps (runs × steps). The vector integrator of one law ×
-  vehicle × curve kind takes 10–50 s to compile on a cold machine (once per machine; loaded in
-  well under a second after that), while the scalar path, which every batch needs anyway for
-  the runs that leave the ``ok`` path, integrates that many run-steps in about a second.
+  vehicle × curve kind takes about 8 s to compile on a cold 2-core machine (once per machine;
+  loaded in well under a second after that), on top of the scalar one, which every batch needs
+  anyway for the runs that leave the ``ok`` path and which integrates that many run-steps in
+  about a second.
 
 Runs that do not end ``ok`` on the vector path (the law undefined, the centre, a non-finite or
 diverging state, an argument beyond the call-free maths' range) are run again on the scalar
