@@ -274,14 +274,18 @@ def write_figure(fig: Any, path: str | os.PathLike, dpi: int = 130) -> Path:
 
     The saved area is the figure's contents (``bbox_inches="tight"``): a layout engine places
     the axes but does not shrink a title or label wider than the figure, which would otherwise
-    be cut off at the edge (it costs a second draw).
+    be cut off at the edge (it costs a second draw). A figure laid out with fixed margins
+    (:func:`glass_guidance.plots.layout.is_fixed`) is saved whole, in one draw.
     """
     import matplotlib.pyplot as plt
 
+    from glass_guidance.plots.layout import is_fixed
+
     suffix = Path(path).suffix.lstrip(".") or "png"
+    bbox = None if is_fixed(fig) else "tight"
     try:
         return atomic_write(path, lambda p: fig.savefig(p, dpi=dpi, format=suffix,
-                                                         bbox_inches="tight"))
+                                                         bbox_inches=bbox))
     finally:
         plt.close(fig)
 

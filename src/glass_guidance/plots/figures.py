@@ -20,6 +20,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import MultipleLocator
 
 from glass_guidance.geometry.curves import Curve
+from glass_guidance.plots.layout import fixed_grid, is_fixed, legend_rows, place_legend_rows
 from glass_guidance.plots.series import (
     common_unwrap_deg,
     decade_floor,
@@ -112,20 +113,26 @@ def _limit_lines(ax: Axes, value: float, label: str, symmetric: bool = True,
 
 
 def figure_legend(fig: Figure, entries: Sequence[tuple[Any, str]], ncol: int | None = None
-                  ) -> None:
-    """One legend for the whole figure, outside every axes (below them), duplicates dropped.
+                  ) -> int:
+    """One legend for the whole figure, outside every axes (below them), duplicates dropped;
+    returns its number of rows.
 
     A legend inside an axes can cover data (the curve, its centre, the start points); placed
-    outside, it never does.
+    outside, it never does. On a figure of :func:`~glass_guidance.plots.layout.fixed_grid` it
+    sits in the bottom margin that :func:`~glass_guidance.plots.layout.place_legend_rows`
+    reserves; otherwise the layout engine makes room for it.
     """
     seen: dict[str, Any] = {}
     for handle, label in entries:
         seen.setdefault(label, handle)
     if not seen:
-        return
+        return 0
     n = len(seen)
-    fig.legend(list(seen.values()), list(seen), loc="outside lower center",
-               ncol=ncol or min(n, 5), fontsize="small", frameon=False)
+    ncol = ncol or min(n, 5)
+    fig.legend(list(seen.values()), list(seen),
+               loc="lower center" if is_fixed(fig) else "outside lower center",
+               ncol=ncol, fontsize="small", frameon=False)
+    return legend_rows(n, ncol)
 
 
 def _draw_error(ax: Axes, t: np.ndarray, e: np.ndarray, color: Any, scale: str,
@@ -272,12 +279,14 @@ def four_panel(
         raise ValueError(f"error_scale must be one of {ERROR_SCALES}, got {error_scale!r}")
     if colors is not None and len(colors) != len(runs):
         raise ValueError(f"colors: expected {len(runs)} colours (one per run), got {len(colors)}")
-    fig = Figure(figsize=figsize, layout="constrained")
-    axes = fig.subplots(2, 2).ravel()
+    fig = Figure(figsize=figsize)
+    gs = fixed_grid(fig, 2, 2)
+    axes = [fig.add_subplot(gs[i, j]) for i in range(2) for j in range(2)]
     entries = _draw_panels(axes, runs, names, curve, tube, omega_max, error_scale, colors)
-    figure_legend(fig, entries)
+    rows = figure_legend(fig, entries)
     if title:
         fig.suptitle(title)
+    place_legend_rows(fig, rows, bool(title))
     return fig
 
 
@@ -345,8 +354,8 @@ def scenario_figure(
     if len(runs) != 1:
         raise ValueError(f"scenario_figure draws one run, got {len(runs)}")
     series = runs[0]
-    fig = Figure(figsize=(15.0, 9.0), layout="constrained")
-    gs = fig.add_gridspec(2, 3)
+    fig = Figure(figsize=(15.0, 9.0))
+    gs = fixed_grid(fig, 2, 3)
     # creation order = fig.axes order: the four paper panels first, then course, look angle
     cells = (gs[0, 0], gs[0, 1], gs[1, 0], gs[1, 1], gs[0, 2], gs[1, 2])
     axes = [fig.add_subplot(cell) for cell in cells]
@@ -355,7 +364,8 @@ def scenario_figure(
     t = df["t"].to_numpy(float)
     entries += _draw_course(axes[4], t, df)
     _draw_look_angle(axes[5], t, df["lambda"].to_numpy(float))
-    figure_legend(fig, entries, ncol=6)
+    rows = figure_legend(fig, entries, ncol=6)
     if title:
         fig.suptitle(title)
+    place_legend_rows(fig, rows, bool(title))
     return fig
