@@ -15,9 +15,11 @@ from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.sim import integrator as _integrator
 from glass_guidance.sim import kernel as _k
 from glass_guidance.sim import vector as _vector
-from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES
+from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES, STATUSES
 from glass_guidance.sim.result import STATUS_NAMES, AuxStat, SimInfo, SimResult
 from glass_guidance.vehicles.base import Vehicle
+
+_STATUS_ARRAY = np.array(STATUSES, dtype=object)  # status code -> name
 
 __all__ = ["simulate", "simulate_packed", "initial_states", "aux_metric_columns", "MAX_STEPS",
            "MAX_RECORD_BYTES"]
@@ -233,18 +235,18 @@ def _result(vehicle_type: type[Vehicle], opts: _k.RunOptions, out: _k.RunOutputs
     """The batch's outputs as a :class:`SimResult` (metrics table, records, aux statistics)."""
     import pandas as pd  # imported where used: `import glass_guidance` stays light
 
-    metrics = pd.DataFrame(out.met, columns=list(METRIC_NAMES))
-    metrics["status"] = [STATUS_NAMES[int(c)] for c in metrics["status_code"]]
     nch = out.rec.shape[2]
     channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
         + vehicle_type.aux_names
     aux_stats = {name: AuxStat(out.aux_max[:, m], out.aux_min[:, m], out.aux_mean[:, m],
                                out.aux_ss[:, m])
                  for m, name in enumerate(vehicle_type.aux_names)}
+    # the metrics and the vehicle's declared metrics as one float block, then the status:
+    # a frame built column by column, or concatenated, cost ~1 ms per call
     extra = aux_metric_columns(vehicle_type, aux_stats)
-    if extra:  # the vehicle's declared metrics, before the status column
-        status_col = metrics.pop("status")
-        metrics = pd.concat([metrics, pd.DataFrame(extra), status_col], axis=1)
+    block = np.column_stack([out.met, *extra.values()]) if extra else out.met
+    metrics = pd.DataFrame(block, columns=[*METRIC_NAMES, *extra])
+    metrics["status"] = _STATUS_ARRAY[out.met[:, _k.M_STATUS].astype(np.intp)]
     n_rec = opts.n_steps // opts.rec_every + 1
     return SimResult(
         metrics=metrics,
