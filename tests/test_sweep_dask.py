@@ -28,6 +28,21 @@ MC = {"n": 30, "seed": 11,
       "initial.course_deg": {"dist": "uniform", "low": -180.0, "high": 180.0}}
 
 
+N_MC = 600  # runs of the interrupted sweeps: 60 chunks of 10
+
+
+def _mc_file(tmp_path: Path) -> Path:
+    """The Monte Carlo example (noise, wind) cut to N_MC runs of 20 s: 60 chunks of 10, long
+    enough that the interrupt lands mid-sweep on a fast machine (the tests poll every 10 ms and
+    interrupt after two or three chunks)."""
+    text = Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml").resolve().read_text()
+    assert "n = 2000" in text and "t_final = 60.0" in text
+    f = tmp_path / "s.toml"
+    f.write_text(text.replace("n = 2000", f"n = {N_MC}").replace("t_final = 60.0",
+                                                                "t_final = 20.0"))
+    return f
+
+
 @pytest.fixture(scope="module")
 def cluster():
     from distributed import LocalCluster
@@ -71,10 +86,7 @@ def test_cli_scheduler_flag(tmp_path, cluster):
 
 @pytest.mark.slow
 def test_kill_9_keeps_finished_chunks_and_rerun_completes(tmp_path):
-    f = tmp_path / "s.toml"
-    # 2000 runs in chunks of 10: long enough that the interrupt lands mid-sweep on a fast machine
-    f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
-                 .resolve().read_text())
+    f = _mc_file(tmp_path)
     out = tmp_path / "o"
     cmd = [sys.executable, "-m", "glass_guidance.cli.sweep", str(f), "--out", str(out),
            "--chunk-size", "10", "--no-progress"]
@@ -86,32 +98,29 @@ def test_kill_9_keeps_finished_chunks_and_rerun_completes(tmp_path):
         n = len(list(chunks.glob("runs-*.parquet"))) if chunks.exists() else 0
         if n >= 3:
             break
-        time.sleep(0.05)
+        time.sleep(0.01)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
     kept = sorted(chunks.glob("runs-*.parquet"))
-    assert 3 <= len(kept) < 200, "the sweep finished before it could be killed"
+    assert 3 <= len(kept) < N_MC // 10, "the sweep finished before it could be killed"
     assert not (out / "runs.parquet").exists()
     for p in kept:  # every kept chunk is complete and readable
         assert len(pd.read_parquet(p)) == 10
     rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
-    assert f"({2000 - 10 * len(kept)} computed now" in rerun.stdout
+    assert f"({N_MC - 10 * len(kept)} computed now" in rerun.stdout
     t = pd.read_parquet(out / "runs.parquet")
-    assert t["run"].tolist() == list(range(2000))
+    assert t["run"].tolist() == list(range(N_MC))
     ref = run_sweep(parse_sweep(__import__("tomllib").loads(f.read_text()), str(f)),
                     tmp_path / "ref", chunk_size=500, progress=False, report=False)
-    assert ref.n_computed == 2000
+    assert ref.n_computed == N_MC
     pd.testing.assert_frame_equal(t, pd.read_parquet(tmp_path / "ref/runs.parquet"))
 
 
 @pytest.mark.slow
 def test_ctrl_c_keeps_finished_chunks(tmp_path):
-    f = tmp_path / "s.toml"
-    # 2000 runs in chunks of 10: long enough that the interrupt lands mid-sweep on a fast machine
-    f.write_text(Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml")
-                 .resolve().read_text())
+    f = _mc_file(tmp_path)
     out = tmp_path / "o"
     cmd = [sys.executable, "-m", "glass_guidance.cli.sweep", str(f), "--out", str(out),
            "--chunk-size", "10", "--no-progress"]
@@ -123,15 +132,15 @@ def test_ctrl_c_keeps_finished_chunks(tmp_path):
     deadline = time.time() + 240
     while time.time() < deadline and not (chunks.exists()
                                           and len(list(chunks.glob("runs-*.parquet"))) >= 2):
-        time.sleep(0.05)
+        time.sleep(0.01)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "rerun to resume" in err
     kept = sorted(chunks.glob("runs-*.parquet"))
-    assert 2 <= len(kept) < 200
+    assert 2 <= len(kept) < N_MC // 10, "the sweep finished before it could be interrupted"
     assert not list(chunks.glob(".*.tmp"))
     rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     t = pd.read_parquet(out / "runs.parquet")
-    assert t["run"].tolist() == list(range(2000))
+    assert t["run"].tolist() == list(range(N_MC))
