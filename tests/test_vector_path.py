@@ -262,9 +262,13 @@ def test_the_block_loops_are_simd():
     run_blocks = vec.block_kernel(vec.VectorKey(
         *_lanes_of(law, veh), stage_rate=False, ideal=False, n_law=3, n_vehicle=7))
     module = run_blocks.py_func.__globals__
-    run_block = module["run_block"]
+    import numba as nb
     from numba import types
 
+    # compiled here, with the cached function's options: a function loaded from the compile
+    # cache (a second run of the suite) has no assembly to inspect
+    options = {k: v for k, v in module["run_block"].targetoptions.items() if k != "nopython"}
+    run_block = nb.njit(**options)(module["run_block"].py_func)
     sig = (types.float64[::1], types.int64, types.float64, types.float64)
     run_block.compile(sig)
     asm = run_block.inspect_asm(sig)
