@@ -1,5 +1,6 @@
 """The compile cache: a second process reuses the compiled integrator, an edited kernel never
-runs stale (the cache is keyed on the package's sources)."""
+runs stale (the cache is keyed on the sources compiled code depends on), an edit elsewhere keeps
+the compiled code."""
 
 from __future__ import annotations
 
@@ -60,3 +61,43 @@ def test_second_process_reuses_and_an_edit_invalidates(tmp_path):
     assert edited["rmin"] != pytest.approx(first["rmin"], abs=0.5)
     assert edited["rmin"] == pytest.approx(first["rmin"] * 1.01, rel=2e-3)
 
+
+
+def _copy(tmp_path: Path) -> Path:
+    pkg = tmp_path / "glass_guidance"
+    shutil.copytree(Path(glass_guidance.__file__).parent, pkg,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    return pkg
+
+
+def test_the_key_covers_every_source_compiled_code_reads(tmp_path):
+    from glass_guidance.core.jit_cache import compiled_sources, source_hash
+
+    pkg = _copy(tmp_path)
+    names = {str(p.relative_to(pkg)) for p in compiled_sources(pkg)}
+    # kernels, templates, and what they import without compiling anything themselves: the
+    # metric and channel layout and the vehicles' command indices
+    assert {"geometry/kernels.py", "sim/integrator_template.py", "sim/vector_template.py",
+            "sim/layout.py", "vehicles/base.py", "laws/glass.py"} <= names
+    assert not {"plots/figures.py", "cli/run.py", "reproduce/table2.py"} & names
+    before = source_hash(pkg)
+    figures = pkg / "plots" / "figures.py"
+    figures.write_text(figures.read_text() + "\n# an edit outside compiled code\n")
+    assert source_hash(pkg) == before, "a plotting edit must keep the compiled code"
+    layout = pkg / "sim" / "layout.py"  # read by the kernels at compile time, imports no Numba
+    layout.write_text(layout.read_text() + "\n# an edit to a layout the kernels read\n")
+    assert source_hash(pkg) != before
+
+
+def test_a_module_newly_imported_by_a_kernel_joins_the_key(tmp_path):
+    from glass_guidance.core.jit_cache import compiled_sources, source_hash
+
+    pkg = _copy(tmp_path)
+    assert pkg / "plots" / "labels.py" not in compiled_sources(pkg)
+    kernels = pkg / "geometry" / "kernels.py"
+    kernels.write_text(kernels.read_text() + "\nfrom glass_guidance.plots import labels  # noqa\n")
+    assert pkg / "plots" / "labels.py" in compiled_sources(pkg)
+    before = source_hash(pkg)
+    labels = pkg / "plots" / "labels.py"
+    labels.write_text(labels.read_text() + "\n# now read by compiled code\n")
+    assert source_hash(pkg) != before

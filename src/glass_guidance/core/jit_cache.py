@@ -1,12 +1,14 @@
-"""The package's compile cache: once per machine, keyed on the package's own sources.
+"""The package's compile cache: once per machine, keyed on the sources compiled code uses.
 
 Numba's own cache checks a cached function only against its own source file, so a kernel
 that calls or inlines a kernel of another file ran stale code after that file was edited.
 Here every compiled function of the package (and every integrator generated for a law ×
 vehicle pair, :mod:`glass_guidance.sim.integrator`) is cached under a directory named after a
-hash of all the package's source files and of the Numba and Python versions: any edit to any
-source gives a fresh directory, so nothing stale is ever loaded, and nothing needs deleting by
-hand.
+hash of the Numba and Python versions and of :func:`compiled_sources`: every module of the
+package that imports Numba, and every package module those import, transitively (the
+kernels, the templates, the constants and layouts they read at compile time). An edit to any
+of them gives a fresh directory, so nothing stale is ever loaded and nothing needs deleting by
+hand; an edit elsewhere (plots, the command line, the report, I/O) keeps the compiled code.
 
 Location: ``$GLASS_GUIDANCE_CACHE_DIR`` if set (``off`` disables the package's cache, Numba's
 defaults then apply), else ``$XDG_CACHE_HOME/glass-guidance`` or ``~/.cache/glass-guidance``.
@@ -19,6 +21,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -26,19 +29,64 @@ from typing import Any
 import numba
 from numba.core import caching
 
-__all__ = ["package_hash", "cache_dir", "install"]
+__all__ = ["package_hash", "source_hash", "compiled_sources", "cache_dir", "install"]
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
-@functools.cache
-def package_hash() -> str:
-    """SHA-256 (first 16 hex digits) of every ``.py`` file of the package, Numba and Python."""
+_NUMBA = re.compile(r"^[ \t]*(?:import|from)[ \t]+numba\b", re.M)
+_FROM = re.compile(r"^[ \t]*from[ \t]+(glass_guidance(?:\.\w+)*)[ \t]+import[ \t]+"
+                   r"(\([^)]*\)|[^\n]*)", re.M)
+_IMPORT = re.compile(r"^[ \t]*import[ \t]+(glass_guidance(?:\.\w+)+)", re.M)
+
+
+def _module_file(package_dir: Path, module: str) -> Path | None:
+    """The file of ``module`` (``glass_guidance.a.b``) under ``package_dir``, if it is one."""
+    base = package_dir.joinpath(*module.split(".")[1:])
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def _imports(package_dir: Path, text: str) -> set[Path]:
+    """The package files ``text`` imports (a module, or the submodules named in its list)."""
+    modules = list(_IMPORT.findall(text))
+    for module, names in _FROM.findall(text):
+        listed = "\n".join(line.split("#")[0] for line in names.split("\n"))
+        modules += [module, *(f"{module}.{name}" for name in re.findall(r"\w+", listed))]
+    files = (_module_file(package_dir, module) for module in modules)
+    return {path for path in files if path is not None}
+
+
+def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
+    """The sources the compiled code depends on: each module that imports Numba and the
+    package modules it imports, transitively (sorted)."""
+    texts = {path: path.read_text() for path in package_dir.rglob("*.py")}
+    todo = [path for path, text in texts.items() if _NUMBA.search(text)]
+    seen = set(todo)
+    while todo:
+        for dep in _imports(package_dir, texts[todo.pop()]):
+            if dep not in seen and dep in texts:
+                seen.add(dep)
+                todo.append(dep)
+    return sorted(seen)
+
+
+def source_hash(package_dir: Path = PACKAGE_DIR) -> str:
+    """SHA-256 (first 16 hex digits) of :func:`compiled_sources` (names and contents), Numba's
+    and Python's versions."""
     h = hashlib.sha256(f"{numba.__version__} {sys.version}".encode())
-    for path in sorted(PACKAGE_DIR.rglob("*.py")):
-        h.update(str(path.relative_to(PACKAGE_DIR)).encode())
+    for path in compiled_sources(package_dir):
+        h.update(str(path.relative_to(package_dir)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
+
+
+@functools.cache
+def package_hash() -> str:
+    """:func:`source_hash` of the installed package (the name of its cache directory)."""
+    return source_hash(PACKAGE_DIR)
 
 
 @functools.cache

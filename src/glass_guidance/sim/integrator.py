@@ -16,7 +16,8 @@ and the law kernel into the loop (as arguments, first-class functions stayed cal
 1.6x slower per stage). When every kernel is importable by name, the bound template is written
 as a module into the compile cache (:mod:`glass_guidance.core.jit_cache`) and compiled with
 ``cache=True``: a second process loads it instead of compiling. The cache is keyed on the
-package's sources, so an edited kernel is never run stale. Kernels defined elsewhere (a test's
+sources compiled code depends on (:func:`~glass_guidance.core.jit_cache.compiled_sources`), so an
+edited kernel is never run stale. Kernels defined elsewhere (a test's
 or a user's local function) get the same loop executed in memory, compiled once per process.
 """
 

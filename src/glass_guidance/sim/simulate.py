@@ -16,7 +16,7 @@ from glass_guidance.sim import integrator as _integrator
 from glass_guidance.sim import kernel as _k
 from glass_guidance.sim import vector as _vector
 from glass_guidance.sim.layout import BASE_CHANNELS, METRIC_NAMES, STATUSES
-from glass_guidance.sim.result import STATUS_NAMES, AuxStat, SimInfo, SimResult
+from glass_guidance.sim.result import AuxStat, SimInfo, SimResult
 from glass_guidance.vehicles.base import Vehicle
 
 _STATUS_ARRAY = np.array(STATUSES, dtype=object)  # status code -> name
