@@ -101,3 +101,30 @@ def test_a_module_newly_imported_by_a_kernel_joins_the_key(tmp_path):
     labels = pkg / "plots" / "labels.py"
     labels.write_text(labels.read_text() + "\n# now read by compiled code\n")
     assert source_hash(pkg) != before
+
+
+ONLINE = """
+import json
+from glass_guidance import Circle, Glass
+from glass_guidance.online import Guidance
+g = Guidance(Glass(curve=Circle(radius=200.0), k=0.02), speed=20.0)
+sp = g.update(0.0, (450.0, -250.0, 0.0), (-20.0, 0.0, 0.0))
+print(json.dumps({"course": sp.course, "rate": sp.course_rate}))
+"""
+
+
+@pytest.mark.slow
+def test_a_second_process_loads_the_online_update(tmp_path):
+    cache = tmp_path / "cache"
+    env = {**os.environ, "GLASS_GUIDANCE_CACHE_DIR": str(cache)}
+
+    def run() -> dict:
+        out = subprocess.run([sys.executable, "-c", ONLINE], env=env, check=True,
+                             capture_output=True, text=True).stdout
+        return json.loads(out.strip().splitlines()[-1])
+
+    first = run()
+    files = _entries(cache)
+    assert any("update_template" in f and f.endswith(".nbi") for f in files), sorted(files)
+    assert run() == first
+    assert _entries(cache) == files, "the second process compiled the update again"

@@ -125,8 +125,10 @@ class Guidance:
     fixed-wing (or any vehicle steering its heading through the air mass) should fly. The
     wind in use is :attr:`wind`; :meth:`set_wind` replaces it.
 
-    The first update compiles nothing: the update for a law kernel is compiled once per process
-    (about a second) when the first :class:`Guidance` for that kernel is built. The L1 latch
+    The first update compiles nothing: the update for a law kernel is compiled once per machine
+    (a few seconds; a law kernel defined in a script: once per process) when the first
+    :class:`Guidance` for that kernel is built, and a later process loads it from the compile
+    cache (:mod:`glass_guidance.core.jit_cache`). The L1 latch
     compares the bearing to the centre with the measured course (no heading input: no
     sideslip assumed). The object holds the state of one vehicle: use one per vehicle (and
     per thread).

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from glass_guidance.core.specialise import bound_source, specialise
+from glass_guidance.laws.base import stateful_law_source
 from glass_guidance.sim.compose import COMPOSE_SOURCE
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 
@@ -90,14 +91,7 @@ def _header(key: IntegratorKey) -> str:
     lines = ["import numba as nb", "from glass_guidance.sim.kernel import _geometry, _no_geometry",
              f"STAGE_RATE = {key.stage_rate}",
              f"GEO = {'_geometry' if key.uses_geometry else '_no_geometry'}"]
-    if key.stateful:
-        lines.append("LAW_S = LAW")
-    else:
-        lines += ["", "",
-                  "@nb.njit(forceinline=True)",
-                  "def LAW_S(lp, cp, x, y, chi, speed, ideal, state):",
-                  "    chi_d, rate = LAW(lp, cp, x, y, chi, speed, ideal)",
-                  "    return chi_d, rate, state", ""]
+    lines += ["", stateful_law_source(key.stateful)]
     if key.rhs is None:
         lines += ["", COMPOSE_SOURCE.replace("cache=False", "cache=CACHE"), "RHS = rhs"]
     return "\n".join(lines) + "\n"
