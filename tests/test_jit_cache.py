@@ -4,13 +4,16 @@ the compiled code."""
 
 from __future__ import annotations
 
+import ast
 import json
+import math
 import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import numba as nb
 import pytest
 
 import glass_guidance
@@ -35,8 +38,10 @@ def _run(pkg_root: Path, cache: Path) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
-def _entries(cache: Path) -> set[str]:
-    return {str(p.relative_to(cache)) for p in cache.rglob("*") if p.is_file()}
+def _entries(cache: Path) -> dict[str, tuple[int, int]]:
+    """Every file of the cache with its modification time and size (a rewrite shows)."""
+    return {str(p.relative_to(cache)): (p.stat().st_mtime_ns, p.stat().st_size)
+            for p in cache.rglob("*") if p.is_file()}
 
 
 @pytest.mark.slow
@@ -128,3 +133,62 @@ def test_a_second_process_loads_the_online_update(tmp_path):
     assert any("update_template" in f and f.endswith(".nbi") for f in files), sorted(files)
     assert run() == first
     assert _entries(cache) == files, "the second process compiled the update again"
+
+
+@nb.njit
+def _local_law(lp, cp, x, y, chi, speed, ideal):  # pragma: no cover - compiled
+    # a kernel of a module outside the package (this test module): importable by name, but
+    # not covered by the cache's key
+    return math.atan2(y, x) + 0.5 * math.pi, 0.0
+
+
+def test_only_package_kernels_are_cached_on_disk():
+    from glass_guidance.core.specialise import cacheable
+    from glass_guidance.laws.glass import glass_kernel
+
+    assert cacheable(glass_kernel)
+    assert not cacheable(_local_law), "an edit to this module would not change the cache key"
+
+
+def test_the_online_update_of_a_kernel_outside_the_package_runs_in_memory():
+    from glass_guidance.online.step import update_kernel
+
+    update = update_kernel(_local_law, False)
+    from numba.core.caching import NullCache
+
+    assert "glass_guidance_local" in update.py_func.__module__
+    assert isinstance(update._cache, NullCache)  # compiled in this process, never written
+
+
+def test_the_import_scan_sees_what_the_python_parser_sees():
+    """The key's import scan (regular expressions) against :mod:`ast` on every package file:
+    every package module the parser sees imported, and every file it sees importing Numba, is
+    seen by the scan (which may see more: an import in a docstring's example keeps a module in
+    the key, which only costs a recompile)."""
+    from glass_guidance.core import jit_cache
+
+    pkg = jit_cache.PACKAGE_DIR
+    for path in pkg.rglob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        tree = ast.parse(text)
+        want: set[Path] = set()
+        numba_here = False
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                assert node.level == 0, f"{path}: relative import (the scan reads absolute ones)"
+                mod = node.module or ""
+                numba_here |= mod.split(".")[0] == "numba"
+                if mod.split(".")[0] == "glass_guidance":
+                    for name in [mod] + [f"{mod}.{a.name}" for a in node.names]:
+                        f = jit_cache._module_file(pkg, name)
+                        if f is not None:
+                            want.add(f)
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    numba_here |= a.name.split(".")[0] == "numba"
+                    if a.name.startswith("glass_guidance."):
+                        f = jit_cache._module_file(pkg, a.name)
+                        if f is not None:
+                            want.add(f)
+        assert want <= jit_cache._imports(pkg, text), path
+        assert bool(jit_cache._NUMBA.search(text)) or not numba_here, path

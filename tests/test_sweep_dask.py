@@ -28,13 +28,13 @@ MC = {"n": 30, "seed": 11,
       "initial.course_deg": {"dist": "uniform", "low": -180.0, "high": 180.0}}
 
 
-N_MC = 600  # runs of the interrupted sweeps: 60 chunks of 10
+N_MC = 1000  # runs of the interrupted sweeps: 100 chunks of 10
 
 
 def _mc_file(tmp_path: Path) -> Path:
-    """The Monte Carlo example (noise, wind) cut to N_MC runs of 20 s: 60 chunks of 10, long
+    """The Monte Carlo example (noise, wind) cut to N_MC runs of 20 s: 100 chunks of 10, long
     enough that the interrupt lands mid-sweep on a fast machine (the tests poll every 10 ms and
-    interrupt after two or three chunks)."""
+    interrupt after two or three chunks; the sweep takes about a second more)."""
     text = Path(__file__).parent.joinpath("..", "examples", "sweep_mc.toml").resolve().read_text()
     assert "n = 2000" in text and "t_final = 60.0" in text
     f = tmp_path / "s.toml"

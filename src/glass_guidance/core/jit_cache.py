@@ -62,7 +62,7 @@ def _imports(package_dir: Path, text: str) -> set[Path]:
 def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
     """The sources the compiled code depends on: each module that imports Numba and the
     package modules it imports, transitively (sorted)."""
-    texts = {path: path.read_text() for path in package_dir.rglob("*.py")}
+    texts = {path: path.read_text(encoding="utf-8") for path in package_dir.rglob("*.py")}
     todo = [path for path, text in texts.items() if _NUMBA.search(text)]
     seen = set(todo)
     while todo:

@@ -4,10 +4,13 @@ Numba inlines a kernel into a loop only when the kernel is a compile-time consta
 loop (a global or a closure variable), and it cannot cache closures across processes. A
 *template* is a module whose bindings block (between ``# >>> bindings`` and ``# <<< bindings``)
 names the kernels it is specialised on. :func:`specialise` binds it: when every kernel is
-importable by name and the compile cache is available (:mod:`glass_guidance.core.jit_cache`),
-the bound template is written into the cache as a module and its functions compile with
-``cache=True`` (the next process loads them); otherwise the same text runs in memory with the
-kernels bound as objects (a test's or a user's local kernels), compiled once per process.
+importable by name from a module of this package (:func:`cacheable`) and the compile cache is
+available (:mod:`glass_guidance.core.jit_cache`), the bound template is written into the cache
+as a module and its functions compile with ``cache=True`` (the next process loads them);
+otherwise the same text runs in memory with the kernels bound as objects (a user's plug-in, a
+test's or a script's kernels), compiled once per process: the cache's key covers the package's
+sources only, so code inlining another module's kernel is never cached where an edit to that
+module could leave it stale.
 The module's own bindings serve as placeholders, so a template is valid Python as it stands.
 """
 
@@ -23,7 +26,7 @@ from typing import Any
 
 from glass_guidance.core import jit_cache
 
-__all__ = ["specialise", "importable_name", "bound_source"]
+__all__ = ["specialise", "importable_name", "cacheable", "bound_source"]
 
 _END = "# <<< bindings"
 
@@ -42,6 +45,20 @@ def importable_name(fn: Any) -> tuple[str, str] | None:
     except ImportError:
         return None
     return (mod, name) if found is fn else None
+
+
+def cacheable(fn: Any) -> bool:
+    """Whether a kernel may be compiled into the on-disk cache: importable by name from a
+    module of this package. The cache is keyed on the package's compiled sources
+    (:func:`glass_guidance.core.jit_cache.compiled_sources`); a kernel of another module (a
+    user's plug-in, a test's) is not covered by that key, so code inlining it is compiled in
+    memory, once per process, and never runs stale after that module is edited."""
+    found = importable_name(fn)
+    if found is None:
+        return False
+    module = sys.modules.get(found[0])
+    path = getattr(module, "__file__", None)
+    return path is not None and Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR)
 
 
 def _body(template: Path) -> str:
@@ -68,7 +85,7 @@ def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dic
     module under the compile cache when possible (see the module docstring).
     """
     root = jit_cache.cache_dir()
-    if root is not None and all(importable_name(fn) is not None for fn in kernels.values()):
+    if root is not None and all(cacheable(fn) for fn in kernels.values()):
         text = bound_source(template, kernels, header, cache=True)
         digest = hashlib.sha256(text.encode()).hexdigest()[:24]
         folder = root / "specialised"

@@ -284,9 +284,7 @@ def four_panel(
     axes = [fig.add_subplot(gs[i, j]) for i in range(2) for j in range(2)]
     entries = _draw_panels(axes, runs, names, curve, tube, omega_max, error_scale, colors)
     rows = figure_legend(fig, entries)
-    if title:
-        fig.suptitle(title)
-    place_legend_rows(fig, rows, bool(title))
+    place_legend_rows(fig, rows, title)
     return fig
 
 
@@ -365,7 +363,5 @@ def scenario_figure(
     entries += _draw_course(axes[4], t, df)
     _draw_look_angle(axes[5], t, df["lambda"].to_numpy(float))
     rows = figure_legend(fig, entries, ncol=6)
-    if title:
-        fig.suptitle(title)
-    place_legend_rows(fig, rows, bool(title))
+    place_legend_rows(fig, rows, title)
     return fig

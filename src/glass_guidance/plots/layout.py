@@ -3,12 +3,12 @@
 Matplotlib's layout engines measure every tick label and title of a figure before it is drawn
 (constrained layout), and ``bbox_inches="tight"`` draws the figure once more to crop it. For
 the panel figures of a run (:func:`~glass_guidance.plots.figures.scenario_figure`,
-:func:`~glass_guidance.plots.figures.four_panel`) that was most of the time of writing them
-(0.9 s of layout, a second draw of 0.35 s and 0.4 s of title placement, of a 2.2 s
-figure). Those figures have a known
-shape, so they are placed here with margins fixed in inches: room for a y tick label of eight
-characters and its axis label on the left, for the titles above each panel and the figure's
-title, and for the rows of one legend below the panels. Such a figure is marked
+:func:`~glass_guidance.plots.figures.four_panel`) that was most of the time of writing them:
+the six-panel run figure now draws and saves in 0.51 s instead of 1.20 s (in a process that has
+imported matplotlib). Those figures have a known shape, so they are placed here with margins
+fixed in inches: room for a y tick label of six characters (``−0.025``) and its axis label on
+the left, for the titles above each panel and the lines of the figure's title (wrapped to the
+figure's width), and for the rows of one legend below the panels. Such a figure is marked
 (:func:`is_fixed`), and :func:`glass_guidance.io.writers.write_figure` saves it as it is,
 without the cropping pass.
 """
@@ -16,15 +16,20 @@ without the cropping pass.
 from __future__ import annotations
 
 import math
+import textwrap
 from typing import Any
 
 from matplotlib.figure import Figure
 from matplotlib.gridspec import GridSpec
+from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
-__all__ = ["fixed_grid", "place_legend_rows", "legend_rows", "is_fixed"]
+__all__ = ["fixed_grid", "place_legend_rows", "legend_rows", "wrap_title", "is_fixed"]
 
-#: margins [in]: left (y tick labels and y label), right, top (panel title; + figure title)
-LEFT_IN, RIGHT_IN, TOP_IN, SUPTITLE_IN = 0.95, 0.25, 0.45, 0.35
+#: margins [in]: left (y tick labels and y label), right, top (panel titles), and per line of
+#: the figure title (its first line starts SUPTITLE_PAD_IN below the top edge)
+LEFT_IN, RIGHT_IN, TOP_IN, SUPTITLE_IN, SUPTITLE_PAD_IN = 0.95, 0.25, 0.45, 0.26, 0.12
+#: characters of a figure title (12 pt) per inch of width, on the safe side: a longer line wraps
+TITLE_CHARS_PER_IN = 9.0
 #: space between panels [in]: across (next panel's y labels) and down (x label + title)
 WSPACE_IN, HSPACE_IN = 1.05, 0.95
 #: height of the x label below the bottom row [in], of one legend row [in]
@@ -34,21 +39,27 @@ _MARK = "_glass_fixed_layout"
 
 
 def fixed_grid(fig: Figure, nrows: int, ncols: int) -> GridSpec:
-    """A ``nrows`` × ``ncols`` grid on ``fig`` (created without a layout engine) whose margins
-    are set by :func:`place_legend_rows` once the legend and title are known."""
+    """A ``nrows`` × ``ncols`` grid on ``fig`` whose margins are set by
+    :func:`place_legend_rows` once the legend and title are known. A layout engine the figure
+    got from the rcParams (``figure.autolayout``, ``figure.constrained_layout.use``) is
+    switched off."""
     if fig.get_layout_engine() is not None:
-        raise ValueError("fixed_grid needs a figure without a layout engine")
+        fig.set_layout_engine("none")
     gs = fig.add_gridspec(nrows, ncols)
     setattr(fig, _MARK, gs)
     return gs
 
 
-def place_legend_rows(fig: Figure, legend_rows: int, title: bool) -> None:
+def place_legend_rows(fig: Figure, legend_rows: int, title: str | None = None) -> None:
     """Set the margins of the grid of :func:`fixed_grid` for ``legend_rows`` rows of a figure
-    legend below the panels and, when ``title``, a figure title above them."""
+    legend below the panels and, when given, the figure ``title`` above them (wrapped to the
+    figure's width, with room for each of its lines)."""
     gs: GridSpec = getattr(fig, _MARK)
     w, h = fig.get_size_inches()
-    top = TOP_IN + (SUPTITLE_IN if title else 0.0)
+    lines = wrap_title(title, w) if title else []
+    if lines:
+        fig.suptitle("\n".join(lines), y=1.0 - SUPTITLE_PAD_IN / h, va="top")
+    top = TOP_IN + SUPTITLE_IN * len(lines)
     bottom = XLABEL_IN + LEGEND_ROW_IN * legend_rows + (0.1 if legend_rows else 0.0)
     nrows, ncols = gs.get_geometry()
     cell_w = (w - LEFT_IN - RIGHT_IN - WSPACE_IN * (ncols - 1)) / ncols
@@ -63,7 +74,17 @@ def place_legend_rows(fig: Figure, legend_rows: int, title: bool) -> None:
             ax.set_subplotspec(spec)
             # a title placed at the top edge: nothing is drawn above these panels, so skip the
             # measuring of the x axis that places it above top ticks (0.4 s for six panels)
-            ax.set_title(ax.get_title(), y=1.0)
+            t = ax.title
+            ax.set_title(t.get_text(), y=1.0, fontsize=t.get_fontsize(),
+                         fontweight=t.get_fontweight())
+
+
+def wrap_title(title: str, width_in: float) -> list[str]:
+    """The lines of a figure title wrapped to ``width_in`` inches (its own line breaks kept;
+    :data:`TITLE_CHARS_PER_IN` characters of the title's font to the inch)."""
+    chars = max(20, int(width_in * TITLE_CHARS_PER_IN))
+    return [part for line in title.splitlines()
+            for part in (textwrap.wrap(line, chars, break_on_hyphens=False) or [""])]
 
 
 def legend_rows(n_entries: int, ncol: int) -> int:
@@ -72,5 +93,8 @@ def legend_rows(n_entries: int, ncol: int) -> int:
 
 
 def is_fixed(fig: Any) -> bool:
-    """True for a figure laid out by :func:`fixed_grid` (saved without cropping)."""
-    return getattr(fig, _MARK, None) is not None
+    """True for a figure laid out by :func:`fixed_grid` and still without a layout engine
+    (saved without cropping)."""
+    engine = fig.get_layout_engine()
+    return getattr(fig, _MARK, None) is not None and (
+        engine is None or isinstance(engine, PlaceHolderLayoutEngine))

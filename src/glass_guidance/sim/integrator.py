@@ -17,8 +17,9 @@ and the law kernel into the loop (as arguments, first-class functions stayed cal
 as a module into the compile cache (:mod:`glass_guidance.core.jit_cache`) and compiled with
 ``cache=True``: a second process loads it instead of compiling. The cache is keyed on the
 sources compiled code depends on (:func:`~glass_guidance.core.jit_cache.compiled_sources`), so an
-edited kernel is never run stale. Kernels defined elsewhere (a test's
-or a user's local function) get the same loop executed in memory, compiled once per process.
+edited kernel is never run stale. Kernels defined outside the package (a user's plug-in, a
+test's or a script's function) get the same loop executed in memory, compiled once per process
+(:func:`~glass_guidance.core.specialise.cacheable`).
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@
 one law and one vehicle and the pair's compile-time flags, and either writes the result as a
 module into the package's compile cache (``cache=True``: compiled once per machine, keyed on
 the sources compiled code depends on) or executes it in memory (kernels defined outside
-importable modules).
+the package).
 Numba sees the bound kernels as compile-time constants, so the stages and the law kernel are
 inlined into the run loop. The file is also valid Python as it stands (its bindings are
 placeholders), so linters read it like any module; it is never called as it stands.
