@@ -20,7 +20,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import MultipleLocator
 
 from glass_guidance.geometry.curves import Curve
-from glass_guidance.plots.layout import fixed_grid, is_fixed, legend_rows, place_legend_rows
+from glass_guidance.plots.layout import fit_margins, fixed_grid, is_fixed, legend_rows
 from glass_guidance.plots.series import (
     common_unwrap_deg,
     decade_floor,
@@ -119,7 +119,7 @@ def figure_legend(fig: Figure, entries: Sequence[tuple[Any, str]], ncol: int | N
 
     A legend inside an axes can cover data (the curve, its centre, the start points); placed
     outside, it never does. On a figure of :func:`~glass_guidance.plots.layout.fixed_grid` it
-    sits in the bottom margin that :func:`~glass_guidance.plots.layout.place_legend_rows`
+    sits in the bottom margin that :func:`~glass_guidance.plots.layout.fit_margins`
     reserves; otherwise the layout engine makes room for it.
     """
     seen: dict[str, Any] = {}
@@ -284,7 +284,7 @@ def four_panel(
     axes = [fig.add_subplot(gs[i, j]) for i in range(2) for j in range(2)]
     entries = _draw_panels(axes, runs, names, curve, tube, omega_max, error_scale, colors)
     rows = figure_legend(fig, entries)
-    place_legend_rows(fig, rows, title)
+    fit_margins(fig, rows, title)
     return fig
 
 
@@ -363,5 +363,5 @@ def scenario_figure(
     entries += _draw_course(axes[4], t, df)
     _draw_look_angle(axes[5], t, df["lambda"].to_numpy(float))
     rows = figure_legend(fig, entries, ncol=6)
-    place_legend_rows(fig, rows, title)
+    fit_margins(fig, rows, title)
     return fig

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from matplotlib.gridspec import GridSpec
 from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
-__all__ = ["fixed_grid", "place_legend_rows", "legend_rows", "wrap_title", "is_fixed"]
+__all__ = ["fixed_grid", "fit_margins", "legend_rows", "wrap_title", "is_fixed"]
 
 #: margins [in]: left (y tick labels and y label), right, top (panel titles), and per line of
 #: the figure title (its first line starts SUPTITLE_PAD_IN below the top edge)
@@ -40,7 +40,7 @@ _MARK = "_glass_fixed_layout"
 
 def fixed_grid(fig: Figure, nrows: int, ncols: int) -> GridSpec:
     """A ``nrows`` × ``ncols`` grid on ``fig`` whose margins are set by
-    :func:`place_legend_rows` once the legend and title are known. A layout engine the figure
+    :func:`fit_margins` once the legend and title are known. A layout engine the figure
     got from the rcParams (``figure.autolayout``, ``figure.constrained_layout.use``) is
     switched off."""
     if fig.get_layout_engine() is not None:
@@ -50,17 +50,17 @@ def fixed_grid(fig: Figure, nrows: int, ncols: int) -> GridSpec:
     return gs
 
 
-def place_legend_rows(fig: Figure, legend_rows: int, title: str | None = None) -> None:
-    """Set the margins of the grid of :func:`fixed_grid` for ``legend_rows`` rows of a figure
-    legend below the panels and, when given, the figure ``title`` above them (wrapped to the
-    figure's width, with room for each of its lines)."""
+def fit_margins(fig: Figure, n_legend_rows: int, title: str | None = None) -> None:
+    """Set the margins of the grid of :func:`fixed_grid` for ``n_legend_rows`` rows of a
+    figure legend below the panels and, when given, the figure ``title`` above them (wrapped to
+    the figure's width, with room for each of its lines)."""
     gs: GridSpec = getattr(fig, _MARK)
     w, h = fig.get_size_inches()
     lines = wrap_title(title, w) if title else []
     if lines:
         fig.suptitle("\n".join(lines), y=1.0 - SUPTITLE_PAD_IN / h, va="top")
     top = TOP_IN + SUPTITLE_IN * len(lines)
-    bottom = XLABEL_IN + LEGEND_ROW_IN * legend_rows + (0.1 if legend_rows else 0.0)
+    bottom = XLABEL_IN + LEGEND_ROW_IN * n_legend_rows + (0.1 if n_legend_rows else 0.0)
     nrows, ncols = gs.get_geometry()
     cell_w = (w - LEFT_IN - RIGHT_IN - WSPACE_IN * (ncols - 1)) / ncols
     cell_h = (h - top - bottom - HSPACE_IN * (nrows - 1)) / nrows
