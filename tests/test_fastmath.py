@@ -59,6 +59,7 @@ FUNCS = {name: _loop1(getattr(fm, name)) for name in ("exp", "tanh", "sin", "cos
                                                         "acos", "wrap_angle_small",
                                                         "atan_exp")}
 ATAN2 = _loop2(fm.atan2)
+ATAN2_BOUNDED = _loop2(fm.atan2_bounded)
 
 
 def _ulp(got, ref):
@@ -110,6 +111,32 @@ def test_atan2_max_error_over_all_quadrants_and_magnitudes():
              (_uniform(-1.0, 1.0), _uniform(-1e-3, 1e-3))]
     worst = max(float(np.max(_ulp(ATAN2(y, x), np.arctan2(y, x)))) for y, x in pairs)
     assert worst <= 2.0
+
+
+def test_atan2_bounded_is_atan2_over_its_range():
+    # points whose larger coordinate lies in the bounded range, every quadrant, any ratio
+    big = 10.0 ** _RNG.uniform(math.log10(fm.ATAN2_BOUNDED_MIN), math.log10(fm.ATAN2_BOUNDED_MAX),
+                               _N)
+    small = big * 10.0 ** _RNG.uniform(-330.0, 0.0, _N)  # down to 0 (underflow)
+    sign = _RNG.choice([-1.0, 1.0], (2, _N))
+    swap = _RNG.random(_N) < 0.5
+    y = sign[0] * np.where(swap, big, small)
+    x = sign[1] * np.where(swap, small, big)
+    y = np.concatenate([y, _uniform(-1.0, 1.0), [1e300, -1e-290, 0.0, -0.0]])
+    x = np.concatenate([x, _uniform(-1.0, 1.0), [-1e300, 1e-290, -1e-290, 1e-290]])
+    got = ATAN2_BOUNDED(y, x)
+    assert np.array_equal(got, ATAN2(y, x))
+    assert np.max(_ulp(got, np.arctan2(y, x))) <= 2.0
+
+
+def test_every_kernel_states_its_fast_math_flags():
+    # Numba hands an unset fastmath down from the caller: a kernel without its own would
+    # compile with or without fused multiply-adds by which caller compiled it first
+    kernels = [v for v in vars(fm).values() if isinstance(v, nb.core.registry.CPUDispatcher)]
+    assert len(kernels) >= 15
+    for k in kernels:
+        assert "fastmath" in k.targetoptions, k.py_func.__name__
+    assert not fm.wrap_angle_small.targetoptions["fastmath"]  # bit-exact: never fused
 
 
 def test_the_reduction_near_multiples_of_half_pi():

@@ -8,9 +8,11 @@ instructions. They follow the classical fdlibm algorithms (Cody–Waite argument
 the same minimax polynomials); ``tanh`` uses its Taylor series near 0 and ``exp`` elsewhere.
 
 Accuracy against NumPy (glibc), measured in ``tests/test_fastmath.py`` over each function's
-whole supported range: ≤ 1 ulp for ``exp``, ``sin``, ``cos``, ``atan``; ≤ 2 ulp for ``atan2``,
-``tanh``; ≤ 4 ulp for ``atan_exp`` (atan(e^u) with one division); ``acos`` (through ``atan2``)
-within 2 ulp plus the rounding of ``(1 − x)(1 + x)``.
+whole supported range (differences from NumPy's results, in ulp of them): ≤ 1 ulp for ``exp``,
+``sin``, ``cos``, ``atan``; ≤ 2 ulp for ``atan2``; ≤ 3 ulp for ``tanh`` and ``acos`` (through
+``atan2``); ≤ 4 ulp for ``atan_exp`` (atan(e^u) with one division). The polynomial kernels
+may fuse multiply-adds (:data:`_FMA`), so the last bit can differ between CPUs with and
+without FMA units; the bounds hold on both.
 
 Supported ranges and special values:
 
@@ -23,6 +25,8 @@ Supported ranges and special values:
   u ≈ 37 on, where atan(e^u) rounds to it), ``atan_exp(nan) = nan``.
 * ``atan``, ``atan2``, ``tanh``, ``acos``: every float, with the IEEE special values (signed
   zeros, ``atan2`` of infinities, ``tanh(±inf) = ±1``); NaN in, NaN out.
+* ``atan2_bounded(y, x)``: ``atan2`` where max(|x|, |y|) lies in [1e-290, 1e300]; a meaningless
+  value elsewhere (for callers that check the range themselves).
 * ``wrap_angle_small(a)``: :func:`glass_guidance.core.angles.wrap_angle` for |a| ≤ 1e6
   (bit-identical except within an ulp of the branch cut); NaN beyond (where that helper
   switches to the float remainder, a library call).
@@ -37,14 +41,26 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["exp", "tanh", "tanh_exp", "atan_exp", "sincos", "sin", "cos", "atan", "atan2", "acos",
-           "wrap_angle_small", "TRIG_LIMIT", "WRAP_LIMIT"]
+__all__ = ["exp", "tanh", "tanh_exp", "atan_exp", "sincos", "sin", "cos", "atan", "atan2",
+           "atan2_bounded", "acos", "wrap_angle_small", "TRIG_LIMIT", "WRAP_LIMIT",
+           "ATAN2_BOUNDED_MIN", "ATAN2_BOUNDED_MAX"]
 
 #: |x| beyond which :func:`sincos` returns NaN (its reduction by π/2 is exact up to here) [rad]
 TRIG_LIMIT = 1e6
 #: |a| beyond which :func:`wrap_angle_small` returns NaN [rad]
 WRAP_LIMIT = 1e6
+#: the range of max(|x|, |y|) over which :func:`atan2_bounded` is :func:`atan2`
+ATAN2_BOUNDED_MIN = 1e-290
+ATAN2_BOUNDED_MAX = 1e300
 
+#: the fast-math flags of the polynomial kernels: a multiply feeding an add may be fused (FMA,
+#: one rounding instead of two; the accuracy bounds above are measured with it). Every kernel
+#: here states its flags: Numba hands an unset ``fastmath`` down from the caller, so a kernel
+#: without its own would compile differently by which caller compiled it first. The
+#: error-free steps (the π/2 reduction's exact products and sums, ``wrap_angle_small``'s
+#: bit-exact reduction) are written so that a fused multiply-add leaves them exact, or run
+#: unfused (``fastmath=False``).
+_FMA = {"contract"}
 _MAGIC = 6755399441055744.0  # 1.5 · 2^52: x + MAGIC − MAGIC rounds |x| < 2^51 to an integer
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
@@ -140,13 +156,47 @@ def _int_as_float(typingctx, bits):  # pragma: no cover - compiled
     return types.float64(types.int64), codegen
 
 
-@nb.njit(forceinline=True, error_model="numpy")
-def _pow2(k):
-    # 2^k for an integer k in [-1022, 1023], from its exponent bits
-    return _int_as_float((k + 1023) << 52)
+@intrinsic
+def _float_as_int(typingctx, value):  # pragma: no cover - compiled
+    """The int64 holding the IEEE bit pattern of the float64 ``value``."""
+    if not isinstance(value, types.Float):
+        return None
+
+    def codegen(context, builder, signature, args):
+        from llvmlite import ir
+
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=False)
+def _pow2(kf):
+    # 2^k for an integral float kf = k in [-1022, 1023], from its exponent bits, without a
+    # float-to-integer conversion (AVX2 has no packed one): kf + MAGIC holds k in the low bits
+    # of its significand (those of MAGIC are zero), and the shift by 52 keeps just the low 12
+    # bits of k + 1023, the biased exponent
+    return _int_as_float((_float_as_int(kf + _MAGIC) + 1023) << 52)
+
+
+@nb.njit(forceinline=True, error_model="numpy", fastmath=False)
+def _scale2_low(y, kf):
+    # y·2^k for y in [1, 4) and an integral float kf in [-1076, 967]: 2^(k + 54) and
+    # y·2^(k + 54) are normal, so the product is exact and the one rounding is that of the
+    # final scaling by 2^−54 (a subnormal result is rounded once), with one exponent built
+    # instead of two (atan_exp's numerator e^r·(2 − c) lies in [1.1, 3.4])
+    return y * _pow2(kf + 54.0) * 2.0**-54
+
+
+@nb.njit(forceinline=True, error_model="numpy", fastmath=False)
+def _scale2(y, kf):
+    # y·2^k for an integral float kf in [-1075, 1025], in two normal factors 2^k1·2^(k − k1)
+    # (k1 = round(k/2)), so a subnormal result is rounded once
+    k1 = (kf * 0.5 + _MAGIC) - _MAGIC
+    return y * _pow2(k1) * _pow2(kf - k1)
+
+
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def exp(x):
     """e^x (fdlibm's reduction x = k ln 2 + r and rational kernel; ≤ 1 ulp)."""
     xc = min(max(x, -746.0), 710.0)
@@ -157,16 +207,13 @@ def exp(x):
     t = r * r
     c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
     y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
-    # 2^k in two normal factors: subnormal results are rounded once
-    k = int(kf)
-    k1 = k >> 1
-    out = y * _pow2(k1) * _pow2(k - k1)
+    out = _scale2(y, kf)
     out = math.inf if x > _EXP_MAX else out
     out = 0.0 if x < _EXP_MIN else out
     return out if x == x else x
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def atan_exp(u):
     """atan(e^u) (≤ 4 ulp; 0 below −745.13, π/2 for large u), with one division: exp's
     rational kernel e^r = N/D is handed to the arc tangent as the ratio (2^k N)/D instead of
@@ -181,14 +228,12 @@ def atan_exp(u):
     c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
     den = 2.0 - c
     num = (1.0 - (lo - hi)) * den + r * c  # e^r = 1 + r + r c/(2 − c) = num/den
-    k = int(kf)
-    k1 = k >> 1
-    a = _atan_ratio(num * _pow2(k1) * _pow2(k - k1), den, False)
+    a = _atan_ratio(_scale2_low(num, kf), den, False)  # k <= 0
     a = (_PIO2_HI - (a - _PIO2_LO)) if u > 0.0 else a
     return a if u == u else u
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def _tanh_series(x):
     z = x * x
     p = _T12 + z * (_T13 + z * (_T14 + z * (_T15 + z * _T16)))
@@ -197,7 +242,7 @@ def _tanh_series(x):
     return x + x * z * p
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def tanh_exp(x):
     """``(tanh x, exp(−2|x|))``: the hyperbolic tangent (≤ 2 ulp) and the exponential it is
     built from (callers derive sech² x = 4E/(1 + E)² from it without cancellation)."""
@@ -208,14 +253,14 @@ def tanh_exp(x):
     return (t if x == x else x), big_e
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def tanh(x):
     """Hyperbolic tangent (≤ 2 ulp; ``tanh(±inf) = ±1``)."""
     t, _ = tanh_exp(x)
     return t
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def _ksin(x, y):
     # sin(x + y) on |x| <= π/4, y the tail of x (fdlibm __kernel_sin with iy = 1)
     z = x * x
@@ -224,7 +269,7 @@ def _ksin(x, y):
     return x - ((z * (0.5 * y - v * r) - y) - v * _S1)
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def _kcos(x, y):
     # cos(x + y) on |x| <= π/4 (fdlibm __kernel_cos)
     z = x * x
@@ -235,7 +280,7 @@ def _kcos(x, y):
     return w + (((1.0 - w) - hz) + (z * r - x * y))
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def sincos(x):
     """``(sin x, cos x)`` with one reduction by π/2 (≤ 1 ulp; NaN for |x| > :data:`TRIG_LIMIT`)."""
     ok = abs(x) <= TRIG_LIMIT
@@ -265,37 +310,48 @@ def sincos(x):
     return (x if x == 0.0 else sn), cs  # sin(±0) = ±0
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def sin(x):
     """Sine (≤ 1 ulp; NaN for |x| > :data:`TRIG_LIMIT`)."""
     s, _ = sincos(x)
     return s
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def cos(x):
     """Cosine (≤ 1 ulp; NaN for |x| > :data:`TRIG_LIMIT`)."""
     _, c = sincos(x)
     return c
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def _atan_ratio(p, q, wide):
-    # atan(p/q) for 0 <= p, 0 < q (q = inf allowed), with one division: fdlibm's five
-    # intervals of t = p/q are chosen by comparisons of p and q (a choice off by an ulp at a
-    # boundary is harmless: each reduction is accurate beyond its interval) and its reduced
-    # argument is formed from p and q directly; ``wide`` (compile-time) False: the caller
-    # guarantees p <= q, and the two intervals beyond 1 are left out
-    i3 = (p >= 2.4375 * q) if wide else False
-    i2 = (p >= 1.1875 * q) if wide else False
-    i1 = p >= 0.6875 * q
-    i0 = p >= 0.4375 * q
-    num = -q if i3 else (p - 1.5 * q if i2 else (p - q if i1 else (2.0 * p - q if i0 else p)))
-    den = p if i3 else (q + 1.5 * p if i2 else (p + q if i1 else (2.0 * q + p if i0 else q)))
-    hi = _ATAN_HI3 if i3 else (_ATAN_HI2 if i2 else (_ATAN_HI1 if i1 else (_ATAN_HI0 if i0
-                                                                          else 0.0)))
-    lo = _ATAN_LO3 if i3 else (_ATAN_LO2 if i2 else (_ATAN_LO1 if i1 else (_ATAN_LO0 if i0
-                                                                          else 0.0)))
+    # atan(p/q) for 0 <= p, 0 < q (q = inf allowed), with one division; the intervals of
+    # t = p/q are chosen by comparisons of p and q (a choice off by an ulp at a boundary is
+    # harmless: each reduction is accurate beyond its interval) and the reduced argument is
+    # formed from p and q directly. ``wide`` (compile-time) True: fdlibm's five intervals;
+    # False: the caller guarantees p <= q, and two intervals do: t < 7/16 unreduced, else
+    # atan t = π/4 + atan((t − 1)/(t + 1)), whose argument lies in [−0.392, 0], inside the
+    # polynomial's interval |x| < 7/16 (four selects instead of twelve)
+    if wide:
+        i3 = p >= 2.4375 * q
+        i2 = p >= 1.1875 * q
+        i1 = p >= 0.6875 * q
+        i0 = p >= 0.4375 * q
+        num = -q if i3 else (p - 1.5 * q if i2 else (p - q if i1 else (2.0 * p - q if i0
+                                                                         else p)))
+        den = p if i3 else (q + 1.5 * p if i2 else (p + q if i1 else (2.0 * q + p if i0
+                                                                        else q)))
+        hi = _ATAN_HI3 if i3 else (_ATAN_HI2 if i2 else (_ATAN_HI1 if i1 else (
+            _ATAN_HI0 if i0 else 0.0)))
+        lo = _ATAN_LO3 if i3 else (_ATAN_LO2 if i2 else (_ATAN_LO1 if i1 else (
+            _ATAN_LO0 if i0 else 0.0)))
+    else:
+        i1 = p >= 0.4375 * q
+        num = p - q if i1 else p
+        den = p + q if i1 else q
+        hi = _ATAN_HI1 if i1 else 0.0
+        lo = _ATAN_LO1 if i1 else 0.0
     xr = num / den
     z = xr * xr
     w = z * z
@@ -304,47 +360,60 @@ def _atan_ratio(p, q, wide):
     return hi - ((xr * (s1 + s2) - lo) - xr)
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def _atan_abs(ax):
     # atan(|x|) for ax >= 0 (ax = inf gives π/2 through −1/ax = −0)
     return _atan_ratio(ax, 1.0, True)
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def atan(x):
     """Arc tangent (≤ 1 ulp), in (−π/2, π/2); ``atan(±inf) = ±π/2``."""
     a = math.copysign(_atan_abs(abs(x)), x)
     return a if x == x else x
 
 
-@nb.njit(forceinline=True, error_model="numpy")
-def atan2(y, x):
-    """Angle of (x, y) in [−π, π] (≤ 2 ulp), with IEEE signed zeros and infinities."""
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
+def atan2_bounded(y, x):
+    """:func:`atan2` for points whose larger coordinate magnitude lies in
+    [:data:`ATAN2_BOUNDED_MIN`, :data:`ATAN2_BOUNDED_MAX`] (≤ 2 ulp, the same result there),
+    without its scaling and special-value selects; outside that range (zero, infinities and
+    NaN included) the result is a finite angle or NaN of no meaning, for callers that discard
+    it (the polar lanes, whose range check rejects such points)."""
     ax = abs(x)
     ay = abs(y)
     swap = ay > ax
     num = ax if swap else ay
     den = ay if swap else ax
-    both_inf = (num == math.inf) & (den == math.inf)
-    # exact power-of-two scaling keeps 2·den finite and the reductions out of the subnormals
-    scale = 2.0**-600 if den > 1e300 else (2.0**600 if den < 1e-290 else 1.0)
-    p = 1.0 if both_inf else num * scale
-    q = 1.0 if (both_inf | (den == 0.0)) else den * scale
-    a = _atan_ratio(p, q, False)  # p <= q
+    a = _atan_ratio(num, den, False)  # num <= den
     a = (_PIO2_HI - (a - _PIO2_LO)) if swap else a
     a = (_PI - (a - _PI_LO)) if math.copysign(1.0, x) < 0.0 else a
-    a = math.copysign(a, y)
+    return math.copysign(a, y)
+
+
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
+def atan2(y, x):
+    """Angle of (x, y) in [−π, π] (≤ 2 ulp), with IEEE signed zeros and infinities."""
+    big = max(abs(x), abs(y))
+    both_inf = (abs(x) == math.inf) & (abs(y) == math.inf)
+    # exact power-of-two scaling of both coordinates keeps 2·den finite and the reductions out
+    # of the subnormals; both infinite (or both zero) reduce to the unit signs (or ±0 over ±1)
+    scale = 2.0**-600 if big > ATAN2_BOUNDED_MAX else (
+        2.0**600 if big < ATAN2_BOUNDED_MIN else 1.0)
+    xs = math.copysign(1.0, x) if (both_inf | (big == 0.0)) else x * scale
+    ys = math.copysign(1.0, y) if both_inf else y * scale
+    a = atan2_bounded(ys, xs)
     return a if ((x == x) & (y == y)) else x + y
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def acos(x):
     """Arc cosine through :func:`atan2` (NaN outside [−1, 1])."""
     s = math.sqrt((1.0 - x) * (1.0 + x))
     return atan2(s, x)
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=False)
 def wrap_angle_small(angle):
     """:func:`~glass_guidance.core.angles.wrap_angle` for |angle| ≤ :data:`WRAP_LIMIT`,
     branch-free and without its division (a multiplication by 1/2π), NaN beyond. The result
@@ -355,7 +424,7 @@ def wrap_angle_small(angle):
     return w if abs(angle) <= WRAP_LIMIT else math.nan
 
 
-@nb.njit(forceinline=True, error_model="numpy")
+@nb.njit(forceinline=True, error_model="numpy", fastmath=False)
 def saturate_small(value, limit):
     """:func:`~glass_guidance.core.angles.saturate` as selects (the same result)."""
     return limit if value > limit else (-limit if value < -limit else value)

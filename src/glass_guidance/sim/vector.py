@@ -68,6 +68,7 @@ class VectorKey:
     n_vehicle: int
     read_rate: bool = True  # the vehicle reads the law's rate (False: it is not computed)
     filtered: bool = True  # some run filters its command (False: the filter is left out)
+    calm: bool = False  # no run has wind: the ground speed is the pose's (no square root)
 
 
 @functools.cache
@@ -76,7 +77,7 @@ def block_kernel(key: VectorKey) -> Any:
     kernels = {"LAW": key.law, "POSE": key.pose, "RHS": key.rhs, "POLAR": key.polar}
     header = (f"STAGE_RATE = {key.stage_rate}\nIDEAL = {key.ideal}\nNL = {key.n_law}\n"
               f"NV = {key.n_vehicle}\nROUND = {key.polar is POLAR_LANES[CIRCLE]}\n"
-              f"READ_RATE = {key.read_rate}\nFILTERED = {key.filtered}\n")
+              f"READ_RATE = {key.read_rate}\nFILTERED = {key.filtered}\nCALM = {key.calm}\n")
     return specialise(_TEMPLATE, kernels, header)["run_blocks"]
 
 
@@ -126,7 +127,7 @@ def vector_plan(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInput
                                           and np.all(np.abs(vp) < 1e50))
     return {int(k): VectorKey(law, pose, veh[1], POLAR_LANES[int(k)], bool(key.stage_rate),
                               bool(opts.ideal), lp.shape[1], vp.shape[1],
-                              read_rate or int(k) != CIRCLE, filtered)
+                              read_rate or int(k) != CIRCLE, filtered, not wind)
             for k in kinds}, ""
 
 

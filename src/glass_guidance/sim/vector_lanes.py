@@ -23,7 +23,10 @@ Signatures (``lp``, ``cp``, ``vp``: the lane's law, curve and vehicle parameters
 
 (``ideal``, ``round_curve``, ``read_rate``, ``filtered_any``: compile-time flags.)
 
-The block has room for four state variables; a vehicle with three ignores the fourth.
+The block has room for four state variables; a vehicle with three ignores the fourth. A pose
+lane without wind returns as its speed the magnitude of its rhs lane's (ẋ, ẏ) (the airspeed
+along the course, for both vehicles here): the integrator of a calm batch reads the ground
+speed from it instead of taking a square root.
 :data:`LANES` maps a scalar kernel (by its importable name) to its lane kernel:
 :mod:`glass_guidance.sim.vector` vectorises a law × vehicle pair only when all its kernels
 have one.
@@ -40,6 +43,7 @@ import numpy as np
 from glass_guidance.sim.fastmath import (
     atan,
     atan2,
+    atan2_bounded,
     atan_exp,
     sincos,
     tanh_exp,
@@ -61,7 +65,8 @@ _CIRCLE, _ELLIPSE = 0, 1  # geometry.kernels.CIRCLE, ELLIPSE (checked in tests)
 
 @nb.njit(inline="always", error_model="numpy")
 def _range(px, py):
-    # polar_state's range; NaN where it would fall back to hypot (the run goes scalar)
+    # polar_state's range; NaN where it would fall back to hypot (the run goes scalar); in
+    # range, max(|px|, |py|) >= d/√2 lies in atan2_bounded's range
     d = math.sqrt(px * px + py * py)
     return d if (d > 1e-150) & (d < 1e150) else math.nan
 
@@ -72,7 +77,7 @@ def circle_polar(cp, x, y):
     px = x - cp[1]
     py = y - cp[2]
     d = _range(px, py)
-    g = atan2(py, px)
+    g = atan2_bounded(py, px)  # discarded with d where d is out of range
     r = cp[4]
     return d, g, d - r, 0.0, 0.0
 
@@ -83,7 +88,7 @@ def ellipse_polar(cp, x, y):
     px = x - cp[1]
     py = y - cp[2]
     d = _range(px, py)
-    g = atan2(py, px)
+    g = atan2_bounded(py, px)  # discarded with d where d is out of range
     th = g - cp[3]
     a = cp[4]
     b = cp[5]

@@ -36,6 +36,7 @@ IDEAL = False
 ROUND = False
 READ_RATE = True
 FILTERED = True
+CALM = False
 NL = 3
 NV = 7
 CACHE = False
@@ -223,7 +224,8 @@ def _step_end(blk, dt, in_ss):
         blk[R_EDOLD * B + j] = ed_old
         blk[R_E * B + j] = e
         blk[R_ED * B + j] = ed
-        gspeed = math.sqrt(k0 * k0 + k1 * k1)
+        # the ground speed |(ẋ, ẏ)|: the pose's speed in calm air (compile-time CALM)
+        gspeed = blk[R_SPD * B + j] if CALM else math.sqrt(k0 * k0 + k1 * k1)
         ok = (_finite(chi_d) & _finite(rate) & _finite(s0) & _finite(s1) & _finite(s2)
               & _finite(s3) & _finite(e) & (gspeed <= blk[R_VMAX * B + j])
               & (d > CENTRE_FRACTION * (d - e)) & (d >= 2.0 * dt * gspeed))
@@ -307,7 +309,8 @@ def _inner_stages(blk, dt):
             blk[kn + B + j] = k1
             blk[kn + 2 * B + j] = k2
             blk[kn + 3 * B + j] = k3
-            blk[R_SP * B + j] = blk[R_SP * B + j] + wt * math.sqrt(k0 * k0 + k1 * k1)
+            gspeed = blk[R_SPD * B + j] if CALM else math.sqrt(k0 * k0 + k1 * k1)
+            blk[R_SP * B + j] = blk[R_SP * B + j] + wt * gspeed
             blk[R_W2 * B + j] = blk[R_W2 * B + j] + wt * w * w
             ok = _finite(blk[R_CHID * B + j]) & _finite(blk[R_RATE * B + j])
             blk[R_BAD * B + j] = blk[R_BAD * B + j] if ok else 1.0
