@@ -146,7 +146,7 @@ def _plan_flags(law, veh, n=4):
     plan, why = vec.vector_plan(key, opts, runs)
     assert plan is not None, why
     (vkey,) = plan.values()
-    return vkey.read_rate, vkey.filtered
+    return vkey.read_rate, vkey.filtered, vkey.law_dir is not None
 
 
 class _FakeOpts:
@@ -162,12 +162,54 @@ def test_the_plan_leaves_out_what_no_run_reads():
     # filter, ideal kinematics) or a curve other than a circle; the filter only if a run has one
     circle = Glass(Circle(radius=200.0), k=0.02)
     ellipse = Glass(Ellipse(a=250.0, b=120.0), k=0.02)
-    assert _plan_flags(circle, CourseLoop(speed=20.0)) == (False, False)
-    assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True)) == (True, False)
+    # (the third flag: the direction forms, for a circle, no rate read and no filter)
+    assert _plan_flags(circle, CourseLoop(speed=20.0)) == (False, False, True)
+    assert _plan_flags(circle, CourseLoop(speed=20.0, wind=(3.0, 1.0))) == (False, False, True)
+    assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True)) == (True, False, False)
     assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True, tau_filter=0.1)) == (
-        False, True)
-    assert _plan_flags(ellipse, CourseLoop(speed=20.0)) == (True, False)
-    assert _plan_flags(circle, Kinematic(speed=20.0)) == (True, False)
+        False, True, False)
+    assert _plan_flags(ellipse, CourseLoop(speed=20.0)) == (True, False, False)
+    assert _plan_flags(circle, Kinematic(speed=20.0)) == (True, False, False)
+
+
+def test_the_direction_forms_give_the_angle_forms_rates():
+    # GLASS's command about a circle as a direction, and the course loop's rates from it,
+    # against the angle forms (atan_exp's course, wrap of the heading error), over random
+    # states on both sides of the curve, both directions and both signs of the law
+    import numba as nb
+
+    from glass_guidance.sim import vector_lanes as vl
+
+    @nb.njit(error_model="numpy")
+    def both(k, s, sgn, r, px, py, chi, v, kchi, wmax, wx, wy, out):
+        for i in range(px.size):
+            lp = (k, s[i], sgn[i], 0.0, 0.0, 0.0, 0.0, 0.0)
+            cp = (0.0, 0.0, 0.0, 0.0, r, r, 2.0, 0.0)
+            vp = (v, kchi, wmax, 0.0, 0.0, wx, wy, 0.0)
+            d, g, e, r1, r2 = vl.circle_polar(cp, px[i], py[i])
+            chi_d, rate = vl.glass_lane(lp, d, g, e, r1, r2, chi[i], v, False, True, False)
+            a = vl.course_loop_lane(vp, px[i], py[i], chi[i], 0.0, chi_d, rate, False)
+            ux, uy = vl.glass_round_direction(lp, px[i], py[i], e)
+            sn, cs = vl.course_loop_heading(vp, px[i], py[i], chi[i], 0.0)
+            b = vl.course_loop_direction_lane(vp, px[i], py[i], chi[i], 0.0, sn, cs, ux, uy)
+            for m in range(6):
+                out[i, 0, m] = a[m]
+                out[i, 1, m] = b[m]
+
+    rng = np.random.default_rng(7)
+    n = 20000
+    rad = 200.0 * np.exp(rng.uniform(-3.0, 1.5, n))  # inside and outside the 200 m circle
+    ang = rng.uniform(-np.pi, np.pi, n)
+    out = np.empty((n, 2, 6))
+    both(0.02, rng.choice([-1.0, 1.0], n), rng.choice([-1.0, 1.0], n), 200.0,
+         rad * np.cos(ang), rad * np.sin(ang), rng.uniform(-40.0, 40.0, n), 20.0, 2.0, 1e9,
+         3.0, -1.0, out)
+    a, b = out[:, 0], out[:, 1]
+    assert np.array_equal(a[:, [0, 1, 3]], b[:, [0, 1, 3]])  # the same sine and cosine
+    # the turn rate k_chi · (heading error): the two errors agree to rounding (the gain of 2
+    # and the unreachable limit keep it unsaturated, so every error is compared)
+    assert np.max(np.abs(a[:, 2] - b[:, 2])) <= 2.0 * 4e-15 * np.pi
+    assert np.array_equal(a[:, 5], b[:, 5])
 
 
 def test_a_batch_mixing_filters_and_feedforward_matches(monkeypatch):

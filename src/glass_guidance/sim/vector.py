@@ -10,7 +10,10 @@ otherwise. The vector path covers:
 * laws and vehicles whose kernels have lane kernels (:data:`~glass_guidance.sim.vector_lanes.
   LANES`): GLASS (corrected or paper sign, both directions) on the course loop (with or without
   feed-forward, command filter and wind) and on ideal kinematics;
-* circles and ellipses (a batch with a Lamé curve runs scalar);
+* circles and ellipses (a batch with a Lamé curve runs scalar); about a circle, GLASS on a
+  course loop that reads neither the law's rate nor a filtered command runs in the direction
+  form of :data:`~glass_guidance.sim.vector_lanes.DIRECTION_LANES` (the same command, with
+  fewer elementary functions);
 * no recorded time series, no measurement noise;
 * batches big enough to pay for the vector integrator's one-time compile: at least
   :data:`AUTO_MIN_RUN_STEPS` run-steps (runs × steps). The vector integrator of one law ×
@@ -44,7 +47,13 @@ from glass_guidance.geometry.kernels import CIRCLE
 from glass_guidance.sim import integrator as _integrator
 from glass_guidance.sim.integrator import slice_outputs, slice_runs
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
-from glass_guidance.sim.vector_lanes import BLOCK, LANES, PARAM_SLOTS, POLAR_LANES
+from glass_guidance.sim.vector_lanes import (
+    BLOCK,
+    DIRECTION_LANES,
+    LANES,
+    PARAM_SLOTS,
+    POLAR_LANES,
+)
 
 __all__ = ["AUTO_MIN_RUN_STEPS", "VectorKey", "vector_plan", "block_kernel", "call_batch"]
 
@@ -69,15 +78,23 @@ class VectorKey:
     read_rate: bool = True  # the vehicle reads the law's rate (False: it is not computed)
     filtered: bool = True  # some run filters its command (False: the filter is left out)
     calm: bool = False  # no run has wind: the ground speed is the pose's (no square root)
+    law_dir: Any = None  # the direction forms of law and vehicle (both or neither)
+    rhs_dir: Any = None
 
 
 @functools.cache
 def block_kernel(key: VectorKey) -> Any:
     """The compiled ``run_blocks`` for ``key`` (built once per process, cached per machine)."""
-    kernels = {"LAW": key.law, "POSE": key.pose, "RHS": key.rhs, "POLAR": key.polar}
+    direct = key.law_dir is not None
+    # without the direction forms their bindings repeat the plain lanes (compiled out)
+    kernels = {"LAW": key.law, "POSE": key.pose, "RHS": key.rhs, "POLAR": key.polar,
+               "LAW_DIR": key.law_dir if direct else key.law,
+               "HEADING": key.rhs_dir[0] if direct else key.pose,
+               "RHS_DIR": key.rhs_dir[1] if direct else key.rhs}
     header = (f"STAGE_RATE = {key.stage_rate}\nIDEAL = {key.ideal}\nNL = {key.n_law}\n"
               f"NV = {key.n_vehicle}\nROUND = {key.polar is POLAR_LANES[CIRCLE]}\n"
-              f"READ_RATE = {key.read_rate}\nFILTERED = {key.filtered}\nCALM = {key.calm}\n")
+              f"READ_RATE = {key.read_rate}\nFILTERED = {key.filtered}\nCALM = {key.calm}\n"
+              f"DIRECT = {direct}\n")
     return specialise(_TEMPLATE, kernels, header)["run_blocks"]
 
 
@@ -125,10 +142,19 @@ def vector_plan(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInput
     # magnitude): the scalar path stops a run on a non-finite rate, read or not
     read_rate = key.stage_rate or not bool(np.all(np.abs(lp) < 1e50)
                                           and np.all(np.abs(vp) < 1e50))
-    return {int(k): VectorKey(law, pose, veh[1], POLAR_LANES[int(k)], bool(key.stage_rate),
-                              bool(opts.ideal), lp.shape[1], vp.shape[1],
-                              read_rate or int(k) != CIRCLE, filtered, not wind)
-            for k in kinds}, ""
+    keys = {}
+    for k in kinds:
+        reads_rate = read_rate or int(k) != CIRCLE
+        # the direction forms: a circle, and a vehicle reading neither rate nor filter
+        direct = not (reads_rate or filtered or opts.ideal)
+        law_dir = DIRECTION_LANES.get(_name(key.law) or "") if direct else None
+        rhs_dir = DIRECTION_LANES.get(_name(key.rhs) or "") if direct else None
+        both = law_dir is not None and rhs_dir is not None
+        keys[int(k)] = VectorKey(law, pose, veh[1], POLAR_LANES[int(k)], bool(key.stage_rate),
+                                 bool(opts.ideal), lp.shape[1], vp.shape[1], reads_rate,
+                                 filtered, not wind, law_dir if both else None,
+                                 rhs_dir if both else None)
+    return keys, ""
 
 
 def _run_vector(vkey: VectorKey, opts: RunOptions, runs: RunInputs, out: RunOutputs,

@@ -45,6 +45,7 @@ from glass_guidance.sim.fastmath import (
     atan2,
     atan2_bounded,
     atan_exp,
+    exp,
     sincos,
     tanh_exp,
     wrap_angle_small,
@@ -53,7 +54,7 @@ from glass_guidance.sim.fastmath import (
     saturate_small as saturate,
 )
 
-__all__ = ["LANES", "POLAR_LANES", "BLOCK", "PARAM_SLOTS"]
+__all__ = ["LANES", "DIRECTION_LANES", "POLAR_LANES", "BLOCK", "PARAM_SLOTS"]
 
 #: runs per block (lanes); a multiple of the widest SIMD register's 8 doubles
 BLOCK = 32
@@ -108,6 +109,25 @@ def _glass_round_course(k, s, sgn, g, e):
     # = s·2·atan(exp(u)), u = k e sgn (cos 2 atan E = (1 − E²)/(1 + E²) = −tanh u), so one
     # atan_exp (a single division) replaces tanh, sech², a square root and atan2
     return g + s * (2.0 * atan_exp(k * e * sgn))
+
+
+@nb.njit(inline="always", error_model="numpy")
+def glass_round_direction(lp, px, py, e):
+    """The course GLASS commands about a circle without its rate, as a direction (ux, uy) of
+    no particular length: the centre-to-vehicle vector (px, py) turned by the approach angle
+    s·λ, λ = 2·atan(e^u), u = k e sgn (the angle of :func:`_glass_round_course`). With
+    E = e^(−|u|) <= 1, (1 + E²)·(cos λ, sin λ) = (∓(1 − E²), 2E) (− for u > 0, where
+    λ = π − 2·atan E), so it takes one exponential and no arc tangent; the vehicle's direction
+    lane measures its heading error from it with one :func:`atan2_bounded` (|(ux, uy)| =
+    (1 + E²)·d lies in its range wherever d does)."""
+    k = lp[0]
+    s = lp[1]
+    u = k * e * lp[2]
+    big_e = exp(-abs(u))
+    c = 1.0 - big_e * big_e
+    c = -c if u > 0.0 else c
+    sn = s * (2.0 * big_e)
+    return px * c - py * sn, py * c + px * sn
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -211,6 +231,27 @@ def course_loop_lane(vp, s0, s1, s2, s3, chi_d, rate, filtered_any):
     return ds0, ds1, w, ds3, w, (1.0 if abs(raw) >= wmax else 0.0)
 
 
+@nb.njit(inline="always", error_model="numpy")
+def course_loop_heading(vp, s0, s1, s2, s3):
+    """The sine and cosine of the course loop's heading χ (state 2)."""
+    return sincos(s2)
+
+
+@nb.njit(inline="always", error_model="numpy")
+def course_loop_direction_lane(vp, s0, s1, s2, s3, sn, cs, ux, uy):
+    """``course_loop_rhs`` for an unfiltered command without feed-forward given as a direction
+    (ux, uy) (:func:`glass_round_direction`), with the heading's sine and cosine
+    (:func:`course_loop_heading`): the heading error wrap(χ_d − χ) is the angle from the
+    heading h = (cos χ, sin χ) to the command, atan2(h × u, h · u), so the sine and cosine
+    the position rates need serve the command too."""
+    err = atan2_bounded(cs * uy - sn * ux, cs * ux + sn * uy)
+    raw = vp[1] * err
+    wmax = vp[2]
+    w = saturate(raw, wmax)
+    v = vp[0]
+    return v * cs + vp[5], v * sn + vp[6], w, 0.0, w, (1.0 if abs(raw) >= wmax else 0.0)
+
+
 def course_loop_filters(vp: Any) -> bool:
     """Whether some run of packed rows ``vp`` filters its command (τ > 0)."""
     return bool(np.any(vp[:, 3] > 0.0))
@@ -256,6 +297,15 @@ LANES: dict[str, Any] = {
     "glass_guidance.vehicles.planar.kinematic_rhs": (
         "glass_guidance.vehicles.planar.kinematic_pose", kinematic_lane, kinematic_pose,
         kinematic_pose_wind, (1, 2), kinematic_filters),
+}
+#: direction forms (the law's command as a direction, the vehicle's rates from one) by the
+#: importable name of the scalar kernel: used together, for a circle, when the vehicle reads
+#: neither the law's rate nor a filtered command (one exponential, one sine and cosine and
+#: one arc tangent a stage, instead of two arc tangents, a wrap and the same sine and cosine)
+DIRECTION_LANES: dict[str, Any] = {
+    "glass_guidance.laws.glass.glass_kernel": glass_round_direction,
+    "glass_guidance.vehicles.planar.course_loop_rhs": (course_loop_heading,
+                                                       course_loop_direction_lane),
 }
 #: polar lanes by curve kind (``geometry.kernels``); Lamé curves run on the scalar path
 POLAR_LANES = {_CIRCLE: circle_polar, _ELLIPSE: ellipse_polar}

@@ -30,13 +30,14 @@ is reference counted).
 """
 
 # >>> bindings (generated per kernel; see glass_guidance.sim.vector)
-LAW = POSE = RHS = POLAR = None
+LAW = POSE = RHS = POLAR = LAW_DIR = HEADING = RHS_DIR = None
 STAGE_RATE = True
 IDEAL = False
 ROUND = False
 READ_RATE = True
 FILTERED = True
 CALM = False
+DIRECT = False
 NL = 3
 NV = 7
 CACHE = False
@@ -109,7 +110,9 @@ R_R1 = R_D + 3
 R_R2 = R_D + 4
 R_CHID = R_D + 5  # the law's course and rate
 R_RATE = R_D + 6
-N_ROWS = R_RATE + 1
+R_HS = R_D + 7   # the direction form's heading sine and cosine
+R_HC = R_D + 8
+N_ROWS = R_HC + 1
 
 # Each stage runs in three loops over the block (pose and curve, law, vehicle) that hand their
 # results on through rows of the scratch: a loop's body is then short enough for the CPU to
@@ -149,7 +152,12 @@ def _phase_polar(blk, cdt, kq):
         blk[R_CHI * B + j] = chi
         blk[R_SPD * B + j] = spd
         blk[R_D * B + j] = d
-        blk[R_G * B + j] = g
+        if DIRECT:  # compile-time: γ is unread (its atan2 is dead), the heading is needed
+            sn, cs = HEADING(vpv, s0, s1, s2, s3)
+            blk[R_HS * B + j] = sn
+            blk[R_HC * B + j] = cs
+        else:
+            blk[R_G * B + j] = g
         blk[R_EC * B + j] = e
         blk[R_R1 * B + j] = r1
         blk[R_R2 * B + j] = r2
@@ -162,11 +170,16 @@ def _phase_law(blk, inner):
         lpv = (blk[R_LP * B + j], blk[(R_LP + 1) * B + j], blk[(R_LP + 2) * B + j],
                blk[(R_LP + 3) * B + j], blk[(R_LP + 4) * B + j], blk[(R_LP + 5) * B + j],
                blk[(R_LP + 6) * B + j], blk[(R_LP + 7) * B + j])
-        chi_d, rate = LAW(lpv, blk[R_D * B + j], blk[R_G * B + j], blk[R_EC * B + j],
-                          blk[R_R1 * B + j], blk[R_R2 * B + j], blk[R_CHI * B + j],
-                          blk[R_SPD * B + j], IDEAL, ROUND, READ_RATE)
-        if inner and not STAGE_RATE:  # compile-time: the unread rate is dead code
-            rate = 0.0
+        if DIRECT:  # compile-time: the command as a direction, in the rows of χ_d and rate
+            chi_d, rate = LAW_DIR(lpv, blk[R_X * B + j] - blk[(R_CP + 1) * B + j],
+                                  blk[R_Y * B + j] - blk[(R_CP + 2) * B + j],
+                                  blk[R_EC * B + j])
+        else:
+            chi_d, rate = LAW(lpv, blk[R_D * B + j], blk[R_G * B + j], blk[R_EC * B + j],
+                              blk[R_R1 * B + j], blk[R_R2 * B + j], blk[R_CHI * B + j],
+                              blk[R_SPD * B + j], IDEAL, ROUND, READ_RATE)
+            if inner and not STAGE_RATE:  # compile-time: the unread rate is dead code
+                rate = 0.0
         blk[R_CHID * B + j] = chi_d
         blk[R_RATE * B + j] = rate
 
@@ -178,6 +191,10 @@ def _rhs(blk, j):
     vpv = (blk[R_VP * B + j], blk[(R_VP + 1) * B + j], blk[(R_VP + 2) * B + j],
            blk[(R_VP + 3) * B + j], blk[(R_VP + 4) * B + j], blk[(R_VP + 5) * B + j],
            blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
+    if DIRECT:  # compile-time
+        return RHS_DIR(vpv, blk[R_T * B + j], blk[(R_T + 1) * B + j], blk[(R_T + 2) * B + j],
+                       blk[(R_T + 3) * B + j], blk[R_HS * B + j], blk[R_HC * B + j],
+                       blk[R_CHID * B + j], blk[R_RATE * B + j])
     return RHS(vpv, blk[R_T * B + j], blk[(R_T + 1) * B + j], blk[(R_T + 2) * B + j],
                blk[(R_T + 3) * B + j], blk[R_CHID * B + j], blk[R_RATE * B + j], FILTERED)
 
