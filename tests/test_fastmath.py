@@ -55,6 +55,7 @@ def _loop2(f):
     return call
 
 
+EXP_NEG = _loop1(fm.exp_neg)
 FUNCS = {name: _loop1(getattr(fm, name)) for name in ("exp", "tanh", "sin", "cos", "atan",
                                                         "acos", "wrap_angle_small",
                                                         "atan_exp")}
@@ -127,6 +128,15 @@ def test_atan2_bounded_is_atan2_over_its_range():
     got = ATAN2_BOUNDED(y, x)
     assert np.array_equal(got, ATAN2(y, x))
     assert np.max(_ulp(got, np.arctan2(y, x))) <= 2.0
+
+
+def test_exp_neg_is_exp_for_non_positive_arguments():
+    x = np.concatenate([_uniform(-745.2, 0.0), _uniform(-1.0, 0.0), _uniform(-745.2, -707.0),
+                        -(10.0 ** _RNG.uniform(-320, 0, _N)), [0.0, -0.0, -745.13, -746.0,
+                                                               -math.inf, math.nan]])
+    got = EXP_NEG(x)
+    assert np.array_equal(got, FUNCS["exp"](x), equal_nan=True)
+    assert np.max(_ulp(got[:-1], np.exp(x[:-1]))) <= 1.0
 
 
 def test_every_kernel_states_its_fast_math_flags():

@@ -18,6 +18,7 @@ Supported ranges and special values:
 
 * ``exp(x)``: every float; overflow to ``inf`` above 709.78, subnormal results down to
   −745.13 and 0 below; ``exp(nan) = nan``.
+* ``exp_neg(x)``: ``exp`` for x <= 0.
 * ``sincos(x)``: |x| ≤ :data:`TRIG_LIMIT` (1e6 rad), where the three-part reduction by π/2 is
   exact; outside it (``±inf`` included) both results are NaN (the integrator then hands the run
   to the scalar path). ``sin(±0) = ±0``.
@@ -41,8 +42,8 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["exp", "tanh", "tanh_exp", "atan_exp", "sincos", "sin", "cos", "atan", "atan2",
-           "atan2_bounded", "acos", "wrap_angle_small", "TRIG_LIMIT", "WRAP_LIMIT",
+__all__ = ["exp", "exp_neg", "tanh", "tanh_exp", "atan_exp", "sincos", "sin", "cos", "atan",
+           "atan2", "atan2_bounded", "acos", "wrap_angle_small", "TRIG_LIMIT", "WRAP_LIMIT",
            "ATAN2_BOUNDED_MIN", "ATAN2_BOUNDED_MAX"]
 
 #: |x| beyond which :func:`sincos` returns NaN (its reduction by π/2 is exact up to here) [rad]
@@ -181,10 +182,10 @@ def _pow2(kf):
 
 @nb.njit(forceinline=True, error_model="numpy", fastmath=False)
 def _scale2_low(y, kf):
-    # y·2^k for y in [1, 4) and an integral float kf in [-1076, 967]: 2^(k + 54) and
-    # y·2^(k + 54) are normal, so the product is exact and the one rounding is that of the
-    # final scaling by 2^−54 (a subnormal result is rounded once), with one exponent built
-    # instead of two (atan_exp's numerator e^r·(2 − c) lies in [1.1, 3.4])
+    # y·2^k for y > 0 and an integral float kf <= 967 where y·2^(k + 54) is normal (y >= 1
+    # from k = −1076 on, y >= 1/2 from −1075): the product is then exact and the one rounding
+    # is that of the final scaling by 2^−54 (a subnormal result is rounded once), with one
+    # exponent built instead of two (atan_exp's numerator e^r·(2 − c) lies in [1.1, 3.4])
     return y * _pow2(kf + 54.0) * 2.0**-54
 
 
@@ -197,18 +198,34 @@ def _scale2(y, kf):
 
 
 @nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
-def exp(x):
-    """e^x (fdlibm's reduction x = k ln 2 + r and rational kernel; ≤ 1 ulp)."""
-    xc = min(max(x, -746.0), 710.0)
+def _exp_kernel(xc):
+    # fdlibm's reduction xc = k ln 2 + r (|r| <= ln 2 / 2) and rational kernel: (k as a float,
+    # e^r in [0.70, 1.42])
     kf = (xc * _INV_LN2 + _MAGIC) - _MAGIC
     hi = xc - kf * _LN2_HI
     lo = kf * _LN2_LO
     r = hi - lo
     t = r * r
     c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
-    y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    return kf, 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+
+
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
+def exp(x):
+    """e^x (fdlibm's reduction x = k ln 2 + r and rational kernel; ≤ 1 ulp)."""
+    kf, y = _exp_kernel(min(max(x, -746.0), 710.0))
     out = _scale2(y, kf)
     out = math.inf if x > _EXP_MAX else out
+    out = 0.0 if x < _EXP_MIN else out
+    return out if x == x else x
+
+
+@nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
+def exp_neg(x):
+    """e^x for x <= 0: :func:`exp` to the bit (0 below −745.13, NaN for NaN) with one
+    exponent built instead of two and no overflow check; for x > 0 it is outside its range."""
+    kf, y = _exp_kernel(max(x, -746.0))
+    out = _scale2_low(y, kf)  # y·2^(k + 54) is normal from k = −1075 on, where x >= −745.13
     out = 0.0 if x < _EXP_MIN else out
     return out if x == x else x
 

@@ -45,7 +45,7 @@ from glass_guidance.sim.fastmath import (
     atan2,
     atan2_bounded,
     atan_exp,
-    exp,
+    exp_neg,
     sincos,
     tanh_exp,
     wrap_angle_small,
@@ -123,7 +123,7 @@ def glass_round_direction(lp, px, py, e):
     k = lp[0]
     s = lp[1]
     u = k * e * lp[2]
-    big_e = exp(-abs(u))
+    big_e = exp_neg(-abs(u))
     c = 1.0 - big_e * big_e
     c = -c if u > 0.0 else c
     sn = s * (2.0 * big_e)

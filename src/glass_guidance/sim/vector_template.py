@@ -121,10 +121,13 @@ N_ROWS = R_HC + 1
 
 
 @nb.njit(inline="always", error_model="numpy")
-def _phase_polar(blk, cdt, kq):
+def _phase_polar(blk, cdt, kq, inner):
     # the stage's state s + c·dt·k (the step end's own state when kq < 0), pose and polar
     # state of every lane (scalars and tuples only inside the loops: no array may cross an
-    # inlined call in a lane loop, its reference count would stay a call)
+    # inlined call in a lane loop, its reference count would stay a call); ``inner``
+    # (literal): an inner stage, which stores only the rows its law and vehicle read
+    pos = not inner or DIRECT  # x, y: the step end, the direction form's law
+    polar = not inner or not DIRECT  # χ, d, r', r'': the step end, the angle form's law
     for j in range(B):
         s0 = blk[R_S * B + j]
         s1 = blk[(R_S + 1) * B + j]
@@ -147,11 +150,15 @@ def _phase_polar(blk, cdt, kq):
                blk[(R_VP + 6) * B + j], blk[(R_VP + 7) * B + j])
         x, y, chi, spd = POSE(vpv, s0, s1, s2, s3)
         d, g, e, r1, r2 = POLAR(cpv, x, y)
-        blk[R_X * B + j] = x
-        blk[R_Y * B + j] = y
-        blk[R_CHI * B + j] = chi
+        if pos:
+            blk[R_X * B + j] = x
+            blk[R_Y * B + j] = y
+        if polar:
+            blk[R_CHI * B + j] = chi
+            blk[R_D * B + j] = d
+            blk[R_R1 * B + j] = r1
+            blk[R_R2 * B + j] = r2
         blk[R_SPD * B + j] = spd
-        blk[R_D * B + j] = d
         if DIRECT:  # compile-time: γ is unread (its atan2 is dead), the heading is needed
             sn, cs = HEADING(vpv, s0, s1, s2, s3)
             blk[R_HS * B + j] = sn
@@ -159,8 +166,6 @@ def _phase_polar(blk, cdt, kq):
         else:
             blk[R_G * B + j] = g
         blk[R_EC * B + j] = e
-        blk[R_R1 * B + j] = r1
-        blk[R_R2 * B + j] = r2
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -208,7 +213,7 @@ def _finite(v):
 def _step_end(blk, dt, in_ss):
     # the step end of every lane: derivative k1, e and ė, the stop conditions, the metrics
     # and whether the tube events need the exact (scalar) update
-    _phase_polar(blk, 0.0, -1)
+    _phase_polar(blk, 0.0, -1, False)
     _phase_law(blk, False)
     for j in range(B):
         s0 = blk[R_S * B + j]
@@ -318,7 +323,7 @@ def _inner_stages(blk, dt):
         wt = 1.0 if q == 2 else 2.0
         kq = (R_K + 4 * q) * B
         kn = kq + 4 * B
-        _phase_polar(blk, c * dt, kq)
+        _phase_polar(blk, c * dt, kq, True)
         _phase_law(blk, True)
         for j in range(B):
             k0, k1, k2, k3, w, sat = _rhs(blk, j)
