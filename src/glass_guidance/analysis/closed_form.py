@@ -82,8 +82,8 @@ def tube_entry_time(e0: ArrayLike, k: float, speed: ArrayLike, tube: ArrayLike
     eps = check_numbers("tube", tube, gt=0.0)
     a, v, eps = _broadcast(e0=a, speed=v, tube=eps)
     outside = a > eps
-    a = np.where(outside, a, 2.0 * eps)  # inside the tube T = 0; keep the formulas finite
     with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
+        a = np.where(outside, a, 2.0 * eps)  # inside the tube T = 0; keep the formulas finite
         xa, xe = k * a, k * eps
         # V T = [ln sinh(k a) − ln sinh(k ε)] / k in the three regimes of (k a, k ε)
         both_big = (a - eps) + (np.log1p(-np.exp(-2.0 * xa)) - np.log1p(-np.exp(-2.0 * xe))) / k
