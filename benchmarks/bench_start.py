@@ -1,0 +1,125 @@
+"""Start-up benchmark: what a new process pays before its first result (prints its figures).
+
+Each figure is measured in fresh processes, as a user meets it:
+
+1. ``import glass_guidance`` (wall time inside the process, ``--repeat`` processes);
+2. the first ``simulate`` result of a process, GLASS on the course loop (one 60 s run), after
+   its imports: the first process of the compile cache (``--cold``: a fresh, empty cache, so
+   it compiles) and then ``--repeat`` further processes, which load the integrator from the
+   cache; each prints the import and first-result times and how much of the latter was
+   Numba's one-time set-up and pandas' import;
+3. ``glass run examples/table3_row2_outside_paper.toml --out DIR`` end to end (the command's
+   wall time, ``--repeat`` times after a first run), with the figure and with ``--no-figure``.
+
+Targets (issue 13): import <= 0.6 s; a second process's first result <= 0.5 s; ``glass run``
+<= 1.5 s on its second invocation.
+
+Usage::
+
+    python benchmarks/bench_start.py [--repeat 5] [--cold]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+SCENARIO = Path(__file__).resolve().parents[1] / "examples" / "table3_row2_outside_paper.toml"
+
+_FIRST = r"""
+import json, sys, time
+t0 = time.perf_counter()
+import glass_guidance
+from glass_guidance import Circle, CourseLoop, Glass, simulate
+t1 = time.perf_counter()
+if sys.argv[1] == "split":  # the one-time costs the first call pays, taken first
+    import pandas
+    tp = time.perf_counter()
+    from numba.core.registry import cpu_target
+    cpu_target.target_context.refresh()  # Numba's typing and lowering registries
+    tr = time.perf_counter()
+else:
+    tp = tr = t1
+law = Glass(Circle(radius=200.0), k=0.02)
+veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+res = simulate(law, veh, [[450.0, -250.0]], t_final=60.0)
+t2 = time.perf_counter()
+assert str(res.metrics["status"].iloc[0]) == "ok"
+print(json.dumps({"import": t1 - t0, "pandas": tp - t1, "registries": tr - tp,
+                  "first_result": t2 - t1}))
+"""
+
+_IMPORT = "import time; t = time.perf_counter(); import glass_guidance; " \
+          "print(time.perf_counter() - t)"
+
+
+def _python(code: str, env: dict[str, str], *args: str) -> str:
+    return subprocess.run([sys.executable, "-c", code, *args], env=env, check=True,
+                          capture_output=True, text=True).stdout
+
+
+def _glass_run(out: Path, env: dict[str, str], figure: bool) -> float:
+    glass = Path(sys.executable).with_name("glass")  # the console script beside this Python
+    cmd = [str(glass) if glass.exists() else "glass", "run", str(SCENARIO), "--out", str(out)]
+    if not figure:
+        cmd.append("--no-figure")
+    t = time.perf_counter()
+    subprocess.run(cmd, env=env, check=True, capture_output=True)
+    return time.perf_counter() - t
+
+
+def _span(xs: list[float]) -> str:
+    xs = sorted(xs)
+    return f"median {xs[len(xs) // 2]:.2f} s (range {xs[0]:.2f}-{xs[-1]:.2f} s, {len(xs)} runs)"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5, help="processes per figure")
+    ap.add_argument("--cold", action="store_true",
+                    help="start from an empty compile cache (the first process compiles)")
+    a = ap.parse_args()
+    if a.repeat < 1:
+        ap.error("--repeat must be at least 1")
+    env = dict(os.environ)
+    tmp = tempfile.TemporaryDirectory()
+    if a.cold:
+        env["GLASS_GUIDANCE_CACHE_DIR"] = str(Path(tmp.name) / "cache")
+    print(f"python {sys.version.split()[0]}, cores {os.cpu_count()}, "
+          f"compile cache {'fresh' if a.cold else 'as configured'}, load average "
+          f"{os.getloadavg()[0]:.2f}")
+
+    imports = [float(_python(_IMPORT, env)) for _ in range(a.repeat)]
+    print(f"import glass_guidance: {_span(imports)} (target <= 0.6 s)")
+
+    t = time.perf_counter()
+    first = json.loads(_python(_FIRST, env, "whole"))
+    print(f"first process: first result {first['first_result']:.2f} s after its imports "
+          f"(whole process {time.perf_counter() - t:.2f} s)")
+    later = [json.loads(_python(_FIRST, env, "whole")) for _ in range(a.repeat)]
+    print(f"later processes: first result {_span([r['first_result'] for r in later])} after "
+          f"imports of {_span([r['import'] for r in later])} (target <= 0.5 s)")
+    split = [json.loads(_python(_FIRST, env, "split")) for _ in range(a.repeat)]
+    pandas = _span([r["pandas"] for r in split])
+    print(f"  of which one-time library set-up: pandas' import {pandas}, Numba's typing and "
+          f"lowering registries {_span([r['registries'] for r in split])}")
+    rest = [r["first_result"] - r["pandas"] - r["registries"] for r in split]
+    print(f"  and the rest (loading the cached integrator, the run, its result) {_span(rest)}")
+
+    out = Path(tmp.name) / "run"
+    t0 = _glass_run(out, env, True)
+    with_fig = [_glass_run(out, env, True) for _ in range(a.repeat)]
+    no_fig = [_glass_run(out, env, False) for _ in range(a.repeat)]
+    print(f"glass run {SCENARIO.name}: first {t0:.2f} s; then with the figure {_span(with_fig)}, "
+          f"with --no-figure {_span(no_fig)} (target <= 1.5 s)")
+    tmp.cleanup()
+
+
+if __name__ == "__main__":
+    main()
