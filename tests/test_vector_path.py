@@ -146,7 +146,7 @@ def _plan_flags(law, veh, n=4):
     plan, why = vec.vector_plan(key, opts, runs)
     assert plan is not None, why
     (vkey,) = plan.values()
-    return vkey.read_rate, vkey.filtered, vkey.law_dir is not None
+    return vkey.read_rate, vkey.filtered, vkey.law_dir is not None, vkey.calm
 
 
 class _FakeOpts:
@@ -162,14 +162,18 @@ def test_the_plan_leaves_out_what_no_run_reads():
     # filter, ideal kinematics) or a curve other than a circle; the filter only if a run has one
     circle = Glass(Circle(radius=200.0), k=0.02)
     ellipse = Glass(Ellipse(a=250.0, b=120.0), k=0.02)
-    # (the third flag: the direction forms, for a circle, no rate read and no filter)
-    assert _plan_flags(circle, CourseLoop(speed=20.0)) == (False, False, True)
-    assert _plan_flags(circle, CourseLoop(speed=20.0, wind=(3.0, 1.0))) == (False, False, True)
-    assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True)) == (True, False, False)
+    # (the third flag: the direction forms, for a circle, no rate read and no filter; the
+    # fourth: calm air, the ground speed read from the pose)
+    assert _plan_flags(circle, CourseLoop(speed=20.0)) == (False, False, True, True)
+    assert _plan_flags(circle, CourseLoop(speed=20.0, wind=(3.0, 1.0))) == (
+        False, False, True, False)
+    assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True)) == (
+        True, False, False, True)
     assert _plan_flags(circle, CourseLoop(speed=20.0, feedforward=True, tau_filter=0.1)) == (
-        False, True, False)
-    assert _plan_flags(ellipse, CourseLoop(speed=20.0)) == (True, False, False)
-    assert _plan_flags(circle, Kinematic(speed=20.0)) == (True, False, False)
+        False, True, False, True)
+    assert _plan_flags(ellipse, CourseLoop(speed=20.0)) == (True, False, False, True)
+    assert _plan_flags(circle, Kinematic(speed=20.0)) == (True, False, False, True)
+    assert _plan_flags(circle, Kinematic(speed=20.0, wind=(0.0, 2.0)))[3] is False
 
 
 def test_the_direction_forms_give_the_angle_forms_rates():
@@ -200,10 +204,14 @@ def test_the_direction_forms_give_the_angle_forms_rates():
     n = 20000
     rad = 200.0 * np.exp(rng.uniform(-3.0, 1.5, n))  # inside and outside the 200 m circle
     ang = rng.uniform(-np.pi, np.pi, n)
+    px, py = rad * np.cos(ang), rad * np.sin(ang)
+    chi = rng.uniform(-40.0, 40.0, n)
+    s, sgn = rng.choice([-1.0, 1.0], n), rng.choice([-1.0, 1.0], n)
+    # and at the heading error's branch cut: far outside on the x axis heading away, where
+    # the command is a half turn (the angle form wraps it to −π: so must the direction form)
+    px[:4], py[:4], chi[:4], s[:4], sgn[:4] = 2100.0, 0.0, 0.0, [1, -1, 1, -1], 1.0
     out = np.empty((n, 2, 6))
-    both(0.02, rng.choice([-1.0, 1.0], n), rng.choice([-1.0, 1.0], n), 200.0,
-         rad * np.cos(ang), rad * np.sin(ang), rng.uniform(-40.0, 40.0, n), 20.0, 2.0, 1e9,
-         3.0, -1.0, out)
+    both(0.02, s, sgn, 200.0, px, py, chi, 20.0, 2.0, 1e9, 3.0, -1.0, out)
     a, b = out[:, 0], out[:, 1]
     assert np.array_equal(a[:, [0, 1, 3]], b[:, [0, 1, 3]])  # the same sine and cosine
     # the turn rate k_chi · (heading error): the two errors agree to rounding (the gain of 2
@@ -228,6 +236,70 @@ def test_a_batch_mixing_filters_and_feedforward_matches(monkeypatch):
         out[mode] = simulate_packed(Glass, CourseLoop, law.params(), law.curve.params(), vp,
                                     s0, 0.5, 30.0, 0.02, speed=20.0)
     _assert_same(out["on"], out["off"])
+
+
+def test_a_heading_leaving_the_trig_range_at_the_last_step_goes_scalar(monkeypatch):
+    # starts turned so that the heading passes TRIG_LIMIT (1e6 rad) within the one step: the
+    # call-free sine and cosine give NaN rates at the last step end, which reach no state; the
+    # lanes must still go to the scalar path (whose libm has no such limit), not end ok
+    x0, h = 30.0, 2.0 * math.atan(math.exp(0.02 * (30.0 - 200.0)))
+    delta = 1e6 + np.linspace(0.05, 0.95, 8) * 4.4e-4 - (h + 0.0013211819379491396)
+    pos = np.c_[x0 * np.cos(delta), x0 * np.sin(delta)]
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=20.0, omega_max=1e9)
+    out = {}
+    for mode in ("on", "off"):
+        monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", mode)
+        out[mode] = simulate(law, veh, pos, h + delta, t_final=0.05, dt=0.05, tube=0.5,
+                             record=False)
+    assert out["on"].info.extra["scalar_runs"] == 8
+    _assert_same(out["on"], out["off"])
+
+
+def _packed_pair(monkeypatch, lp, vp, n=200, t_final=30.0):
+    # both paths on packed rows the dataclasses would not build (simulate_packed's caller's)
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=20.0, omega_max=0.5)
+    pos, crs = _starts(n, 5)
+    s0 = np.array([veh.initial_state(p, c, c) for p, c in zip(pos, crs, strict=True)])
+    out = {}
+    for mode in ("on", "off"):
+        monkeypatch.setenv("GLASS_GUIDANCE_VECTOR", mode)
+        out[mode] = simulate_packed(Glass, CourseLoop, np.tile(lp, (n, 1)),
+                                    law.curve.params(), np.tile(vp, (n, 1)), s0, 0.5, t_final,
+                                    0.05, speed=20.0)
+    monkeypatch.delenv("GLASS_GUIDANCE_VECTOR")
+    return out["on"], out["off"]
+
+
+def test_packed_rows_outside_the_forms_assumptions_match_the_scalar_path(monkeypatch):
+    law = Glass(Circle(radius=200.0), k=0.02)
+    veh = CourseLoop(speed=20.0, k_chi=20.0, omega_max=0.5)
+    # a negative airspeed: the ground speed of a calm batch is |V|, not V
+    vp = veh.params().copy()
+    vp[0] = -vp[0]
+    _assert_same(*_packed_pair(monkeypatch, law.params(), vp))
+    # a direction or sign other than ±1: the angle form, which takes any value
+    for slot, value in ((1, 0.5), (1, 0.0), (2, 0.5)):
+        lp = law.params().copy()
+        lp[slot] = value
+        assert _plan_direct(lp, veh.params()) is False
+        _assert_same(*_packed_pair(monkeypatch, lp, veh.params()))
+    assert _plan_direct(law.params(), veh.params()) is True
+
+
+def _plan_direct(lp, vp, n=4):
+    from glass_guidance.sim.kernel import RunInputs
+    from glass_guidance.sim.simulate import _batch_key
+
+    lp, vp = np.tile(lp, (n, 1)), np.tile(vp, (n, 1))
+    runs = RunInputs(*(np.zeros((n, 1)) for _ in RunInputs._fields))._replace(
+        lp=lp, cp=np.tile(Circle(radius=200.0).params(), (n, 1)), vp=vp,
+        noise_std=np.zeros(n))
+    plan, why = vec.vector_plan(_batch_key(Glass, CourseLoop, vp), _FakeOpts(), runs)
+    assert plan is not None, why
+    (vkey,) = plan.values()
+    return vkey.law_dir is not None
 
 
 def test_auto_sends_only_big_batches_to_the_vector_path(monkeypatch):

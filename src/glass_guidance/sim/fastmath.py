@@ -182,7 +182,7 @@ def _pow2(kf):
 
 @nb.njit(forceinline=True, error_model="numpy", fastmath=False)
 def _scale2_low(y, kf):
-    # y·2^k for y > 0 and an integral float kf <= 967 where y·2^(k + 54) is normal (y >= 1
+    # y·2^k for y in (0, 4) and an integral float kf <= 968 where y·2^(k + 54) is normal (y >= 1
     # from k = −1076 on, y >= 1/2 from −1075): the product is then exact and the one rounding
     # is that of the final scaling by 2^−54 (a subnormal result is rounded once), with one
     # exponent built instead of two (atan_exp's numerator e^r·(2 − c) lies in [1.1, 3.4])
@@ -261,7 +261,7 @@ def _tanh_series(x):
 
 @nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def tanh_exp(x):
-    """``(tanh x, exp(−2|x|))``: the hyperbolic tangent (≤ 2 ulp) and the exponential it is
+    """``(tanh x, exp(−2|x|))``: the hyperbolic tangent (≤ 3 ulp) and the exponential it is
     built from (callers derive sech² x = 4E/(1 + E)² from it without cancellation)."""
     ax = abs(x)
     big_e = exp(-2.0 * ax)
@@ -272,7 +272,7 @@ def tanh_exp(x):
 
 @nb.njit(forceinline=True, error_model="numpy", fastmath=_FMA)
 def tanh(x):
-    """Hyperbolic tangent (≤ 2 ulp; ``tanh(±inf) = ±1``)."""
+    """Hyperbolic tangent (≤ 3 ulp; ``tanh(±inf) = ±1``)."""
     t, _ = tanh_exp(x)
     return t
 

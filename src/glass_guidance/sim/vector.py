@@ -142,17 +142,21 @@ def vector_plan(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInput
     # magnitude): the scalar path stops a run on a non-finite rate, read or not
     read_rate = key.stage_rate or not bool(np.all(np.abs(lp) < 1e50)
                                           and np.all(np.abs(vp) < 1e50))
+    # the law's shorter forms about a circle without the rate (the angle form's shortcut, the
+    # direction form) hold only for the runs the law's predicate accepts
+    law_dir = DIRECTION_LANES.get(_name(key.law) or "")
+    read_rate = read_rate or (law_dir is not None and not law_dir[1](lp))
+    law_form = None if law_dir is None else law_dir[0]
     keys = {}
     for k in kinds:
         reads_rate = read_rate or int(k) != CIRCLE
-        # the direction forms: a circle, and a vehicle reading neither rate nor filter
+        # the direction forms: a circle, a vehicle reading neither rate nor filter
         direct = not (reads_rate or filtered or opts.ideal)
-        law_dir = DIRECTION_LANES.get(_name(key.law) or "") if direct else None
         rhs_dir = DIRECTION_LANES.get(_name(key.rhs) or "") if direct else None
-        both = law_dir is not None and rhs_dir is not None
+        both = direct and law_form is not None and rhs_dir is not None
         keys[int(k)] = VectorKey(law, pose, veh[1], POLAR_LANES[int(k)], bool(key.stage_rate),
                                  bool(opts.ideal), lp.shape[1], vp.shape[1], reads_rate,
-                                 filtered, not wind, law_dir if both else None,
+                                 filtered, not wind, law_form if both else None,
                                  rhs_dir if both else None)
     return keys, ""
 

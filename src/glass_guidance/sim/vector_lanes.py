@@ -21,6 +21,14 @@ Signatures (``lp``, ``cp``, ``vp``: the lane's law, curve and vehicle parameters
     rhs(vp, s0, s1, s2, s3, chi_d, rate, filtered_any) -> (ds0, ds1, ds2, ds3, turn_rate,
                                                          saturated)
 
+and the direction forms (:data:`DIRECTION_LANES`; ``px, py``: the vehicle's position from the
+curve's centre; ``sn, cs``: the sine and cosine of its heading)::
+
+    law_direction(lp, px, py, e) -> (ux, uy)
+    heading(vp, s0, s1, s2, s3) -> (sn, cs)
+    rhs_direction(vp, s0, s1, s2, s3, sn, cs, ux, uy) -> (ds0, ds1, ds2, ds3, turn_rate,
+                                                         saturated)
+
 (``ideal``, ``round_curve``, ``read_rate``, ``filtered_any``: compile-time flags.)
 
 The block has room for four state variables; a vehicle with three ignores the fourth. A pose
@@ -128,6 +136,14 @@ def glass_round_direction(lp, px, py, e):
     c = -c if u > 0.0 else c
     sn = s * (2.0 * big_e)
     return px * c - py * sn, py * c + px * sn
+
+
+def glass_round_forms_hold(lp: Any) -> bool:
+    """Whether GLASS's shorter forms about a circle without the rate give every run's command
+    (packed rows ``lp``): :func:`glass_round_direction` and :func:`glass_lane`'s shortcut
+    (2·atan e^u = acos(−tanh u) needs sign ±1, the turn by exactly ±λ direction ±1). The
+    dataclasses build only ±1; packed rows with other values take the general lane."""
+    return bool(np.all(np.abs(lp[:, 1:3]) == 1.0))
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -245,6 +261,7 @@ def course_loop_direction_lane(vp, s0, s1, s2, s3, sn, cs, ux, uy):
     heading h = (cos χ, sin χ) to the command, atan2(h × u, h · u), so the sine and cosine
     the position rates need serve the command too."""
     err = atan2_bounded(cs * uy - sn * ux, cs * ux + sn * uy)
+    err = err if err < math.pi else err - 2.0 * math.pi  # wrap_angle's [−π, π): −π at the cut
     raw = vp[1] * err
     wmax = vp[2]
     w = saturate(raw, wmax)
@@ -298,12 +315,13 @@ LANES: dict[str, Any] = {
         "glass_guidance.vehicles.planar.kinematic_pose", kinematic_lane, kinematic_pose,
         kinematic_pose_wind, (1, 2), kinematic_filters),
 }
-#: direction forms (the law's command as a direction, the vehicle's rates from one) by the
-#: importable name of the scalar kernel: used together, for a circle, when the vehicle reads
+#: direction forms by the importable name of the scalar kernel: a law's (its command as a
+#: direction, whether it holds for packed rows lp), a vehicle's (its heading's sine and
+#: cosine, its rates from a direction); used together, for a circle, when the vehicle reads
 #: neither the law's rate nor a filtered command (one exponential, one sine and cosine and
 #: one arc tangent a stage, instead of two arc tangents, a wrap and the same sine and cosine)
 DIRECTION_LANES: dict[str, Any] = {
-    "glass_guidance.laws.glass.glass_kernel": glass_round_direction,
+    "glass_guidance.laws.glass.glass_kernel": (glass_round_direction, glass_round_forms_hold),
     "glass_guidance.vehicles.planar.course_loop_rhs": (course_loop_heading,
                                                        course_loop_direction_lane),
 }

@@ -108,7 +108,7 @@ R_G = R_D + 1
 R_EC = R_D + 2
 R_R1 = R_D + 3
 R_R2 = R_D + 4
-R_CHID = R_D + 5  # the law's course and rate
+R_CHID = R_D + 5  # the law's course and rate (the direction form: its direction ux, uy)
 R_RATE = R_D + 6
 R_HS = R_D + 7   # the direction form's heading sine and cosine
 R_HC = R_D + 8
@@ -158,7 +158,8 @@ def _phase_polar(blk, cdt, kq, inner):
             blk[R_D * B + j] = d
             blk[R_R1 * B + j] = r1
             blk[R_R2 * B + j] = r2
-        blk[R_SPD * B + j] = spd
+        if polar or CALM:  # the angle form's law, a calm batch's ground speed
+            blk[R_SPD * B + j] = spd
         if DIRECT:  # compile-time: γ is unread (its atan2 is dead), the heading is needed
             sn, cs = HEADING(vpv, s0, s1, s2, s3)
             blk[R_HS * B + j] = sn
@@ -247,9 +248,13 @@ def _step_end(blk, dt, in_ss):
         blk[R_E * B + j] = e
         blk[R_ED * B + j] = ed
         # the ground speed |(ẋ, ẏ)|: the pose's speed in calm air (compile-time CALM)
-        gspeed = blk[R_SPD * B + j] if CALM else math.sqrt(k0 * k0 + k1 * k1)
+        gspeed = abs(blk[R_SPD * B + j]) if CALM else math.sqrt(k0 * k0 + k1 * k1)
+        # the rates too: the call-free maths out of range (a heading beyond TRIG_LIMIT) gives
+        # NaN rates, which at the last step end reach no state (the scalar path's libm has no
+        # such limit); a NaN the scalar path would carry is decided there as well
         ok = (_finite(chi_d) & _finite(rate) & _finite(s0) & _finite(s1) & _finite(s2)
-              & _finite(s3) & _finite(e) & (gspeed <= blk[R_VMAX * B + j])
+              & _finite(s3) & _finite(e) & _finite(k0) & _finite(k1) & _finite(k2)
+              & _finite(k3) & _finite(w) & (gspeed <= blk[R_VMAX * B + j])
               & (d > CENTRE_FRACTION * (d - e)) & (d >= 2.0 * dt * gspeed))
         blk[R_BAD * B + j] = blk[R_BAD * B + j] if ok else 1.0
         blk[R_SP * B + j] = gspeed
@@ -331,7 +336,7 @@ def _inner_stages(blk, dt):
             blk[kn + B + j] = k1
             blk[kn + 2 * B + j] = k2
             blk[kn + 3 * B + j] = k3
-            gspeed = blk[R_SPD * B + j] if CALM else math.sqrt(k0 * k0 + k1 * k1)
+            gspeed = abs(blk[R_SPD * B + j]) if CALM else math.sqrt(k0 * k0 + k1 * k1)
             blk[R_SP * B + j] = blk[R_SP * B + j] + wt * gspeed
             blk[R_W2 * B + j] = blk[R_W2 * B + j] + wt * w * w
             ok = _finite(blk[R_CHID * B + j]) & _finite(blk[R_RATE * B + j])
