@@ -132,20 +132,22 @@ def test_a_batch_of_circles_and_ellipses_runs_by_kind(monkeypatch):
                        equal_nan=True)
 
 
-def _plan_flags(law, veh, n=4):
+def _plan_key(law_type, veh_type, lp, cp, vp, n=4):
+    # the one vector key the plan gives n runs of packed rows lp, cp, vp
     from glass_guidance.sim.kernel import RunInputs
     from glass_guidance.sim.simulate import _batch_key
 
-    lp = np.tile(law.params(), (n, 1))
-    cp = np.tile(law.curve.params(), (n, 1))
-    vp = np.tile(veh.params(), (n, 1))
-    key = _batch_key(type(law), type(veh), vp)
-    opts = _FakeOpts()
+    lp, cp, vp = (np.tile(rows, (n, 1)) for rows in (lp, cp, vp))
     runs = RunInputs(*(np.zeros((n, 1)) for _ in RunInputs._fields))._replace(
         lp=lp, cp=cp, vp=vp, noise_std=np.zeros(n))
-    plan, why = vec.vector_plan(key, opts, runs)
+    plan, why = vec.vector_plan(_batch_key(law_type, veh_type, vp), _FakeOpts(), runs)
     assert plan is not None, why
     (vkey,) = plan.values()
+    return vkey
+
+
+def _plan_flags(law, veh):
+    vkey = _plan_key(type(law), type(veh), law.params(), law.curve.params(), veh.params())
     return vkey.read_rate, vkey.filtered, vkey.law_dir is not None, vkey.calm
 
 
@@ -288,18 +290,8 @@ def test_packed_rows_outside_the_forms_assumptions_match_the_scalar_path(monkeyp
     assert _plan_direct(law.params(), veh.params()) is True
 
 
-def _plan_direct(lp, vp, n=4):
-    from glass_guidance.sim.kernel import RunInputs
-    from glass_guidance.sim.simulate import _batch_key
-
-    lp, vp = np.tile(lp, (n, 1)), np.tile(vp, (n, 1))
-    runs = RunInputs(*(np.zeros((n, 1)) for _ in RunInputs._fields))._replace(
-        lp=lp, cp=np.tile(Circle(radius=200.0).params(), (n, 1)), vp=vp,
-        noise_std=np.zeros(n))
-    plan, why = vec.vector_plan(_batch_key(Glass, CourseLoop, vp), _FakeOpts(), runs)
-    assert plan is not None, why
-    (vkey,) = plan.values()
-    return vkey.law_dir is not None
+def _plan_direct(lp, vp):
+    return _plan_key(Glass, CourseLoop, lp, Circle(radius=200.0).params(), vp).law_dir is not None
 
 
 def test_auto_sends_only_big_batches_to_the_vector_path(monkeypatch):

@@ -205,6 +205,12 @@ def _rhs(blk, j):
                blk[(R_T + 3) * B + j], blk[R_CHID * B + j], blk[R_RATE * B + j], FILTERED)
 
 
+@nb.njit(inline="always", error_model="numpy")  # takes blk: no call in a lane loop
+def _ground_speed(blk, j, k0, k1):
+    # the ground speed |(ẋ, ẏ)| of lane j: |the pose's speed| in calm air (compile-time CALM)
+    return abs(blk[R_SPD * B + j]) if CALM else math.sqrt(k0 * k0 + k1 * k1)
+
+
 @nb.njit(forceinline=True, error_model="numpy")
 def _finite(v):
     return (v - v) == 0.0
@@ -247,8 +253,7 @@ def _step_end(blk, dt, in_ss):
         blk[R_EDOLD * B + j] = ed_old
         blk[R_E * B + j] = e
         blk[R_ED * B + j] = ed
-        # the ground speed |(ẋ, ẏ)|: the pose's speed in calm air (compile-time CALM)
-        gspeed = abs(blk[R_SPD * B + j]) if CALM else math.sqrt(k0 * k0 + k1 * k1)
+        gspeed = _ground_speed(blk, j, k0, k1)
         # the rates too: the call-free maths out of range (a heading beyond TRIG_LIMIT) gives
         # NaN rates, which at the last step end reach no state (the scalar path's libm has no
         # such limit); a NaN the scalar path would carry is decided there as well
@@ -336,7 +341,7 @@ def _inner_stages(blk, dt):
             blk[kn + B + j] = k1
             blk[kn + 2 * B + j] = k2
             blk[kn + 3 * B + j] = k3
-            gspeed = abs(blk[R_SPD * B + j]) if CALM else math.sqrt(k0 * k0 + k1 * k1)
+            gspeed = _ground_speed(blk, j, k0, k1)
             blk[R_SP * B + j] = blk[R_SP * B + j] + wt * gspeed
             blk[R_W2 * B + j] = blk[R_W2 * B + j] + wt * w * w
             ok = _finite(blk[R_CHID * B + j]) & _finite(blk[R_RATE * B + j])
