@@ -6,8 +6,9 @@ Each figure is measured in fresh processes, as a user meets it:
 2. the first ``simulate`` result of a process, GLASS on the course loop (one 60 s run), after
    its imports: the first process of the compile cache (``--cold``: a fresh, empty cache, so
    it compiles) and then ``--repeat`` further processes, which load the integrator from the
-   cache; each prints the import and first-result times and how much of the latter was
-   Numba's one-time set-up and pandas' import;
+   cache; each prints the import and first-result times, how much of the latter was pandas'
+   import, and whether Numba's typing and lowering registries were loaded (a cached load
+   needs none);
 3. ``glass run examples/table3_row2_outside_paper.toml --out DIR`` end to end (the command's
    wall time, ``--repeat`` times after a first run), with the figure and with ``--no-figure``.
 
@@ -38,21 +39,18 @@ t0 = time.perf_counter()
 import glass_guidance
 from glass_guidance import Circle, CourseLoop, Glass, simulate
 t1 = time.perf_counter()
-if sys.argv[1] == "split":  # the one-time costs the first call pays, taken first
+if sys.argv[1] == "split":  # pandas' import (the metrics table's), taken first
     import pandas
     tp = time.perf_counter()
-    from numba.core.registry import cpu_target
-    cpu_target.target_context.refresh()  # Numba's typing and lowering registries
-    tr = time.perf_counter()
 else:
-    tp = tr = t1
+    tp = t1
 law = Glass(Circle(radius=200.0), k=0.02)
 veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
 res = simulate(law, veh, [[450.0, -250.0]], t_final=60.0)
 t2 = time.perf_counter()
 assert str(res.metrics["status"].iloc[0]) == "ok"
-print(json.dumps({"import": t1 - t0, "pandas": tp - t1, "registries": tr - tp,
-                  "first_result": t2 - t1}))
+print(json.dumps({"import": t1 - t0, "pandas": tp - t1, "first_result": t2 - t1,
+                  "registries": "numba.np.arraymath" in sys.modules}))
 """
 
 _IMPORT = "import time; t = time.perf_counter(); import glass_guidance; " \
@@ -106,11 +104,12 @@ def main() -> None:
     print(f"later processes: first result {_span([r['first_result'] for r in later])} after "
           f"imports of {_span([r['import'] for r in later])} (target <= 0.5 s)")
     split = [json.loads(_python(_FIRST, env, "split")) for _ in range(a.repeat)]
-    pandas = _span([r["pandas"] for r in split])
-    print(f"  of which one-time library set-up: pandas' import {pandas}, Numba's typing and "
-          f"lowering registries {_span([r['registries'] for r in split])}")
-    rest = [r["first_result"] - r["pandas"] - r["registries"] for r in split]
-    print(f"  and the rest (loading the cached integrator, the run, its result) {_span(rest)}")
+    rest = [r["first_result"] - r["pandas"] for r in split]
+    print(f"  of which pandas' import (the metrics table) {_span([r['pandas'] for r in split])}, "
+          f"and loading the cached integrator, the run and its result {_span(rest)}")
+    loaded = sum(r["registries"] for r in later + split)
+    print(f"  Numba's typing and lowering registries loaded in {loaded} of "
+          f"{len(later) + len(split)} later processes (a cached load needs none)")
 
     out = Path(tmp.name) / "run"
     t0 = _glass_run(out, env, True)

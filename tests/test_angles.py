@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from glass_guidance.core.angles import saturate, wrap_angle
+from glass_guidance.core.angles import saturate, wrap_angle, wrap_angles
 
 
 def test_wrap_seam():
@@ -42,3 +42,18 @@ def test_wrap_vectorized_and_saturate():
     np.testing.assert_allclose(wrap_angle(a), [-math.pi, 0.5 * math.pi, 0.1], atol=1e-12)
     np.testing.assert_array_equal(saturate(np.array([-2.0, 0.3, 9.0]), 1.0), [-1.0, 0.3, 1.0])
     assert saturate(5.0, math.inf) == 5.0
+
+
+def test_wrap_angles_is_the_ufunc_in_a_compiled_loop():
+    a = np.concatenate([np.linspace(-40.0, 40.0, 20001), [math.pi, -math.pi, 1e7, -3e12, 1e300],
+                        [math.nan, math.inf, -math.inf, 0.0, -0.0]])
+    with np.errstate(invalid="ignore"):
+        want = wrap_angle(a)
+        got = wrap_angles(a)
+        np.testing.assert_array_equal(got, want)  # bit for bit, NaN where the ufunc gives NaN
+        assert np.array_equal(np.signbit(got), np.signbit(want))
+        grid = a[:20000].reshape(100, 200)[:, ::3]  # any shape and stride, kept
+        np.testing.assert_array_equal(wrap_angles(grid), wrap_angle(grid))
+    one = wrap_angles(3.5)
+    assert isinstance(one, np.float64) and one == wrap_angle(3.5)
+    assert wrap_angles([]).shape == (0,)

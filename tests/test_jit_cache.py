@@ -135,6 +135,40 @@ def test_a_second_process_loads_the_online_update(tmp_path):
     assert _entries(cache) == files, "the second process compiled the update again"
 
 
+LEAN = """
+import json, sys
+from glass_guidance import Circle, CourseLoop, Glass, simulate
+from glass_guidance.online import Guidance
+law = Glass(curve=Circle(radius=200.0), k=0.02)
+r = simulate(law, CourseLoop(speed=20.0), [[450.0, -250.0], [300.0, 10.0]], t_final=30.0)
+one = simulate(law, CourseLoop(speed=20.0), [450.0, -250.0], t_final=30.0, record=True)
+ts = one.run(0).to_pandas()
+sp = Guidance(law, speed=20.0).update(0.0, (450.0, -250.0, 0.0), (-20.0, 0.0, 0.0))
+print(json.dumps({"rmin": r.metrics["min_range_m"].tolist(), "lam": float(ts["lambda"].sum()),
+                  "course": sp.course, "registries": "numba.np.arraymath" in sys.modules}))
+"""
+
+
+@pytest.mark.slow
+def test_a_later_process_loads_without_numbas_registries(tmp_path):
+    cache = tmp_path / "cache"
+    env = {**os.environ, "GLASS_GUIDANCE_CACHE_DIR": str(cache)}
+
+    def run() -> dict:
+        out = subprocess.run([sys.executable, "-c", LEAN], env=env, check=True,
+                             capture_output=True, text=True).stdout
+        return json.loads(out.strip().splitlines()[-1])
+
+    first = run()
+    assert first["registries"], "the first process compiles, with the registries"
+    files = _entries(cache)
+    again = run()
+    assert _entries(cache) == files, "the second process compiled again"
+    assert not again.pop("registries"), "a cached load imported Numba's registries"
+    first.pop("registries")
+    assert again == first
+
+
 @nb.njit
 def _local_law(lp, cp, x, y, chi, speed, ideal):  # pragma: no cover - compiled
     # a kernel of a module outside the package (this test module): importable by name, but

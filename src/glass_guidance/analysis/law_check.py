@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angles
 from glass_guidance.laws.base import GuidanceLaw
 
 __all__ = ["check_law", "LawCheckReport"]
@@ -76,7 +76,7 @@ def _mirror(law: GuidanceLaw, x, y, chi):
     th = law.curve.rotation
     c2, s2 = math.cos(2 * th), math.sin(2 * th)
     px, py = x - cx, y - cy
-    return cx + c2 * px + s2 * py, cy + s2 * px - c2 * py, wrap_angle(2 * th - chi)
+    return cx + c2 * px + s2 * py, cy + s2 * px - c2 * py, wrap_angles(2 * th - chi)
 
 
 def check_law(
@@ -163,8 +163,8 @@ def check_law(
             m = laws[-s].command(mx, my, course, v)
             ref = cmds[(s, mode)]
             with np.errstate(invalid="ignore"):
-                mirrored = wrap_angle(2 * law.curve.rotation - ref.course)
-                dc = np.abs(wrap_angle(m.course - mirrored))
+                mirrored = wrap_angles(2 * law.curve.rotation - ref.course)
+                dc = np.abs(wrap_angles(m.course - mirrored))
             tol = 1e-7 * (1.0 + np.abs(ref.course_rate))
             bad = ok & ((dc > 1e-7) | (np.abs(m.course_rate + ref.course_rate) > tol))
             if np.any(bad):

@@ -36,7 +36,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angles
 from glass_guidance.geometry.curves import Curve
 from glass_guidance.geometry.kernels import polar_state
 from glass_guidance.sim import kernel as _k
@@ -324,7 +324,7 @@ def evaluate_trajectory(
     if pos.shape[1] == 3:
         cols["z"] = pos[:, 2]
     cols.update(vx=vx, vy=vy, speed=spd, e=e, edot=ed, d=d, gamma=g, chi=chi,
-                **{"lambda": np.where(moving, wrap_angle(np.nan_to_num(chi - g)), np.nan)},
+                **{"lambda": np.where(moving, wrap_angles(np.nan_to_num(chi - g)), np.nan)},
                 turn_rate=rate, curvature=curvature)
     z_min, z_max = ((float(pos[:, 2].min()), float(pos[:, 2].max())) if pos.shape[1] == 3
                     else (math.nan, math.nan))
@@ -350,7 +350,7 @@ def _course_turn_rate(t: NDArray[np.float64], chi: NDArray[np.float64]) -> NDArr
     """
     h = np.diff(t)
     with np.errstate(invalid="ignore"):  # NaN: an undefined course
-        r = wrap_angle(np.diff(chi)) / h
+        r = wrap_angles(np.diff(chi)) / h
     return _combine(r, h[:-1], h[1:])
 
 
@@ -367,7 +367,7 @@ def _chord_turn_rate(t: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[
     dx, dy = np.diff(x), np.diff(y)
     c = np.where(np.hypot(dx, dy) >= max(min_speed, 1e-12) * h, np.arctan2(dy, dx), np.nan)
     with np.errstate(invalid="ignore"):  # NaN: an undefined course
-        r = wrap_angle(np.diff(c)) / (0.5 * (h[1:] + h[:-1]))  # at samples 1 .. N-2
+        r = wrap_angles(np.diff(c)) / (0.5 * (h[1:] + h[:-1]))  # at samples 1 .. N-2
     out = np.full(t.size, np.nan)
     out[1:-1] = r
     if t.size > 2:

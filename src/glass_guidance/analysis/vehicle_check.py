@@ -74,7 +74,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angles
 from glass_guidance.vehicles.base import (
     RK4_STABILITY,
     U_CHI_D,
@@ -370,7 +370,7 @@ def _check_initial_pose(vehicle: Vehicle, kern: _Kernels, rng: np.random.Generat
                     f"pose speed {spd:.6g} m/s at the start, the right-hand side moves at "
                     f"{v:.6g} m/s")
         if v > 1e-9 * scale:
-            dc = abs(float(wrap_angle(chi - math.atan2(vy, vx))))
+            dc = abs(float(wrap_angles(chi - math.atan2(vy, vx))))
             if dc > 1e-9:
                 return (False, dc, 1e-9,
                         f"pose course {chi:.6g} rad at the start, the right-hand side moves "
@@ -422,9 +422,9 @@ def _random_samples(vehicle: Vehicle, kern: _Kernels, rng: np.random.Generator, 
             u[U_CHI_D] = chi
             u[U_RATE_NATIVE] = 1.0
         elif k == 0:
-            u[U_CHI_D] = float(wrap_angle(chi + rng.normal(0.0, 0.003)))
+            u[U_CHI_D] = float(wrap_angles(chi + rng.normal(0.0, 0.003)))
         elif i % 10 == 0:  # the largest course error, at the wrap point
-            u[U_CHI_D] = float(wrap_angle(chi + math.pi))
+            u[U_CHI_D] = float(wrap_angles(chi + math.pi))
         else:
             u[U_CHI_D] = rng.uniform(-math.pi, math.pi)
         u[U_RATE] = rate
@@ -700,7 +700,7 @@ def _guidance_rate(law: Any, cp, lp, pose: tuple[float, float, float, float]) ->
     h = _FD_REL * max(1.0, abs(x), abs(y))
     a, _ = kernel(lp, cp, x + h * nx, y + h * ny, chi, spd, True)
     b, _ = kernel(lp, cp, x - h * nx, y - h * ny, chi, spd, True)
-    return abs(spd * float(wrap_angle(a - b)) / (2.0 * h))
+    return abs(spd * float(wrap_angles(a - b)) / (2.0 * h))
 
 
 def _check_step(vehicle: Vehicle, rep: VehicleCheckReport) -> tuple[bool, float, float, str]:

@@ -1,16 +1,21 @@
 """Angle wrapping and saturation: the one helper for each idea.
 
 Both functions are Numba ufuncs, so the same code runs on Python scalars, NumPy
-arrays and inside compiled kernels.
+arrays and inside compiled kernels. :func:`wrap_angles` is :func:`wrap_angle` over an array for
+Python code on a start-up path: a ufunc called from Python builds its loop in every process
+(with Numba's typing and lowering registries, ~0.25 s), a cached compiled loop does not.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike
 
-__all__ = ["wrap_angle", "saturate", "TWO_PI"]
+__all__ = ["wrap_angle", "wrap_angles", "saturate", "TWO_PI"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -38,6 +43,25 @@ def wrap_angle(angle):  # pragma: no cover - compiled
     elif w < -math.pi:
         w += TWO_PI
     return w
+
+
+@nb.njit(cache=True)
+def _wrap_flat(angles):  # pragma: no cover - compiled
+    out = np.empty_like(angles)
+    for i in range(angles.size):
+        out[i] = wrap_angle(angles[i])
+    return out
+
+
+def wrap_angles(angles: ArrayLike) -> Any:
+    """:func:`wrap_angle` of every element (radians, into [-pi, pi)), as the ufunc returns it:
+    an array of the input's shape, or a NumPy float for a scalar.
+
+    The same kernel as ``wrap_angle(angles)``, in a cached compiled loop: a later process loads
+    it instead of building a ufunc loop (see the module's note).
+    """
+    a = np.asarray(angles, dtype=np.float64)
+    return _wrap_flat(np.ascontiguousarray(a).ravel()).reshape(a.shape)[()]
 
 
 @nb.vectorize(cache=True)

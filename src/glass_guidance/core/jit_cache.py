@@ -14,6 +14,9 @@ Location: ``$GLASS_GUIDANCE_CACHE_DIR`` if set (``off`` disables the package's c
 defaults then apply), else ``$XDG_CACHE_HOME/glass-guidance`` or ``~/.cache/glass-guidance``.
 An unwritable location falls back to Numba's defaults (integrators are then compiled once per
 process). Importing this module installs the locator; the package imports it first.
+
+A cached function of the package is loaded without Numba's typing and lowering registries
+(:class:`PackageFunctionCache`): a later process's first result no longer pays for them.
 """
 
 from __future__ import annotations
@@ -27,9 +30,11 @@ from pathlib import Path
 from typing import Any
 
 import numba
-from numba.core import caching
+from numba.core import caching, dispatcher
+from numba.core.runtime import rtsys
 
-__all__ = ["package_hash", "source_hash", "compiled_sources", "cache_dir", "install"]
+__all__ = ["package_hash", "source_hash", "compiled_sources", "cache_dir", "install",
+           "PackageCacheLocator", "PackageFunctionCache"]
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
@@ -141,11 +146,46 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
         return super().from_function(py_func, py_file)
 
 
+class PackageFunctionCache(caching.FunctionCache):
+    """Numba's function cache for the package's functions; a hit loads without the registries.
+
+    Numba's ``Cache.load_overload`` first refreshes the target context: it imports and
+    installs every typing and lowering registry, ``numba.np.arraymath`` among them, whose BLAS
+    probe imports ``scipy.linalg``. That was 0.23 s of a later process's 0.53 s first result.
+    A cached function needs none of it: it is machine code, linked against Numba's runtime
+    (NRT), which is initialised here instead. A miss compiles as Numba always does (its
+    compiler refreshes the context itself), and so does a function of another package.
+    """
+
+    def load_overload(self, sig: Any, target_context: Any) -> Any:  # noqa: D102
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+
+_numba_enable_caching = dispatcher.Dispatcher.enable_caching
+
+
+def _enable_caching(self: Any) -> None:
+    """``Dispatcher.enable_caching``, then :class:`PackageFunctionCache` for the package's
+    jitted functions (those :class:`PackageCacheLocator` places). A ``vectorize`` kernel keeps
+    Numba's cache: called from Python it builds its ufunc loop in every process, and that needs
+    the registries anyway."""
+    _numba_enable_caching(self)
+    cache = self._cache
+    if type(cache) is caching.FunctionCache and isinstance(cache._impl.locator,
+                                                           PackageCacheLocator):
+        cache.__class__ = PackageFunctionCache
+
+
 def install() -> None:
-    """Put :class:`PackageCacheLocator` first in Numba's locator list (once)."""
+    """Put :class:`PackageCacheLocator` first in Numba's locator list and load the package's
+    cached functions with :class:`PackageFunctionCache` (once)."""
     classes = caching.CacheImpl._locator_classes
     if PackageCacheLocator not in classes:
         classes.insert(0, PackageCacheLocator)
+    if dispatcher.Dispatcher.enable_caching is not _enable_caching:
+        dispatcher.Dispatcher.enable_caching = _enable_caching  # type: ignore[method-assign]
 
 
 install()  # importing this module (the package's first import) installs the locator

@@ -283,9 +283,12 @@ def write_figure(fig: Any, path: str | os.PathLike, dpi: int = 130) -> Path:
 
     suffix = Path(path).suffix.lstrip(".") or "png"
     bbox = None if is_fixed(fig) else "tight"
+    # zlib level 1: half the encoding time of the default 6 for ~15 % more bytes (a run's
+    # 1950 x 1170 figure: 0.07 s and 219 KiB against 0.14 s and 191 KiB)
+    extra = {"pil_kwargs": {"compress_level": 1}} if suffix == "png" else {}
     try:
         return atomic_write(path, lambda p: fig.savefig(p, dpi=dpi, format=suffix,
-                                                         bbox_inches=bbox))
+                                                         bbox_inches=bbox, **extra))
     finally:
         plt.close(fig)
 

@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angles
 
 __all__ = ["unwrapped_deg", "common_unwrap_deg", "sign_split", "log_limits", "decade_floor"]
 
@@ -47,7 +47,7 @@ def unwrapped_deg(angle: ArrayLike, anchor: str = "start") -> NDArray[np.float64
         ref = u[-1]
     else:
         raise ValueError(f"anchor must be 'start' or 'end', got {anchor!r}")
-    u = u + (float(wrap_angle(ref)) - ref)  # whole turns only: ref moves into (−π, π]
+    u = u + (float(wrap_angles(ref)) - ref)  # whole turns only: ref moves into (−π, π]
     out[ok] = np.degrees(u)
     return out
 
@@ -77,7 +77,7 @@ def common_unwrap_deg(chi: ArrayLike, chi_d: ArrayLike
     if c.shape != cd.shape:
         raise ValueError(f"chi and chi_d differ in shape: {c.shape} vs {cd.shape}")
     chi_deg = unwrapped_deg(c, "start")
-    err_deg = unwrapped_deg(wrap_angle(cd - c), "end")
+    err_deg = unwrapped_deg(wrap_angles(cd - c), "end")
     return chi_deg, chi_deg + err_deg
 
 

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.angles import wrap_angles
 from glass_guidance.sim.layout import METRIC_NAMES, STATUSES
 
 if TYPE_CHECKING:
@@ -39,7 +39,7 @@ def series_frame(t: NDArray[np.float64], block: NDArray[np.float64], channels: t
 
     df = pd.DataFrame(block, columns=list(channels))
     df.insert(0, "t", t)
-    df["lambda"] = wrap_angle(df["chi"].to_numpy() - df["gamma"].to_numpy())
+    df["lambda"] = wrap_angles(df["chi"].to_numpy() - df["gamma"].to_numpy())
     with np.errstate(invalid="ignore", divide="ignore"):
         df["curvature"] = df["turn_rate"].to_numpy() / speed
     return df
