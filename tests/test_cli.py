@@ -133,3 +133,34 @@ def test_usage_errors_are_one_line(tmp_path):
     assert res.exit_code == 2
     lines = [ln for ln in res.output.strip().splitlines() if ln]
     assert len(lines) == 1 and "Missing argument" in lines[0]
+
+
+CONSOLE = """
+import atexit, sys, tempfile
+from pathlib import Path
+tmp = tempfile.TemporaryDirectory()  # removed by its exit handler: the handlers must run
+Path(sys.argv[1]).write_text(tmp.name)
+atexit.register(lambda: print("handler ran", flush=False))
+sys.argv = ["glass", *sys.argv[2:]]
+from glass_guidance.cli import console
+console()
+"""
+
+
+@pytest.mark.parametrize("args, status", [(["--version"], 0), (["run", "missing.toml",
+                                                                  "--out", "o"], 2)])
+def test_the_console_script_exits_with_mains_status_after_the_exit_handlers(tmp_path, args,
+                                                                             status):
+    import subprocess
+    import sys
+
+    note = tmp_path / "tmpdir.txt"
+    p = subprocess.run([sys.executable, "-c", CONSOLE, str(note), *args], cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert p.returncode == status
+    assert "handler ran" in p.stdout  # printed by a handler, flushed before the exit
+    assert not Path(note.read_text()).exists()  # the temporary directory was cleaned up
+    if status == 0:
+        assert p.stdout.startswith("glass, version")
+    else:
+        assert p.stderr.startswith("glass: error: missing.toml")
