@@ -49,8 +49,10 @@ veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
 res = simulate(law, veh, [[450.0, -250.0]], t_final=60.0)
 t2 = time.perf_counter()
 assert str(res.metrics["status"].iloc[0]) == "ok"
+from numba.core.imputils import builtin_registry
+from numba.core.registry import cpu_target
 print(json.dumps({"import": t1 - t0, "pandas": tp - t1, "first_result": t2 - t1,
-                  "registries": "numba.np.arraymath" in sys.modules}))
+                  "registries": builtin_registry in cpu_target.target_context._registries}))
 """
 
 _IMPORT = "import time; t = time.perf_counter(); import glass_guidance; " \

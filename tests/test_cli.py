@@ -164,3 +164,15 @@ def test_the_console_script_exits_with_mains_status_after_the_exit_handlers(tmp_
         assert p.stdout.startswith("glass, version")
     else:
         assert p.stderr.startswith("glass: error: missing.toml")
+
+
+def test_the_console_script_keeps_its_status_with_a_closed_stdout(tmp_path):
+    import subprocess
+    import sys
+
+    code = "import sys; sys.argv = ['glass', '--version']; " \
+           "from glass_guidance.cli import console; console()"
+    p = subprocess.run(["sh", "-c", f'"{sys.executable}" -c "{code}" >&-'], cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "Traceback" not in p.stderr

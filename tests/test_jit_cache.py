@@ -144,8 +144,12 @@ r = simulate(law, CourseLoop(speed=20.0), [[450.0, -250.0], [300.0, 10.0]], t_fi
 one = simulate(law, CourseLoop(speed=20.0), [450.0, -250.0], t_final=30.0, record=True)
 ts = one.run(0).to_pandas()
 sp = Guidance(law, speed=20.0).update(0.0, (450.0, -250.0, 0.0), (-20.0, 0.0, 0.0))
+from numba.core.imputils import builtin_registry
+from numba.core.registry import cpu_target
+installed = builtin_registry in cpu_target.target_context._registries  # what refresh() installs
 print(json.dumps({"rmin": r.metrics["min_range_m"].tolist(), "lam": float(ts["lambda"].sum()),
-                  "course": sp.course, "registries": "numba.np.arraymath" in sys.modules}))
+                  "course": sp.course, "registries": installed,
+                  "scipy_linalg": "scipy.linalg" in sys.modules}))
 """
 
 
@@ -164,8 +168,10 @@ def test_a_later_process_loads_without_numbas_registries(tmp_path):
     files = _entries(cache)
     again = run()
     assert _entries(cache) == files, "the second process compiled again"
-    assert not again.pop("registries"), "a cached load imported Numba's registries"
+    assert not again.pop("registries"), "a cached load installed Numba's registries"
+    assert not again.pop("scipy_linalg"), "a cached load imported scipy.linalg"
     first.pop("registries")
+    first.pop("scipy_linalg")
     assert again == first
 
 
@@ -226,3 +232,30 @@ def test_the_import_scan_sees_what_the_python_parser_sees():
                             want.add(f)
         assert want <= jit_cache._imports(pkg, text), path
         assert bool(jit_cache._NUMBA.search(text)) or not numba_here, path
+
+
+THREADS = """
+import json, threading
+from glass_guidance import Circle, CourseLoop, Glass, simulate
+law, veh = Glass(curve=Circle(radius=200.0), k=0.02), CourseLoop(speed=20.0)
+out, errors = [], []
+def first_call():
+    try:
+        out.append(float(simulate(law, veh, [450.0, -250.0], t_final=20.0)
+                         .metrics["min_range_m"][0]))
+    except Exception as exc:
+        errors.append(repr(exc))
+threads = [threading.Thread(target=first_call) for _ in range(4)]
+[t.start() for t in threads]
+[t.join() for t in threads]
+print(json.dumps({"out": out, "errors": errors}))
+"""
+
+
+def test_threads_making_a_processs_first_calls_at_once_all_get_results():
+    # the specialised modules are shared: a thread must not see one before it has run
+    for _ in range(2):
+        out = subprocess.run([sys.executable, "-c", THREADS], check=True, capture_output=True,
+                             text=True).stdout
+        got = json.loads(out.strip().splitlines()[-1])
+        assert got["errors"] == [] and len(got["out"]) == 4 and len(set(got["out"])) == 1

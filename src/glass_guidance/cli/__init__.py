@@ -57,16 +57,16 @@ def console() -> None:
         if exc.code is not None and not isinstance(exc.code, int):
             raise  # a message to print: Python's own exit prints it
         code = exc.code or 0
-    if threading.active_count() > 1:
+    if threading.active_count() > 1 or not -(2**31) <= code < 2**31:
         sys.exit(code)
     atexit._run_exitfuncs()
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except OSError:  # a closed pipe: what Python's exit would also fail to write
-        code = code or 120
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None and not stream.closed:
+                stream.flush()
+        except (OSError, ValueError):  # a closed pipe, a full disk: Python's exit gives 120
+            code = 120
     os._exit(code)
-
 
 if __name__ == "__main__":  # pragma: no cover
     main()

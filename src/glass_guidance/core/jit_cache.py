@@ -184,8 +184,16 @@ def install() -> None:
     classes = caching.CacheImpl._locator_classes
     if PackageCacheLocator not in classes:
         classes.insert(0, PackageCacheLocator)
-    if dispatcher.Dispatcher.enable_caching is not _enable_caching:
+    if dispatcher.Dispatcher.enable_caching is not _enable_caching and _lean_load_available():
         dispatcher.Dispatcher.enable_caching = _enable_caching  # type: ignore[method-assign]
+
+
+def _lean_load_available() -> bool:
+    """Whether this Numba has the internals :class:`PackageFunctionCache` uses (else Numba's
+    own loader stays)."""
+    return all(hasattr(cls, name) for cls, name in (
+        (caching.Cache, "_load_overload"), (caching.Cache, "_guard_against_spurious_io_errors"),
+        (caching.Cache, "_impl_class"), (caching.CacheImpl, "locator"), (rtsys, "initialize")))
 
 
 install()  # importing this module (the package's first import) installs the locator

@@ -21,6 +21,7 @@ import importlib
 import importlib.util
 import os
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +60,10 @@ def cacheable(fn: Any) -> bool:
     module = sys.modules.get(found[0])
     path = getattr(module, "__file__", None)
     return path is not None and Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR)
+
+
+#: held while a specialised module runs (re-entrant: a template may specialise another)
+_IMPORTING = threading.RLock()
 
 
 def _body(template: Path) -> str:
@@ -100,12 +105,17 @@ def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dic
             pass
         else:
             name = f"glass_guidance_specialised_{template.stem}_{digest}"
-            if name not in sys.modules:
-                spec = importlib.util.spec_from_file_location(name, path)
-                module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
-                sys.modules[name] = module
-                spec.loader.exec_module(module)  # type: ignore[union-attr]
-            return vars(sys.modules[name])
+            with _IMPORTING:  # another thread sees the module only once it has run
+                if name not in sys.modules:
+                    spec = importlib.util.spec_from_file_location(name, path)
+                    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+                    sys.modules[name] = module
+                    try:
+                        spec.loader.exec_module(module)  # type: ignore[union-attr]
+                    except BaseException:
+                        del sys.modules[name]
+                        raise
+                return vars(sys.modules[name])
     namespace: dict[str, Any] = {**{k: getattr(v, "__func__", v) for k, v in kernels.items()},
                                  "__name__": f"glass_guidance_local_{template.stem}"}
     code = bound_source(template, kernels, header, cache=False)
