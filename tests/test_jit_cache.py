@@ -118,20 +118,23 @@ print(json.dumps({"course": sp.course, "rate": sp.course_rate}))
 """
 
 
+def _script(code: str, cache: Path | None = None) -> dict:
+    """Run ``code`` in a new process (``cache`` its compile cache, if given); the JSON of its
+    last line."""
+    env = dict(os.environ) if cache is None else {**os.environ,
+                                                  "GLASS_GUIDANCE_CACHE_DIR": str(cache)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 @pytest.mark.slow
 def test_a_second_process_loads_the_online_update(tmp_path):
     cache = tmp_path / "cache"
-    env = {**os.environ, "GLASS_GUIDANCE_CACHE_DIR": str(cache)}
-
-    def run() -> dict:
-        out = subprocess.run([sys.executable, "-c", ONLINE], env=env, check=True,
-                             capture_output=True, text=True).stdout
-        return json.loads(out.strip().splitlines()[-1])
-
-    first = run()
+    first = _script(ONLINE, cache)
     files = _entries(cache)
     assert any("update_template" in f and f.endswith(".nbi") for f in files), sorted(files)
-    assert run() == first
+    assert _script(ONLINE, cache) == first
     assert _entries(cache) == files, "the second process compiled the update again"
 
 
@@ -156,17 +159,10 @@ print(json.dumps({"rmin": r.metrics["min_range_m"].tolist(), "lam": float(ts["la
 @pytest.mark.slow
 def test_a_later_process_loads_without_numbas_registries(tmp_path):
     cache = tmp_path / "cache"
-    env = {**os.environ, "GLASS_GUIDANCE_CACHE_DIR": str(cache)}
-
-    def run() -> dict:
-        out = subprocess.run([sys.executable, "-c", LEAN], env=env, check=True,
-                             capture_output=True, text=True).stdout
-        return json.loads(out.strip().splitlines()[-1])
-
-    first = run()
+    first = _script(LEAN, cache)
     assert first["registries"], "the first process compiles, with the registries"
     files = _entries(cache)
-    again = run()
+    again = _script(LEAN, cache)
     assert _entries(cache) == files, "the second process compiled again"
     assert not again.pop("registries"), "a cached load installed Numba's registries"
     assert not again.pop("scipy_linalg"), "a cached load imported scipy.linalg"
@@ -255,7 +251,5 @@ print(json.dumps({"out": out, "errors": errors}))
 def test_threads_making_a_processs_first_calls_at_once_all_get_results():
     # the specialised modules are shared: a thread must not see one before it has run
     for _ in range(2):
-        out = subprocess.run([sys.executable, "-c", THREADS], check=True, capture_output=True,
-                             text=True).stdout
-        got = json.loads(out.strip().splitlines()[-1])
+        got = _script(THREADS)
         assert got["errors"] == [] and len(got["out"]) == 4 and len(set(got["out"])) == 1
