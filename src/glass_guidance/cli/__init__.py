@@ -39,7 +39,6 @@ for _command in (run_cmd, reproduce_cmd, tune, compare, sweep, evaluate, fly, si
     main.add_command(_command)
 
 
-
 def console() -> None:
     """The ``glass`` console script: :func:`main`, then exit without the interpreter's teardown.
 
@@ -67,6 +66,7 @@ def console() -> None:
         except (OSError, ValueError):  # a closed pipe, a full disk: Python's exit gives 120
             code = 120
     os._exit(code)
+
 
 if __name__ == "__main__":  # pragma: no cover
     main()
