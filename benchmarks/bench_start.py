@@ -6,14 +6,19 @@ Each figure is measured in fresh processes, as a user meets it:
 2. the first ``simulate`` result of a process, GLASS on the course loop (one 60 s run), after
    its imports: the first process of the compile cache (``--cold``: a fresh, empty cache, so
    it compiles) and then ``--repeat`` further processes, which load the integrator from the
-   cache; each prints the import and first-result times, how much of the latter was pandas'
-   import, and whether Numba's typing and lowering registries were loaded (a cached load
-   needs none);
+   cache; each prints the import and first-result times, what the metrics as a DataFrame
+   (``res.metrics``, pandas' import) cost on top, and whether Numba's typing and lowering
+   registries were loaded (a cached load needs none);
 3. ``glass run examples/table3_row2_outside_paper.toml --out DIR`` end to end (the command's
    wall time, ``--repeat`` times after a first run), with the figure and with ``--no-figure``.
 
 Targets (issue 13): import <= 0.6 s; a second process's first result <= 0.5 s; ``glass run``
 <= 1.5 s on its second invocation.
+
+The package is byte-compiled first (``compileall``, as ``pip install .`` does): in a
+development checkout under ``PYTHONDONTWRITEBYTECODE=1`` every process would otherwise compile
+the package's modules from source again (0.06 s of ``glass run``), which no installed copy
+does. The line ``bytecode`` says what was found.
 
 Usage::
 
@@ -23,6 +28,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import os
 import subprocess
@@ -39,19 +45,19 @@ t0 = time.perf_counter()
 import glass_guidance
 from glass_guidance import Circle, CourseLoop, Glass, simulate
 t1 = time.perf_counter()
-if sys.argv[1] == "split":  # pandas' import (the metrics table's), taken first
-    import pandas
-    tp = time.perf_counter()
-else:
-    tp = t1
 law = Glass(Circle(radius=200.0), k=0.02)
 veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
 res = simulate(law, veh, [[450.0, -250.0]], t_final=60.0)
 t2 = time.perf_counter()
-assert str(res.metrics["status"].iloc[0]) == "ok"
+assert str(res.metric("status")[0]) == "ok"
+pandas_before = "pandas" in sys.modules
+table = res.metrics  # the metrics as a DataFrame: pandas' import
+t3 = time.perf_counter()
+assert str(table["status"].iloc[0]) == "ok"
 from numba.core.imputils import builtin_registry
 from numba.core.registry import cpu_target
-print(json.dumps({"import": t1 - t0, "pandas": tp - t1, "first_result": t2 - t1,
+print(json.dumps({"import": t1 - t0, "first_result": t2 - t1, "frame": t3 - t2,
+                  "pandas_before": pandas_before,
                   "registries": builtin_registry in cpu_target.target_context._registries}))
 """
 
@@ -95,23 +101,30 @@ def main() -> None:
           f"compile cache {'fresh' if a.cold else 'as configured'}, load average "
           f"{os.getloadavg()[0]:.2f}")
 
+    import glass_guidance
+
+    package = Path(glass_guidance.__file__).parent
+    had = sum(1 for _ in package.rglob("__pycache__/*.pyc"))
+    compileall.compile_dir(str(package), quiet=1)
+    print(f"bytecode: {had} .pyc files found in {package.name}, the package then compiled "
+          "(compileall, as pip install does)")
+
     imports = [float(_python(_IMPORT, env)) for _ in range(a.repeat)]
     print(f"import glass_guidance: {_span(imports)} (target <= 0.6 s)")
 
     t = time.perf_counter()
-    first = json.loads(_python(_FIRST, env, "whole"))
+    first = json.loads(_python(_FIRST, env))
     print(f"first process: first result {first['first_result']:.2f} s after its imports "
           f"(whole process {time.perf_counter() - t:.2f} s)")
-    later = [json.loads(_python(_FIRST, env, "whole")) for _ in range(a.repeat)]
+    later = [json.loads(_python(_FIRST, env)) for _ in range(a.repeat)]
     print(f"later processes: first result {_span([r['first_result'] for r in later])} after "
           f"imports of {_span([r['import'] for r in later])} (target <= 0.5 s)")
-    split = [json.loads(_python(_FIRST, env, "split")) for _ in range(a.repeat)]
-    rest = [r["first_result"] - r["pandas"] for r in split]
-    print(f"  of which pandas' import (the metrics table) {_span([r['pandas'] for r in split])}, "
-          f"and loading the cached integrator, the run and its result {_span(rest)}")
-    loaded = sum(r["registries"] for r in later + split)
-    print(f"  Numba's typing and lowering registries loaded in {loaded} of "
-          f"{len(later) + len(split)} later processes (a cached load needs none)")
+    print(f"  then the metrics as a DataFrame (res.metrics: pandas' import) "
+          f"{_span([r['frame'] for r in later])}; pandas imported before it in "
+          f"{sum(r['pandas_before'] for r in later)} of {len(later)}")
+    loaded = sum(r["registries"] for r in later)
+    print(f"  Numba's typing and lowering registries loaded in {loaded} of {len(later)} later "
+          "processes (a cached load needs none)")
 
     out = Path(tmp.name) / "run"
     t0 = _glass_run(out, env, True)

@@ -248,3 +248,31 @@ def test_top_level_names_load_on_first_use():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "[]"
+
+
+def test_a_run_and_its_data_files_load_no_pandas(tmp_path):
+    """``simulate``, its metrics by name and ``glass run --no-figure`` (summary, CSV, scenario)
+    read arrays; pandas loads only for a DataFrame (``res.metrics``, ``result.timeseries``)."""
+    import subprocess
+    import sys
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "table3_row2_outside_paper.toml"
+    code = f"""
+import sys
+from glass_guidance import Circle, CourseLoop, Glass, simulate
+from glass_guidance.cli import main
+res = simulate(Glass(Circle(radius=200.0), k=0.02), CourseLoop(speed=20.0), [[450.0, -250.0]],
+               t_final=30.0, record=True)
+assert res.metric("status")[0] == "ok" and res.run(0)["e"].size > 0
+try:
+    main(["run", {str(example)!r}, "--out", {str(tmp_path / "run")!r}, "--no-figure"])
+except SystemExit as exc:
+    assert not exc.code, exc.code
+before = "pandas" in sys.modules
+frame = res.metrics
+print(before, "pandas" in sys.modules, list(frame.columns[-2:]))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip().splitlines()[-1]
+    assert out == "False True ['max_range_m', 'status']"
+    assert (tmp_path / "run" / "timeseries.csv").is_file()

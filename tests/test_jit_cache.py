@@ -108,6 +108,53 @@ def test_a_module_newly_imported_by_a_kernel_joins_the_key(tmp_path):
     assert source_hash(pkg) != before
 
 
+def _age(pkg: Path, seconds: float) -> None:
+    """Make every file of ``pkg`` ``seconds`` old (as an installed package's files are)."""
+    import time
+
+    t = time.time() - seconds
+    for path in pkg.rglob("*.py"):
+        os.utime(path, (t, t))
+
+
+def test_the_remembered_hash_follows_every_edit(tmp_path):
+    from glass_guidance.core.jit_cache import RACY_SECONDS, remembered_hash, source_hash, tree_stamp
+
+    pkg, root = _copy(tmp_path), tmp_path / "cache"
+    _age(pkg, 10 * RACY_SECONDS)
+    stamp, _ = tree_stamp(pkg)
+    first = remembered_hash(pkg, root)
+    assert first == source_hash(pkg)
+    memo = root / "source-stamps" / stamp
+    assert memo.read_text() == first, "an old tree's hash is remembered"
+    # the remembered hash is what a later process uses (a marker value shows it is read)
+    memo.write_text("0" * 16)
+    assert remembered_hash(pkg, root) == "0" * 16
+    memo.write_text("not a hash")  # a damaged record is computed again
+    assert remembered_hash(pkg, root) == first
+    # an edit of a kernel that keeps its size: the stamp changes, the hash is computed afresh
+    kernels = pkg / "geometry" / "kernels.py"
+    text = kernels.read_text()
+    kernels.write_text(text.replace("return cp[4], 0.0, 0.0", "return cp[4], 1.0, 0.0"))
+    assert len(kernels.read_text()) == len(text)
+    assert tree_stamp(pkg)[0] != stamp
+    edited = remembered_hash(pkg, root)
+    assert edited == source_hash(pkg) != first
+    # just modified: not remembered yet (a second edit in the same tick of a coarse file clock
+    # could keep the stamp)
+    assert not (root / "source-stamps" / tree_stamp(pkg)[0]).exists()
+    # another location with the same files and times is another tree
+    other = tmp_path / "other" / "glass_guidance"
+    shutil.copytree(pkg, other, copy_function=shutil.copy2)
+    assert tree_stamp(other)[0] != tree_stamp(pkg)[0]
+    new = other / "sim" / "new_module.py"
+    new.write_text("X = 1\n")
+    stamp_other = tree_stamp(other)[0]
+    new.unlink()
+    assert tree_stamp(other)[0] != stamp_other, "adding or removing a file changes the stamp"
+    assert remembered_hash(pkg, None) == edited  # no cache root: computed
+
+
 ONLINE = """
 import json
 from glass_guidance import Circle, Glass

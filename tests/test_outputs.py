@@ -430,3 +430,38 @@ def test_sweep_whose_report_fails_keeps_its_table(tmp_path, monkeypatch):
     warn = [ln for ln in res.output.splitlines() if ln.startswith("glass: warning: ")]
     assert len(warn) == 1 and "runs.parquet is complete" in warn[0], res.output
     assert pd.read_parquet(out / "runs.parquet")["run"].tolist() == [0, 1]
+
+
+def _csv_cases():
+    import numpy as np
+
+    rng = np.random.default_rng(7)
+    wide = rng.standard_normal(500) * 10.0 ** rng.integers(-320, 300, 500)
+    special = np.array([0.0, -0.0, 0.1, 1e16, 1e15, 1e-5, 1e-4, 5e-324, 1.7976931348623157e308,
+                        np.nan, np.inf, -np.inf, 123456789012345680.0, 2.5, -3.0] * 4)
+    n = special.size
+    return {
+        "floats": {"t": np.arange(n) * 0.05, "e": special, "x": wide[:n]},
+        "with ints and bools": {"leg": np.arange(n) % 3, "flag": np.arange(n) % 2 == 0,
+                                "u": np.arange(n, dtype=np.uint8), "e": special[::-1]},
+        "float32 (pandas formats it)": {"a": special[np.abs(special) < 1e30].astype(np.float32)},
+        "strings (pandas quotes them)": {"name": np.array(['a,b', 'c"d', "plain"] * 20),
+                                         "v": np.arange(60.0)},
+        "a name with a comma": {"x,y": np.arange(3.0)},
+        "no rows": {"t": np.zeros(0), "e": np.zeros(0)},
+    }
+
+
+@pytest.mark.parametrize("case", list(_csv_cases()))
+def test_write_csv_of_columns_is_byte_for_byte_pandas(tmp_path, case):
+    from glass_guidance.sim.result import RunTimeSeries
+
+    cols = _csv_cases()[case]
+    ours = write_csv(cols, tmp_path / "ours.csv").read_bytes()
+    series = write_csv(RunTimeSeries(cols), tmp_path / "series.csv").read_bytes()
+    theirs = write_csv(pd.DataFrame(cols), tmp_path / "pandas.csv").read_bytes()
+    assert ours == theirs == series
+    back = pd.read_csv(tmp_path / "ours.csv")
+    for name, col in cols.items():  # and it reads back to the same numbers
+        if col.dtype.kind == "f":
+            assert back[name].to_numpy(col.dtype).tobytes() == col.tobytes()

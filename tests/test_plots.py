@@ -386,3 +386,64 @@ def test_glass_run_draws_every_figure(tmp_path, example):
     names = {f.name for f in files}
     assert "figure.png" in names
     assert ("figure_6dof.png" in names) == (scn.vehicle.position_dim == 3)
+
+
+def _label_value(text: str) -> float:
+    """The number a plain log-axis label reads as: ``10⁻¹``, ``2×10³``, ``−10²``, ``0.5``."""
+    digits = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+    text = text.replace("−", "-")
+    sign = -1.0 if text.startswith("-") and "10" in text else 1.0
+    body = text[1:] if sign < 0 else text
+    coeff, _, power = body.rpartition("×") if "×" in body else ("1", "", body)
+    if power.startswith("10") and len(power) > 2:
+        return sign * float(coeff) * 10.0 ** int(power[2:].translate(digits))
+    return float(text)
+
+
+def test_plain_log_labels_read_as_matplotlibs_mathtext_labels():
+    import numpy as np
+    from matplotlib.ticker import LogFormatterSciNotation
+
+    from glass_guidance.plots.ticks import PlainLogFormatter, plain_text_label
+
+    ax = Figure().add_subplot()
+    ax.set_yscale("log")
+    checked = 0
+    for lo, hi, values in [
+            (1e-300, 1e300, [10.0 ** k for k in range(-300, 301, 7)]),
+            (0.1, 1.0, [0.2, 0.3, 0.5, 0.1, 1.0]),  # one decade: the minor ticks are labelled
+            (1e3, 1e4, [2e3, 3e3, 5e3, 1e3, 1e4]),
+            (1e-8, 1e-7, [2e-8, 5e-8, 1e-8])]:
+        ax.set_ylim(lo, hi)
+        theirs = LogFormatterSciNotation(labelOnlyBase=False)
+        ours = PlainLogFormatter(labelOnlyBase=False)
+        for f in (theirs, ours):
+            f.set_axis(ax.yaxis)
+            f.set_locs(np.array(values))
+        for x in values:
+            math_label, plain = theirs(x), ours(x)
+            if not math_label:
+                assert plain == ""
+                continue
+            assert "$" not in plain and "\\" not in plain, (x, math_label, plain)
+            assert _label_value(plain) == pytest.approx(x, rel=1e-12), (x, math_label, plain)
+            checked += 1
+    assert checked > 90
+    assert ours(-1e-7) == "−10⁻⁷"
+    assert plain_text_label(r"$\mathdefault{10^{0.50}}$") == r"$\mathdefault{10^{0.50}}$"
+    assert plain_text_label("no maths") == "no maths"
+
+
+def test_the_run_figure_has_plain_log_labels(result):
+    from glass_guidance.plots.ticks import PlainLogFormatter
+
+    fig = scenario_figure(result.run(1), CURVE, tube=0.5)
+    FigureCanvasAgg(fig).draw()
+    err, curv = fig.axes[1], fig.axes[3]
+    assert err.get_yscale() == "log" and curv.get_xscale() == "log"
+    for axis in (err.yaxis, curv.xaxis):
+        assert isinstance(axis.get_major_formatter(), PlainLogFormatter)
+        assert isinstance(axis.get_minor_formatter(), PlainLogFormatter)
+        labels = [t.get_text() for t in axis.get_ticklabels() if t.get_text()]
+        assert labels and not any("$" in t for t in labels), labels
+        assert any(t.startswith("10") for t in labels), labels

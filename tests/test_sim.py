@@ -336,3 +336,31 @@ def test_a_diverging_state_is_not_ok():
     m = res.metrics.iloc[0]
     assert m["status"] == "diverged"
     assert m["end_time_s"] == pytest.approx(math.log((100 * 20.0 + 100.0) / 20.0), abs=0.02)
+
+
+def test_metrics_by_name_equal_the_table_and_the_series_its_frame():
+    from glass_guidance.sim.result import RunTimeSeries, series_frame
+
+    law = Glass(curve=Circle(radius=200.0), k=0.02)
+    res = simulate(law, CourseLoop(speed=20.0), [[450.0, -250.0], [150.0, 0.0]], t_final=30.0,
+                   record=True, record_dt=0.5)
+    table = res.metrics
+    assert res.metrics is table, "the table is made once"
+    assert list(table.columns) == [*res.metric_names, "status"]
+    for name in res.metric_names:
+        np.testing.assert_array_equal(res.metric(name), table[name].to_numpy())
+    assert list(res.metric("status")) == list(table["status"]) == ["ok", "ok"]
+    with pytest.raises(KeyError):
+        res.metric("no_such_metric")
+    run = res.run(1)
+    n = run["t"].size
+    frame = series_frame(res.time[:n], res.records[1, :n], res.channels, 20.0)
+    assert run.columns == tuple(frame.columns) and len(run) == n and "lambda" in run
+    for name in run.columns:
+        np.testing.assert_array_equal(run[name], frame[name].to_numpy())
+    df = run.to_pandas()
+    assert df.equals(frame) and run.data is df
+    df.loc[0, "e"] = 123.0  # once made, the frame is the series
+    assert run["e"][0] == 123.0
+    with pytest.raises(ValueError, match="one length"):
+        RunTimeSeries({"t": np.zeros(3), "e": np.zeros(2)})

@@ -8,7 +8,6 @@ from typing import Any
 
 import click
 import numpy as np
-import pandas as pd
 
 from glass_guidance.cli.errors import check_out_dir, user_errors
 
@@ -30,6 +29,8 @@ def read_trajectory_csv(path: Path, frame: str = "enu") -> tuple[
     ValueError
         One line naming the file and the column: unreadable file, missing or non-numeric column.
     """
+    import pandas as pd
+
     from glass_guidance.core.frames import enu_from_ne
 
     try:

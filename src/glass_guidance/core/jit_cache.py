@@ -26,6 +26,7 @@ import hashlib
 import os
 import re
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +34,9 @@ import numba
 from numba.core import caching, dispatcher
 from numba.core.runtime import rtsys
 
-__all__ = ["package_hash", "source_hash", "compiled_sources", "cache_dir", "install",
-           "PackageCacheLocator", "PackageFunctionCache"]
+__all__ = ["package_hash", "source_hash", "tree_stamp", "remembered_hash", "RACY_SECONDS",
+           "compiled_sources", "cache_dir", "install", "PackageCacheLocator",
+           "PackageFunctionCache"]
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
@@ -88,23 +90,81 @@ def source_hash(package_dir: Path = PACKAGE_DIR) -> str:
     return h.hexdigest()[:16]
 
 
+#: a tree's stamp is remembered only once its newest file is this much older [s]: a file edited
+#: again within one tick of a coarse file clock would keep its stamp (git's "racy" rule)
+RACY_SECONDS = 2.0
+_HASH = re.compile(r"[0-9a-f]{16}")
+
+
+def tree_stamp(package_dir: Path = PACKAGE_DIR) -> tuple[str, float]:
+    """SHA-256 (first 32 hex digits) of ``package_dir`` itself and the relative path, size and
+    modification time [ns] of every ``.py`` file under it, with Numba's and Python's versions;
+    and the newest modification time [s]. Any edit, addition or removal of a file changes it,
+    and so does another location (two installs whose files share sizes and times, as in a
+    store that sets every time to one value, are still told apart)."""
+    h = hashlib.sha256(f"{numba.__version__} {sys.version} {package_dir.resolve()}".encode())
+    newest = 0.0
+    for path in sorted(package_dir.rglob("*.py")):
+        st = path.stat()
+        h.update(f"{path.relative_to(package_dir)}\0{st.st_size}\0{st.st_mtime_ns}\0".encode())
+        newest = max(newest, st.st_mtime)
+    return h.hexdigest()[:32], newest
+
+
+def _cache_root() -> Path | None:
+    """The root of the package's caches, or None when disabled (``off``)."""
+    env = os.environ.get("GLASS_GUIDANCE_CACHE_DIR")
+    if env is not None and env.strip().lower() in ("off", "0", "none", ""):
+        return None
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "glass-guidance"
+
+
 @functools.cache
 def package_hash() -> str:
-    """:func:`source_hash` of the installed package (the name of its cache directory)."""
-    return source_hash(PACKAGE_DIR)
+    """:func:`source_hash` of the installed package (the name of its cache directory), as
+    :func:`remembered_hash` gives it."""
+    return remembered_hash(PACKAGE_DIR, _cache_root())
+
+
+def remembered_hash(package_dir: Path, root: Path | None) -> str:
+    """:func:`source_hash` of ``package_dir``, remembered under ``root``.
+
+    Reading and hashing the compiled sources took 33-45 ms of every process, so the hash is
+    kept in ``root/source-stamps/`` against the tree's :func:`tree_stamp` (the files' sizes
+    and modification times, as Numba checks its own cache, and the tree's location); a changed
+    stamp computes it again. A tree with a file modified less than :data:`RACY_SECONDS` ago
+    is not remembered. ``root = None``: computed every time.
+    """
+    stamp, newest = tree_stamp(package_dir)
+    memo = None if root is None else root / "source-stamps" / stamp
+    if memo is not None:
+        try:
+            known = memo.read_text(encoding="ascii")
+        except (OSError, UnicodeDecodeError):
+            known = ""
+        if _HASH.fullmatch(known):
+            return known
+    digest = source_hash(package_dir)
+    if memo is not None and time.time() - newest > RACY_SECONDS:
+        try:
+            memo.parent.mkdir(parents=True, exist_ok=True)
+            tmp = memo.with_name(f".{stamp}.{os.getpid()}.tmp")
+            tmp.write_text(digest, encoding="ascii")
+            os.replace(tmp, memo)
+        except OSError:
+            pass  # not remembered: computed again next time
+    return digest
 
 
 @functools.cache
 def cache_dir() -> Path | None:
     """This source tree's cache directory (created), or None when unavailable or disabled."""
-    env = os.environ.get("GLASS_GUIDANCE_CACHE_DIR")
-    if env is not None and env.strip().lower() in ("off", "0", "none", ""):
+    root = _cache_root()
+    if root is None:
         return None
-    if env:
-        root = Path(env)
-    else:
-        base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-        root = Path(base) / "glass-guidance"
     path = root / package_hash()
     try:
         path.mkdir(parents=True, exist_ok=True)

@@ -30,10 +30,12 @@ import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["atomic_write", "write_csv", "write_json", "write_parquet", "write_text",
            "write_figure", "write_figure_safely", "to_jsonable", "check_out_dir",
@@ -259,9 +261,47 @@ def write_text(text: str, path: str | os.PathLike) -> Path:
     return atomic_write(path, lambda p: p.write_text(text))
 
 
-def write_csv(df: pd.DataFrame, path: str | os.PathLike) -> Path:
-    """Write a DataFrame as CSV without the index."""
-    return atomic_write(path, lambda p: df.to_csv(p, index=False))
+def write_csv(table: Any, path: str | os.PathLike) -> Path:
+    """Write a table as CSV without the index.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame, RunTimeSeries or mapping of str to 1-D array
+        The columns. Integer, boolean and float64 columns of a mapping or a
+        :class:`~glass_guidance.sim.result.RunTimeSeries` are written here, byte for byte as
+        ``DataFrame.to_csv(index=False)`` writes them (shortest round-trip floats, NaN as an
+        empty field), without importing pandas; other columns go through pandas.
+    path : str or path-like
+        Target file (written atomically).
+    """
+    if hasattr(table, "to_csv"):  # a DataFrame
+        return atomic_write(path, lambda p: table.to_csv(p, index=False))
+    names = [str(c) for c in table.columns] if hasattr(table, "columns") else \
+        [str(c) for c in table]
+    cols = [np.asarray(table[c]) for c in names]
+    if any(c.ndim != 1 or not (c.dtype.kind in "biu" or c.dtype == np.float64) for c in cols) or \
+            any(not _plain_csv_name(n) for n in names):
+        import pandas as pd
+
+        frame = pd.DataFrame(dict(zip(names, cols, strict=True)))
+        return atomic_write(path, lambda p: frame.to_csv(p, index=False))
+    text = ",".join(names) + "\n" + "".join(
+        ",".join(row) + "\n" for row in zip(*map(_csv_field_strings, cols), strict=True))
+    return atomic_write(path, lambda p: Path(p).write_text(text, encoding="utf-8"))
+
+
+def _plain_csv_name(name: str) -> bool:
+    """A column name CSV writes unquoted (no separator, quote or line break)."""
+    return not any(ch in name for ch in ',"\r\n') and name.strip() == name and name != ""
+
+
+def _csv_field_strings(col: np.ndarray) -> list[str]:
+    """The CSV fields of an integer, boolean or float64 column as pandas writes them."""
+    if col.dtype.kind == "f":
+        return ["" if v != v else repr(v) for v in col.tolist()]
+    if col.dtype.kind == "b":
+        return ["True" if v else "False" for v in col.tolist()]
+    return [str(v) for v in col.tolist()]
 
 
 def write_parquet(df: pd.DataFrame, path: str | os.PathLike) -> Path:

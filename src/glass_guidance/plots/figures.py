@@ -28,6 +28,7 @@ from glass_guidance.plots.series import (
     sign_split,
     unwrapped_deg,
 )
+from glass_guidance.plots.ticks import set_log_scale
 from glass_guidance.sim.result import RunTimeSeries, SimResult
 
 __all__ = ["four_panel", "scenario_figure", "collect_runs", "figure_legend", "PANEL_TITLES",
@@ -179,19 +180,16 @@ def _draw_panels(
     seen: set[str] = set()
     e_abs = []
     for k, (run, name) in enumerate(zip(runs, names, strict=True)):
-        df = run.to_pandas()
-        t = df["t"].to_numpy(float)
-        e = df["e"].to_numpy(float)
+        t, e, x, y = (np.asarray(run[c], dtype=float) for c in ("t", "e", "x", "y"))
         e_abs.append(np.abs(e))
-        (line,) = ax_traj.plot(df["x"], df["y"], lw=1.3,
-                               color=None if colors is None else colors[k])
+        (line,) = ax_traj.plot(x, y, lw=1.3, color=None if colors is None else colors[k])
         color: Any = line.get_color()  # a colour spec: a name or an RGB(A) tuple
         entries.append((line, name))
-        ax_traj.plot(df["x"].iloc[0], df["y"].iloc[0], "o", color=color, ms=5, mec="k",
-                     mew=0.6, zorder=6)
+        ax_traj.plot(x[:1], y[:1], "o", color=color, ms=5, mec="k", mew=0.6, zorder=6)
         _draw_error(ax_err, t, e, color, error_scale, seen)
-        ax_rate.plot(t, df["turn_rate"], color=color, lw=1.3)
-        _draw_curvature(ax_curv, e, df["curvature"].to_numpy(float), color, error_scale)
+        ax_rate.plot(t, np.asarray(run["turn_rate"], dtype=float), color=color, lw=1.3)
+        _draw_curvature(ax_curv, e, np.asarray(run["curvature"], dtype=float), color,
+                        error_scale)
     entries += curve_entries
     entries.append((Line2D([], [], marker="o", color="0.6", mec="k", mew=0.6, ls="none"),
                     "start"))
@@ -205,9 +203,9 @@ def _draw_panels(
         finite = allv[np.isfinite(allv)]
         top = float(finite.max()) if finite.size else 1.0
         lims = log_limits(allv, decade_floor(top, tube))
-        ax_err.set_yscale("log")
+        set_log_scale(ax_err, "y")
         ax_err.set_ylim(*lims)
-        ax_curv.set_xscale("log")
+        set_log_scale(ax_curv, "x")
         ax_curv.set_xlim(*lims)
         ax_err.set(xlabel="t [s]", ylabel="|e| [m] (log scale)", title=PANEL_TITLES[1])
         ax_curv.set(xlabel="|e| [m] (log scale)")
@@ -288,14 +286,14 @@ def four_panel(
     return fig
 
 
-def _draw_course(ax: Axes, t: np.ndarray, df: Any) -> list[tuple[Any, str]]:
+def _draw_course(ax: Axes, t: np.ndarray, run: RunTimeSeries) -> list[tuple[Any, str]]:
     """Course (and command, when recorded) on one common unwrapping: tracking = overlap."""
-    chi = df["chi"].to_numpy(float)
-    if "chi_d" not in df:  # a trajectory evaluated from samples has no command
+    chi = np.asarray(run["chi"], dtype=float)
+    if "chi_d" not in run:  # a trajectory evaluated from samples has no command
         (ln,) = ax.plot(t, unwrapped_deg(chi), lw=1.3, color="C0")
         ax.set(xlabel="t [s]", ylabel="course χ [deg] (unwrapped)", title="Course")
         return [(ln, "course χ")]
-    chi_deg, chi_d_deg = common_unwrap_deg(chi, df["chi_d"].to_numpy(float))
+    chi_deg, chi_d_deg = common_unwrap_deg(chi, np.asarray(run["chi_d"], dtype=float))
     (ln,) = ax.plot(t, chi_deg, lw=1.6, color="C0")
     (lc,) = ax.plot(t, chi_d_deg, "--", lw=1.2, color="C3")
     ax.set(xlabel="t [s]", ylabel="[deg] (common unwrap)", title="Course and command")
@@ -358,10 +356,9 @@ def scenario_figure(
     cells = (gs[0, 0], gs[0, 1], gs[1, 0], gs[1, 1], gs[0, 2], gs[1, 2])
     axes = [fig.add_subplot(cell) for cell in cells]
     entries = _draw_panels(axes[:4], [series], [label], curve, tube, omega_max, "log")
-    df = series.to_pandas()
-    t = df["t"].to_numpy(float)
-    entries += _draw_course(axes[4], t, df)
-    _draw_look_angle(axes[5], t, df["lambda"].to_numpy(float))
+    t = np.asarray(series["t"], dtype=float)
+    entries += _draw_course(axes[4], t, series)
+    _draw_look_angle(axes[5], t, np.asarray(series["lambda"], dtype=float))
     rows = figure_legend(fig, entries, ncol=6)
     fit_margins(fig, rows, title)
     return fig

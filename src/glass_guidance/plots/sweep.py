@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.plots.labels import metric_label
 from glass_guidance.plots.series import decade_floor, log_limits
+from glass_guidance.plots.ticks import set_log_scale
 
 __all__ = ["heatmap_figure", "ecdf_figure", "bands_figure", "error_matrix"]
 
@@ -86,7 +87,7 @@ def ecdf_figure(table: pd.DataFrame, title: str = "") -> Any:
     x, f = _ecdf(e)
     a2.step(np.maximum(x, 1e-12), f, where="post")
     if x.size and x[0] > 0 and x[-1] / x[0] > 10.0:  # log axis only over a wide range
-        a2.set_xscale("log")
+        set_log_scale(a2, "x")
     else:
         a2.ticklabel_format(axis="x", style="sci", scilimits=(-3, 3), useOffset=False)
     a2.set_xlabel("|final error| [m]")
@@ -137,7 +138,7 @@ def bands_figure(t: NDArray, e: NDArray, tube: float | None = None, title: str =
         h.append(ax.axhline(tube, color="k", lw=0.9, ls=":", label=f"tube ε = {tube:g} m"))
     finite = p[np.isfinite(p)]
     top = float(finite.max()) if finite.size else 1.0
-    ax.set_yscale("log")
+    set_log_scale(ax, "y")
     ax.set_ylim(*log_limits(p, decade_floor(top, tube)))
     ax.set_ylabel("standoff error |e| [m] (log)")
     ax.grid(alpha=0.3, which="major")

@@ -17,14 +17,23 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from glass_guidance.plots.series import common_unwrap_deg, unwrapped_deg
+
+if TYPE_CHECKING:
+    from typing import TypeAlias
+
+    import pandas as pd
+
+    from glass_guidance.sim.result import RunTimeSeries
+
+    #: a run's samples by column: a DataFrame or a RunTimeSeries
+    Samples: TypeAlias = pd.DataFrame | RunTimeSeries
 
 __all__ = ["vehicle_state_figure", "has_vehicle_states", "vehicle_channels", "rotor_limits",
            "PANELS"]
@@ -44,12 +53,12 @@ _CMD_SUFFIXES = ("_cmd", "_d")
 _ROTOR = re.compile(r"^(?:omega|rotor)(?:_speed)?_?(\d+)$")
 
 
-def vehicle_channels(timeseries: pd.DataFrame, model: str | None) -> dict[str, str]:
+def vehicle_channels(timeseries: Samples, model: str | None) -> dict[str, str]:
     """Map each declared channel name of ``model`` to its column in ``timeseries``.
 
     Parameters
     ----------
-    timeseries : DataFrame
+    timeseries : DataFrame or RunTimeSeries
         A run's time series (``glass run``'s ``timeseries.csv``).
     model : str or None
         Registered vehicle name; its ``state_names`` / ``aux_names`` are looked up in the
@@ -115,23 +124,23 @@ def _legend(ax: Axes) -> None:
               borderaxespad=0.0)
 
 
-def _col(ts: pd.DataFrame, ch: Mapping[str, str], name: str) -> np.ndarray:
-    return ts[ch[name]].to_numpy(float)
+def _col(ts: Samples, ch: Mapping[str, str], name: str) -> np.ndarray:
+    return np.asarray(ts[ch[name]], dtype=float)
 
 
-def _altitude(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str], z: str,
+def _altitude(ax: Axes, t: np.ndarray, ts: Samples, ch: Mapping[str, str], z: str,
               vehicle: Mapping[str, Any]) -> None:
     ax.plot(t, _col(ts, ch, z), lw=1.3, color="C0", label="altitude z")
     z_d = vehicle.get("target_altitude")
     if "target_altitude" in ts:  # a multi-leg flight: the target of each leg
-        ax.step(t, ts["target_altitude"].to_numpy(float), where="post", color="C3", ls="--",
-                lw=1.1, label="target z_d (per leg)")
+        ax.step(t, np.asarray(ts["target_altitude"], dtype=float), where="post", color="C3",
+                ls="--", lw=1.1, label="target z_d (per leg)")
     elif isinstance(z_d, int | float):
         ax.axhline(float(z_d), color="C3", ls="--", lw=1.1, label=f"target z_d = {z_d:g} m")
     ax.set(ylabel="z [m] (up)", title=PANELS[0])
 
 
-def _angle(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str], name: str,
+def _angle(ax: Axes, t: np.ndarray, ts: Samples, ch: Mapping[str, str], name: str,
            sym: str, title: str, limit: Any = None) -> None:
     """An attitude angle [deg] with its command (dashed) and its limit (dotted), if recorded."""
     ax.plot(t, np.degrees(_col(ts, ch, name)), lw=1.3, color="C0", label=sym)
@@ -145,7 +154,7 @@ def _angle(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str], nam
     ax.set(ylabel=f"{sym} [deg]", title=title)
 
 
-def _yaw(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str]) -> None:
+def _yaw(ax: Axes, t: np.ndarray, ts: Samples, ch: Mapping[str, str]) -> None:
     psi = _find(ch, "psi")
     assert psi is not None
     cmd = _command(ch, psi)
@@ -158,7 +167,7 @@ def _yaw(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str]) -> No
     ax.set(ylabel="ψ [deg] (unwrapped)", title=PANELS[3])
 
 
-def _rotors(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str],
+def _rotors(ax: Axes, t: np.ndarray, ts: Samples, ch: Mapping[str, str],
             rotors: list[tuple[int, str]], vehicle: Mapping[str, Any]) -> None:
     for k, name in rotors:
         ax.plot(t, _col(ts, ch, name), lw=1.0, label=f"Ω{k}")
@@ -176,21 +185,21 @@ def _rotors(ax: Axes, t: np.ndarray, ts: pd.DataFrame, ch: Mapping[str, str],
     ax.set(ylabel="rotor speed [rad/s]", title=PANELS[4])
 
 
-def has_vehicle_states(timeseries: pd.DataFrame, vehicle: Mapping[str, Any]) -> bool:
+def has_vehicle_states(timeseries: Samples, vehicle: Mapping[str, Any]) -> bool:
     """True when :func:`vehicle_state_figure` has something to draw for this run (an altitude
     or rotor-speed channel): the caller writes ``figure_6dof.png`` only then."""
     ch = vehicle_channels(timeseries, vehicle.get("model"))
     return _find(ch, "z") is not None or any(_ROTOR.match(n) for n in ch)
 
 
-def vehicle_state_figure(timeseries: pd.DataFrame, vehicle: Mapping[str, Any], *,
+def vehicle_state_figure(timeseries: Samples, vehicle: Mapping[str, Any], *,
                          title: str | None = None) -> Figure | None:
     """Altitude, roll, pitch, yaw (each with its command), rotor speeds (with their range) and
     tilt of one run; ``None`` when the run has neither altitude nor rotors (a planar vehicle).
 
     Parameters
     ----------
-    timeseries : DataFrame
+    timeseries : DataFrame or RunTimeSeries
         The run's time series (column ``t`` [s], angles [rad], rotor speeds [rad/s]).
     vehicle : mapping
         The vehicle's ``describe()``: ``model`` selects the declared channels;
@@ -209,7 +218,7 @@ def vehicle_state_figure(timeseries: pd.DataFrame, vehicle: Mapping[str, Any], *
     ch = vehicle_channels(timeseries, vehicle.get("model"))
     if "t" not in timeseries:
         raise ValueError("vehicle_state_figure: the time series has no column 't'")
-    t = timeseries["t"].to_numpy(float)
+    t = np.asarray(timeseries["t"], dtype=float)
     panels: list[partial[None]] = []
     z = _find(ch, "z")
     if z is not None:

@@ -13,10 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import tomli_w
 
 from glass_guidance.io.scenario import Scenario
@@ -26,6 +25,9 @@ from glass_guidance.sim.external import fly_external
 from glass_guidance.sim.result import SUMMARY_METRICS, RunTimeSeries, SimResult
 from glass_guidance.sim.simulate import simulate
 from glass_guidance.vehicles.base import Vehicle
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["ScenarioResult", "run_scenario", "write_run", "closed_form_summary",
            "SUMMARY_METRICS"]
@@ -67,8 +69,10 @@ class ScenarioResult:
         The validated scenario that was run.
     summary : dict
         Named metrics in SI units (``None``/NaN where undefined), see ``SUMMARY_METRICS``.
+    series : RunTimeSeries
+        The recorded samples by column (``result.series["e"]`` is an array).
     timeseries : pandas.DataFrame
-        One row per recorded sample.
+        (property) The same samples as a DataFrame, one row per sample (made on first use).
     sim : SimResult or None
         The raw simulation result (None for a vehicle flown by another simulator).
     law, vehicle :
@@ -77,10 +81,19 @@ class ScenarioResult:
 
     scenario: Scenario
     summary: dict[str, Any]
-    timeseries: pd.DataFrame
+    series: RunTimeSeries
     sim: SimResult | None
     law: GuidanceLaw
     vehicle: Vehicle
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.series, RunTimeSeries):  # a DataFrame or a mapping of columns
+            self.series = RunTimeSeries(self.series)
+
+    @property
+    def timeseries(self) -> pd.DataFrame:
+        """The recorded samples as a DataFrame (one row per sample)."""
+        return self.series.to_pandas()
 
 
 def run_scenario(scenario: Scenario) -> ScenarioResult:
@@ -98,16 +111,16 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
                    t_final=run.t_final, tube=run.tube, dt=run.dt, record=True,
                    record_dt=run.record_dt, steady_window=run.steady_window,
                    noise_std=run.position_noise_std)
-    row = sim.metrics.iloc[0]
-    summary: dict[str, Any] = {name: float(row[name]) for name in SUMMARY_METRICS}
-    summary["status"] = str(row["status"])
+    summary: dict[str, Any] = {name: float(sim.metric(name)[0]) for name in SUMMARY_METRICS}
+    summary["status"] = str(sim.metric("status")[0])
     _describe_run(summary, law, vehicle, d0, run.tube, sim.info.dt,
-                  {am.name: float(row[am.name]) for am in vehicle.aux_metrics})
-    ts = sim.run(0).to_pandas()
+                  {am.name: float(sim.metric(am.name)[0]) for am in vehicle.aux_metrics})
+    ts = sim.run(0)
     if scenario.curve.velocity is not None:  # positions in the world, too
-        off = scenario.centre_offset(ts["t"].to_numpy())
-        ts["x_world"] = ts["x"].to_numpy() + off[:, 0]
-        ts["y_world"] = ts["y"].to_numpy() + off[:, 1]
+        off = scenario.centre_offset(ts["t"])
+        cols = {name: ts[name] for name in ts.columns}
+        cols.update(x_world=cols["x"] + off[:, 0], y_world=cols["y"] + off[:, 1])
+        ts = RunTimeSeries(cols)
     return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, sim, law, vehicle)
 
 
@@ -132,7 +145,8 @@ def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
     if scenario.build()[1].external:  # legs only: flown by the other simulator, chained
         summary, ts, law, vehicle = pw.fly_external_legs(scenario)
         _describe_run(summary, law, vehicle, d0, scenario.run.tube, vehicle.default_dt())
-        return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
+        return ScenarioResult(scenario, _finish(summary, law, vehicle), RunTimeSeries(ts), None,
+                              law, vehicle)
     flight, legs, law, vehicle = pw.fly_piecewise(scenario)
     summary = pw.flight_metrics(flight, law, vehicle, scenario)
     if scenario.estimates_wind(law, vehicle):  # the closed form of the true wind
@@ -146,7 +160,8 @@ def _run_piecewise(scenario: Scenario, d0: float) -> ScenarioResult:
     summary["legs"] = pw.leg_summaries(flight, legs, scenario)
     moving = scenario.track is not None or scenario.curve.velocity is not None
     ts = pw.timeseries(flight, scenario.run.record_dt, float(vehicle.speed), moving)
-    return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
+    return ScenarioResult(scenario, _finish(summary, law, vehicle), RunTimeSeries(ts), None, law,
+                          vehicle)
 
 
 def _finish(summary: dict[str, Any], law: GuidanceLaw, vehicle: Vehicle) -> dict[str, Any]:
@@ -168,7 +183,8 @@ def _run_external(scenario: Scenario, law: GuidanceLaw, vehicle: Vehicle, pos: A
     summary, ts = fly_external(law, vehicle, pos, run.t_final, tube=run.tube,
                                steady_window=run.steady_window)
     _describe_run(summary, law, vehicle, d0, run.tube, vehicle.default_dt())
-    return ScenarioResult(scenario, _finish(summary, law, vehicle), ts, None, law, vehicle)
+    return ScenarioResult(scenario, _finish(summary, law, vehicle), RunTimeSeries(ts), None, law,
+                          vehicle)
 
 
 def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) -> list[Path]:
@@ -181,7 +197,7 @@ def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) 
     out = Path(out_dir)
     written = [
         write_json(result.summary, out / "summary.json"),
-        write_csv(result.timeseries, out / "timeseries.csv"),
+        write_csv(result.series, out / "timeseries.csv"),
         write_text(tomli_w.dumps(result.scenario.to_dict()), out / "scenario.toml"),
     ]
     if figure:
@@ -191,14 +207,14 @@ def write_run(result: ScenarioResult, out_dir: str | Path, figure: bool = True) 
         if result.scenario.track is not None or result.scenario.curve.velocity is not None:
             title += " (positions in the frame moving with the curve's centre)"
         fig = write_figure_safely(lambda: scenario_figure(
-            RunTimeSeries(result.timeseries), result.law.curve, tube=result.scenario.run.tube,
+            result.series, result.law.curve, tube=result.scenario.run.tube,
             omega_max=result.vehicle.turn_rate_limit(), title=title), out / "figure.png")
         if fig is not None:
             written.append(fig)
         desc = result.vehicle.describe()
-        if has_vehicle_states(result.timeseries, desc):  # altitude, attitude, rotors
+        if has_vehicle_states(result.series, desc):  # altitude, attitude, rotors
             states = write_figure_safely(lambda: vehicle_state_figure(
-                result.timeseries, desc, title=Path(result.scenario.source).name),
+                result.series, desc, title=Path(result.scenario.source).name),
                 out / "figure_6dof.png")
             if states is not None:
                 written.append(states)

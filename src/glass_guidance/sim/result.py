@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.core.angles import wrap_angles
 from glass_guidance.sim.layout import METRIC_NAMES, STATUSES
@@ -16,7 +18,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["SimResult", "SimInfo", "AuxStat", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES",
-           "SUMMARY_METRICS", "series_frame"]
+           "SUMMARY_METRICS", "series_frame", "series_columns"]
 
 #: Metric columns, in the order of the kernel's metric array; SI units.
 
@@ -31,18 +33,26 @@ SUMMARY_METRICS = (
 STATUS_NAMES = dict(enumerate(STATUSES))
 
 
+def series_columns(t: NDArray[np.float64], block: NDArray[np.float64],
+                   channels: tuple[str, ...], speed: float) -> dict[str, NDArray[Any]]:
+    """The columns of one run's time series from its recorded samples: ``t`` [s], the
+    channels, then ``lambda = χ − γ`` (wrapped) and ``curvature = χ̇ / speed`` [1/m]."""
+    block = np.asarray(block, dtype=np.float64)
+    cols: dict[str, NDArray[Any]] = {"t": np.asarray(t, dtype=np.float64)}
+    for j, name in enumerate(channels):
+        cols[name] = block[:, j]
+    cols["lambda"] = wrap_angles(cols["chi"] - cols["gamma"])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cols["curvature"] = cols["turn_rate"] / speed
+    return cols
+
+
 def series_frame(t: NDArray[np.float64], block: NDArray[np.float64], channels: tuple[str, ...],
                  speed: float) -> pd.DataFrame:
-    """The time series of one run from its recorded samples: ``t`` [s], the channels, then
-    ``lambda = χ − γ`` (wrapped) and ``curvature = χ̇ / speed`` [1/m]."""
+    """:func:`series_columns` as a DataFrame."""
     import pandas as pd
 
-    df = pd.DataFrame(block, columns=list(channels))
-    df.insert(0, "t", t)
-    df["lambda"] = wrap_angles(df["chi"].to_numpy() - df["gamma"].to_numpy())
-    with np.errstate(invalid="ignore", divide="ignore"):
-        df["curvature"] = df["turn_rate"].to_numpy() / speed
-    return df
+    return pd.DataFrame(series_columns(t, block, channels, speed))
 
 
 class AuxStat(NamedTuple):
@@ -87,22 +97,71 @@ class SimInfo:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-@dataclass
 class RunTimeSeries:
     """Labelled time series of one run (SI units, radians).
 
     Columns: ``t, x, y, chi, chi_d, chi_d_rate, turn_rate, e, d, gamma, lambda, curvature`` plus
     the vehicle's state (``state_<name>``) and auxiliary outputs.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame or mapping of str to array
+        The columns, one row per sample. Held as given: a mapping is turned into a DataFrame
+        only when :meth:`to_pandas` (or :attr:`data`) asks for one, so reading a column by
+        name (``series["e"]``) does not import pandas.
     """
 
-    data: pd.DataFrame
+    def __init__(self, data: pd.DataFrame | Mapping[str, ArrayLike]) -> None:
+        self._frame: pd.DataFrame | None = None
+        self._columns: dict[str, NDArray[Any]] | None = None
+        if isinstance(data, Mapping):
+            self._columns = {str(k): np.asarray(v) for k, v in data.items()}
+            lengths = {v.shape[0] if v.ndim else -1 for v in self._columns.values()}
+            if len(lengths) > 1 or -1 in lengths:
+                raise ValueError("RunTimeSeries: every column must be a 1-D array of one length")
+        else:
+            self._frame = data
 
-    def __getitem__(self, key: str) -> NDArray[np.float64]:
-        return self.data[key].to_numpy()
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """Column names, in order."""
+        if self._frame is not None:
+            return tuple(str(c) for c in self._frame.columns)
+        assert self._columns is not None
+        return tuple(self._columns)
+
+    def __contains__(self, key: object) -> bool:
+        return key in self.columns
+
+    def __len__(self) -> int:
+        if self._frame is not None:
+            return len(self._frame)
+        assert self._columns is not None
+        return next(iter(self._columns.values())).shape[0] if self._columns else 0
+
+    def __getitem__(self, key: str) -> NDArray[Any]:
+        """Column ``key`` as an array (``KeyError`` if there is none)."""
+        if self._frame is not None:  # a frame, once made, is the series (edits included)
+            return self._frame[key].to_numpy()
+        assert self._columns is not None
+        return self._columns[key]
+
+    @property
+    def data(self) -> pd.DataFrame:
+        """The series as a DataFrame (:meth:`to_pandas`)."""
+        return self.to_pandas()
 
     def to_pandas(self) -> pd.DataFrame:
-        """The series as a DataFrame (one row per sample)."""
-        return self.data
+        """The series as a DataFrame (one row per sample); made once, then the same object."""
+        if self._frame is None:
+            import pandas as pd
+
+            self._frame = pd.DataFrame(self._columns)
+            self._columns = None
+        return self._frame
+
+    def __repr__(self) -> str:
+        return f"RunTimeSeries({len(self)} samples, columns {list(self.columns)})"
 
 
 @dataclass
@@ -111,9 +170,13 @@ class SimResult:
 
     Attributes
     ----------
-    metrics : pandas.DataFrame
-        One row per run, columns :data:`METRIC_NAMES`, the vehicle's declared
-        :attr:`~glass_guidance.vehicles.base.Vehicle.aux_metrics`, and ``status``.
+    metric_values : ndarray
+        The numeric metrics, shape (N, len(metric_names)), SI units (NaN where undefined).
+    metric_names : tuple of str
+        Their names: :data:`METRIC_NAMES`, then the vehicle's declared
+        :attr:`~glass_guidance.vehicles.base.Vehicle.aux_metrics`.
+    status : ndarray of str
+        Each run's status (:data:`STATUS_NAMES`), shape (N,).
     time : ndarray or None
         Sample times [s] of the recorded series, shape (n_samples,).
     records : ndarray or None
@@ -124,9 +187,14 @@ class SimResult:
         Per-run statistics of each auxiliary vehicle output, ``{name: AuxStat}``.
     info : SimInfo
         Law, vehicle, step and tube used.
+    metrics : pandas.DataFrame
+        (property) One row per run: the metric columns, then ``status``. Made on first use
+        (reading a metric with :meth:`metric` does not need pandas).
     """
 
-    metrics: pd.DataFrame
+    metric_values: NDArray[np.float64]
+    metric_names: tuple[str, ...]
+    status: NDArray[Any]
     time: NDArray[np.float64] | None
     records: NDArray[np.float64] | None
     channels: tuple[str, ...]
@@ -134,29 +202,44 @@ class SimResult:
     info: SimInfo = field(default_factory=lambda: SimInfo(dt=math.nan, t_final=math.nan))
 
     def __len__(self) -> int:
-        return len(self.metrics)
+        return int(self.metric_values.shape[0])
 
-    def metric(self, name: str) -> NDArray[np.float64]:
-        """Column ``name`` of the metrics table as an array (NaN where undefined)."""
-        return self.metrics[name].to_numpy()
+    @cached_property
+    def metrics(self) -> pd.DataFrame:
+        """One row per run: the metric columns, then ``status``."""
+        import pandas as pd
+
+        df = pd.DataFrame(self.metric_values, columns=list(self.metric_names))
+        df["status"] = self.status
+        return df
+
+    def metric(self, name: str) -> NDArray[Any]:
+        """Metric ``name`` (or ``"status"``) of every run as an array (NaN where undefined)."""
+        if name == "status":
+            return self.status
+        try:
+            j = self.metric_names.index(name)
+        except ValueError:
+            raise KeyError(name) from None
+        return self.metric_values[:, j]
 
     def run(self, i: int = 0) -> RunTimeSeries:
         """Time series of run ``i`` (requires ``record=True``)."""
         if self.records is None or self.time is None:
             raise ValueError("time series were not recorded (simulate(..., record=True))")
-        n = int(np.searchsorted(self.time, self.metrics["end_time_s"].iloc[i], side="right"))
+        n = int(np.searchsorted(self.time, self.metric("end_time_s")[i], side="right"))
         speeds = np.atleast_1d(np.asarray(self.info.speed, dtype=float))
         speed = float(speeds[i] if speeds.size > 1 else speeds[0])
-        return RunTimeSeries(series_frame(self.time[:n], self.records[i, :n], self.channels,
-                                          speed))
+        return RunTimeSeries(series_columns(self.time[:n], self.records[i, :n], self.channels,
+                                            speed))
 
     def to_pandas(self) -> pd.DataFrame:
         """Long table of every recorded sample with a ``run`` column."""
+        import pandas as pd
+
         frames = []
         for i in range(len(self)):
             df = self.run(i).to_pandas()
             df.insert(0, "run", i)
             frames.append(df)
-        import pandas as pd
-
         return pd.concat(frames, ignore_index=True)

@@ -233,23 +233,21 @@ def _batch_key(law_type: type[GuidanceLaw], vehicle_type: type[Vehicle],
 def _result(vehicle_type: type[Vehicle], opts: _k.RunOptions, out: _k.RunOutputs,
             meta: SimInfo) -> SimResult:
     """The batch's outputs as a :class:`SimResult` (metrics table, records, aux statistics)."""
-    import pandas as pd  # imported where used: `import glass_guidance` stays light
-
     nch = out.rec.shape[2]
     channels = BASE_CHANNELS + tuple(f"state_{s}" for s in vehicle_type.state_names) \
         + vehicle_type.aux_names
     aux_stats = {name: AuxStat(out.aux_max[:, m], out.aux_min[:, m], out.aux_mean[:, m],
                                out.aux_ss[:, m])
                  for m, name in enumerate(vehicle_type.aux_names)}
-    # the metrics and the vehicle's declared metrics as one float block, then the status:
-    # a frame built column by column, or concatenated, cost ~1 ms per call
+    # the metrics and the vehicle's declared metrics as one float block, then the status (the
+    # DataFrame of SimResult.metrics is made only when asked for)
     extra = aux_metric_columns(vehicle_type, aux_stats)
     block = np.column_stack([out.met, *extra.values()]) if extra else out.met
-    metrics = pd.DataFrame(block, columns=[*METRIC_NAMES, *extra])
-    metrics["status"] = _STATUS_ARRAY[out.met[:, _k.M_STATUS].astype(np.intp)]
     n_rec = opts.n_steps // opts.rec_every + 1
     return SimResult(
-        metrics=metrics,
+        metric_values=block,
+        metric_names=(*METRIC_NAMES, *extra),
+        status=_STATUS_ARRAY[out.met[:, _k.M_STATUS].astype(np.intp)],
         time=np.arange(n_rec, dtype=np.float64) * (opts.dt * opts.rec_every)
         if opts.do_rec else None,
         records=out.rec if opts.do_rec else None,
