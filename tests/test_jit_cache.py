@@ -300,3 +300,37 @@ def test_threads_making_a_processs_first_calls_at_once_all_get_results():
     for _ in range(2):
         got = _script(THREADS)
         assert got["errors"] == [] and len(got["out"]) == 4 and len(set(got["out"])) == 1
+
+
+def test_a_tree_modified_within_the_racy_window_is_not_remembered(tmp_path, monkeypatch):
+    from glass_guidance.core import jit_cache
+
+    pkg, root = _copy(tmp_path), tmp_path / "cache"
+    _age(pkg, 0.9 * jit_cache.RACY_SECONDS)
+    real = jit_cache.source_hash
+
+    def slow_hash(package_dir):  # hashing that outlasts the window
+        import time
+
+        time.sleep(0.2 * jit_cache.RACY_SECONDS)
+        return real(package_dir)
+
+    monkeypatch.setattr(jit_cache, "source_hash", slow_hash)
+    assert jit_cache.remembered_hash(pkg, root) == real(pkg)
+    assert not (root / "source-stamps").exists() or not any((root / "source-stamps").iterdir())
+    # a tree changed while it was hashed is not remembered either
+    _age(pkg, 10 * jit_cache.RACY_SECONDS)
+    layout = pkg / "sim" / "layout.py"
+
+    def editing_hash(package_dir):
+        digest = real(package_dir)
+        layout.write_text(layout.read_text() + "\n# saved again while hashed\n")
+        return digest
+
+    monkeypatch.setattr(jit_cache, "source_hash", editing_hash)
+    jit_cache.remembered_hash(pkg, root)
+    assert not (root / "source-stamps").exists() or not any((root / "source-stamps").iterdir())
+    # a dangling link (an editor's lock file) is neither read nor stamped
+    (pkg / "geometry" / ".#kernels.py").symlink_to(tmp_path / "nowhere")
+    monkeypatch.setattr(jit_cache, "source_hash", real)
+    assert jit_cache.remembered_hash(pkg, None) == real(pkg)

@@ -465,3 +465,21 @@ def test_write_csv_of_columns_is_byte_for_byte_pandas(tmp_path, case):
     for name, col in cols.items():  # and it reads back to the same numbers
         if col.dtype.kind == "f":
             assert back[name].to_numpy(col.dtype).tobytes() == col.tobytes()
+
+
+def test_write_csv_matches_pandas_on_the_tables_it_hands_over(tmp_path):
+    import numpy as np
+
+    from glass_guidance.sim.result import RunTimeSeries
+
+    cases = {
+        "one column with NaN": {"e": np.array([1.0, np.nan, 2.0])},
+        "integer names": {0: np.arange(3.0), 1: np.arange(3)},
+    }
+    for name, cols in cases.items():
+        ours = write_csv(cols, tmp_path / "ours.csv").read_bytes()
+        assert ours == write_csv(pd.DataFrame(cols), tmp_path / "pd.csv").read_bytes(), name
+    frame = pd.DataFrame({0: [1, 2], "n": pd.array([1, None], dtype="Int64"), "s": ["a", "b"]})
+    frame.columns = ["a", "a", "s"]  # duplicate names: a frame's own writer
+    held = write_csv(RunTimeSeries(frame), tmp_path / "held.csv").read_bytes()
+    assert held == write_csv(frame, tmp_path / "frame.csv").read_bytes()

@@ -364,3 +364,16 @@ def test_metrics_by_name_equal_the_table_and_the_series_its_frame():
     assert run["e"][0] == 123.0
     with pytest.raises(ValueError, match="one length"):
         RunTimeSeries({"t": np.zeros(3), "e": np.zeros(2)})
+
+
+def test_columns_handed_out_are_read_only_and_follow_the_table():
+    res = simulate(Glass(curve=Circle(radius=200.0), k=0.02), CourseLoop(speed=20.0),
+                   [[450.0, -250.0]], t_final=10.0, record=True)
+    run = res.run(0)
+    with pytest.raises(ValueError, match="read-only"):
+        run["x"][0] += 1000.0
+    with pytest.raises(ValueError, match="read-only"):
+        res.metric("final_error_m")[0] = 0.0
+    assert res.records[0, 0, 0] == run["x"][0] == 450.0
+    res.metrics.loc[0, "final_error_m"] = 123.0  # an edit to the table is what metric() reads
+    assert res.metric("final_error_m")[0] == 123.0

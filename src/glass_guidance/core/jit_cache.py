@@ -69,7 +69,7 @@ def _imports(package_dir: Path, text: str) -> set[Path]:
 def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
     """The sources the compiled code depends on: each module that imports Numba and the
     package modules it imports, transitively (sorted)."""
-    texts = {path: path.read_text(encoding="utf-8") for path in package_dir.rglob("*.py")}
+    texts = {path: path.read_text(encoding="utf-8") for path in _sources(package_dir)}
     todo = [path for path, text in texts.items() if _NUMBA.search(text)]
     seen = set(todo)
     while todo:
@@ -96,6 +96,12 @@ RACY_SECONDS = 2.0
 _HASH = re.compile(r"[0-9a-f]{16}")
 
 
+def _sources(package_dir: Path) -> list[Path]:
+    """The ``.py`` files under ``package_dir`` (sorted; not a dangling link such as an
+    editor's lock file ``.#kernels.py``)."""
+    return sorted(path for path in package_dir.rglob("*.py") if path.is_file())
+
+
 def tree_stamp(package_dir: Path = PACKAGE_DIR) -> tuple[str, float]:
     """SHA-256 (first 32 hex digits) of ``package_dir`` itself and the relative path, size and
     modification time [ns] of every ``.py`` file under it, with Numba's and Python's versions;
@@ -104,8 +110,12 @@ def tree_stamp(package_dir: Path = PACKAGE_DIR) -> tuple[str, float]:
     store that sets every time to one value, are still told apart)."""
     h = hashlib.sha256(f"{numba.__version__} {sys.version} {package_dir.resolve()}".encode())
     newest = 0.0
-    for path in sorted(package_dir.rglob("*.py")):
-        st = path.stat()
+    for path in _sources(package_dir):
+        try:
+            st = path.stat()
+        except FileNotFoundError:  # removed since the listing: a change, stamped as one
+            h.update(f"{path.relative_to(package_dir)}\0gone\0".encode())
+            continue
         h.update(f"{path.relative_to(package_dir)}\0{st.st_size}\0{st.st_mtime_ns}\0".encode())
         newest = max(newest, st.st_mtime)
     return h.hexdigest()[:32], newest
@@ -135,9 +145,13 @@ def remembered_hash(package_dir: Path, root: Path | None) -> str:
     Reading and hashing the compiled sources took 33-45 ms of every process, so the hash is
     kept in ``root/source-stamps/`` against the tree's :func:`tree_stamp` (the files' sizes
     and modification times, as Numba checks its own cache, and the tree's location); a changed
-    stamp computes it again. A tree with a file modified less than :data:`RACY_SECONDS` ago
-    is not remembered. ``root = None``: computed every time.
+    stamp computes it again. The hash is remembered only when every file was modified more
+    than :data:`RACY_SECONDS` before the stamp was taken (the time read before the files) and
+    the stamp is the same once the sources are hashed, so a file saved again while it was
+    read, within one tick of a coarse file clock and at the same size, is never paired with
+    the old hash. ``root = None``: computed every time.
     """
+    now = time.time()  # before the files are looked at (git's racy rule)
     stamp, newest = tree_stamp(package_dir)
     memo = None if root is None else root / "source-stamps" / stamp
     if memo is not None:
@@ -148,7 +162,9 @@ def remembered_hash(package_dir: Path, root: Path | None) -> str:
         if _HASH.fullmatch(known):
             return known
     digest = source_hash(package_dir)
-    if memo is not None and time.time() - newest > RACY_SECONDS:
+    # remembered only for a tree that was already old when it was stamped, and unchanged
+    # while it was hashed
+    if memo is not None and now - newest > RACY_SECONDS and tree_stamp(package_dir)[0] == stamp:
         try:
             memo.parent.mkdir(parents=True, exist_ok=True)
             tmp = memo.with_name(f".{stamp}.{os.getpid()}.tmp")

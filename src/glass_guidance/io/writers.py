@@ -274,19 +274,23 @@ def write_csv(table: Any, path: str | os.PathLike) -> Path:
     path : str or path-like
         Target file (written atomically).
     """
+    if hasattr(table, "has_frame"):  # a RunTimeSeries: its frame, or its arrays
+        table = table.to_pandas() if table.has_frame else {c: table[c] for c in table.columns}
     if hasattr(table, "to_csv"):  # a DataFrame
         return atomic_write(path, lambda p: table.to_csv(p, index=False))
-    names = [str(c) for c in table.columns] if hasattr(table, "columns") else \
-        [str(c) for c in table]
-    cols = [np.asarray(table[c]) for c in names]
-    if any(c.ndim != 1 or not (c.dtype.kind in "biu" or c.dtype == np.float64) for c in cols) or \
-            any(not _plain_csv_name(n) for n in names):
+    keys = list(table)
+    cols = [np.asarray(table[k]) for k in keys]
+    if any(not isinstance(k, str) or not _plain_csv_name(k) for k in keys) or any(
+            c.ndim != 1 or not (c.dtype.kind in "biu" or c.dtype == np.float64) for c in cols):
         import pandas as pd
 
-        frame = pd.DataFrame(dict(zip(names, cols, strict=True)))
+        frame = pd.DataFrame(dict(zip(keys, cols, strict=True)))
         return atomic_write(path, lambda p: frame.to_csv(p, index=False))
-    text = ",".join(names) + "\n" + "".join(
-        ",".join(row) + "\n" for row in zip(*map(_csv_field_strings, cols), strict=True))
+    fields = [_csv_field_strings(c) for c in cols]
+    if len(fields) == 1:  # a lone empty field is quoted, as the csv module does
+        fields = [[f or '""' for f in fields[0]]]
+    text = ",".join(keys) + "\n" + "".join(",".join(row) + "\n"
+                                            for row in zip(*fields, strict=True))
     return atomic_write(path, lambda p: Path(p).write_text(text, encoding="utf-8"))
 
 

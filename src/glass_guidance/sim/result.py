@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["SimResult", "SimInfo", "AuxStat", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES",
-           "SUMMARY_METRICS", "series_frame", "series_columns"]
+           "SUMMARY_METRICS", "series_frame", "series_columns", "read_only"]
 
 #: Metric columns, in the order of the kernel's metric array; SI units.
 
@@ -44,7 +44,14 @@ def series_columns(t: NDArray[np.float64], block: NDArray[np.float64],
     cols["lambda"] = wrap_angles(cols["chi"] - cols["gamma"])
     with np.errstate(invalid="ignore", divide="ignore"):
         cols["curvature"] = cols["turn_rate"] / speed
-    return cols
+    return {name: read_only(col) for name, col in cols.items()}
+
+
+def read_only(a: NDArray[Any]) -> NDArray[Any]:
+    """A read-only view of ``a``: a column handed out cannot change the arrays it views."""
+    view = a.view()
+    view.flags.writeable = False
+    return view
 
 
 def series_frame(t: NDArray[np.float64], block: NDArray[np.float64], channels: tuple[str, ...],
@@ -115,7 +122,7 @@ class RunTimeSeries:
         self._frame: pd.DataFrame | None = None
         self._columns: dict[str, NDArray[Any]] | None = None
         if isinstance(data, Mapping):
-            self._columns = {str(k): np.asarray(v) for k, v in data.items()}
+            self._columns = {str(k): read_only(np.asarray(v)) for k, v in data.items()}
             lengths = {v.shape[0] if v.ndim else -1 for v in self._columns.values()}
             if len(lengths) > 1 or -1 in lengths:
                 raise ValueError("RunTimeSeries: every column must be a 1-D array of one length")
@@ -150,6 +157,11 @@ class RunTimeSeries:
     def data(self) -> pd.DataFrame:
         """The series as a DataFrame (:meth:`to_pandas`)."""
         return self.to_pandas()
+
+    @property
+    def has_frame(self) -> bool:
+        """Whether the series is (now) held as a DataFrame rather than as arrays."""
+        return self._frame is not None
 
     def to_pandas(self) -> pd.DataFrame:
         """The series as a DataFrame (one row per sample); made once, then the same object."""
@@ -214,14 +226,18 @@ class SimResult:
         return df
 
     def metric(self, name: str) -> NDArray[Any]:
-        """Metric ``name`` (or ``"status"``) of every run as an array (NaN where undefined)."""
+        """Metric ``name`` (or ``"status"``) of every run as a read-only array (NaN where
+        undefined). Once :attr:`metrics` has been made, it is read from that table (edits to
+        the table included)."""
+        if "metrics" in self.__dict__:  # the cached table
+            return read_only(self.metrics[name].to_numpy())
         if name == "status":
-            return self.status
+            return read_only(self.status)
         try:
             j = self.metric_names.index(name)
         except ValueError:
             raise KeyError(name) from None
-        return self.metric_values[:, j]
+        return read_only(self.metric_values[:, j])
 
     def run(self, i: int = 0) -> RunTimeSeries:
         """Time series of run ``i`` (requires ``record=True``)."""
