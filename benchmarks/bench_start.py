@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import compileall
 import json
+import math
 import os
 import subprocess
 import sys
@@ -80,6 +81,19 @@ def _glass_run(out: Path, env: dict[str, str], figure: bool) -> float:
     return time.perf_counter() - t
 
 
+def _calibration() -> float:
+    """Seconds for a fixed pure-Python loop (10^7 additions, best of 3): the machine's speed
+    at the time, to compare runs on a shared machine whose speed drifts with its neighbours'
+    load (start-up is interpreter-bound)."""
+    best = math.inf
+    for _ in range(3):
+        t, s = time.perf_counter(), 0
+        for i in range(10_000_000):
+            s += i
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
 def _span(xs: list[float]) -> str:
     xs = sorted(xs)
     return f"median {xs[len(xs) // 2]:.2f} s (range {xs[0]:.2f}-{xs[-1]:.2f} s, {len(xs)} runs)"
@@ -99,7 +113,8 @@ def main() -> None:
         env["GLASS_GUIDANCE_CACHE_DIR"] = str(Path(tmp.name) / "cache")
     print(f"python {sys.version.split()[0]}, cores {os.cpu_count()}, "
           f"compile cache {'fresh' if a.cold else 'as configured'}, load average "
-          f"{os.getloadavg()[0]:.2f}")
+          f"{os.getloadavg()[0]:.2f}, calibration loop {_calibration():.3f} s (10^7 Python "
+          "additions; a slower machine state reads higher)")
 
     import glass_guidance
 
