@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["SimResult", "SimInfo", "AuxStat", "RunTimeSeries", "METRIC_NAMES", "STATUS_NAMES",
-           "SUMMARY_METRICS", "series_frame", "series_columns", "read_only"]
+           "SUMMARY_METRICS", "series_frame", "series_columns"]
 
 #: Metric columns, in the order of the kernel's metric array; SI units.
 
@@ -44,10 +44,10 @@ def series_columns(t: NDArray[np.float64], block: NDArray[np.float64],
     cols["lambda"] = wrap_angles(cols["chi"] - cols["gamma"])
     with np.errstate(invalid="ignore", divide="ignore"):
         cols["curvature"] = cols["turn_rate"] / speed
-    return {name: read_only(col) for name, col in cols.items()}
+    return cols
 
 
-def read_only(a: NDArray[Any]) -> NDArray[Any]:
+def _read_only(a: NDArray[Any]) -> NDArray[Any]:
     """A read-only view of ``a``: a column handed out cannot change the arrays it views."""
     view = a.view()
     view.flags.writeable = False
@@ -122,7 +122,7 @@ class RunTimeSeries:
         self._frame: pd.DataFrame | None = None
         self._columns: dict[str, NDArray[Any]] | None = None
         if isinstance(data, Mapping):
-            self._columns = {str(k): read_only(np.asarray(v)) for k, v in data.items()}
+            self._columns = {str(k): _read_only(np.asarray(v)) for k, v in data.items()}
             lengths = {v.shape[0] if v.ndim else -1 for v in self._columns.values()}
             if len(lengths) > 1 or -1 in lengths:
                 raise ValueError("RunTimeSeries: every column must be a 1-D array of one length")
@@ -230,14 +230,14 @@ class SimResult:
         undefined). Once :attr:`metrics` has been made, it is read from that table (edits to
         the table included)."""
         if "metrics" in self.__dict__:  # the cached table
-            return read_only(self.metrics[name].to_numpy())
+            return _read_only(self.metrics[name].to_numpy())
         if name == "status":
-            return read_only(self.status)
+            return _read_only(self.status)
         try:
             j = self.metric_names.index(name)
         except ValueError:
             raise KeyError(name) from None
-        return read_only(self.metric_values[:, j])
+        return _read_only(self.metric_values[:, j])
 
     def run(self, i: int = 0) -> RunTimeSeries:
         """Time series of run ``i`` (requires ``record=True``)."""
