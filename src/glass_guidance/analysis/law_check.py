@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from glass_guidance.core.angles import wrap_angles
+from glass_guidance.core.interrupts import raise_if_interrupt
 from glass_guidance.laws.base import GuidanceLaw
 
 __all__ = ["check_law", "LawCheckReport"]
@@ -133,6 +134,7 @@ def check_law(
         try:
             laws[s] = dataclasses.replace(law, direction=s)
         except Exception as exc:  # noqa: BLE001 - reported, not raised
+            raise_if_interrupt(exc)
             rep.failures.append(f"direction {s}: cannot build the law ({exc})")
     if len(laws) < 2:
         return _finish(rep, strict)

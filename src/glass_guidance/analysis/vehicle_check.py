@@ -75,6 +75,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.core.angles import wrap_angles
+from glass_guidance.core.interrupts import raise_if_interrupt
 from glass_guidance.vehicles.base import (
     RK4_STABILITY,
     U_CHI_D,
@@ -289,6 +290,7 @@ class _Runner:
         try:
             passed, value, limit, msg = fn()
         except Exception as exc:  # noqa: BLE001 - reported as the check's failure, not raised
+            raise_if_interrupt(exc)
             passed, value, limit = False, math.nan, math.nan
             msg = f"raised {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
         self.add(name, passed, value, limit, msg)
@@ -454,6 +456,7 @@ def _check_random(vehicle: Vehicle, kern: _Kernels, samples, run: _Runner) -> li
             pose = kern.pose(s)
             sdot, w, flag, aux = kern.rhs(t, s, u)
         except Exception as exc:  # noqa: BLE001 - a kernel that raises fails the check
+            raise_if_interrupt(exc)
             bad_finite.append(f"raised {type(exc).__name__} at {where}")
             continue
         if not (all(math.isfinite(v) for v in pose) and np.all(np.isfinite(sdot))
@@ -808,7 +811,8 @@ def check_vehicle(
     if not orbit_states and rhs_ok:
         try:
             orbit_states = _start_states(vehicle, radius)
-        except Exception:  # noqa: BLE001 - no closed-loop states: the open loop is still checked
+        except Exception as exc:  # noqa: BLE001 - no closed-loop states; open loop still checked
+            raise_if_interrupt(exc)
             orbit_states = []
     run.run("stiffness_bound", lambda: _check_stiffness(vehicle, kern, samples[:n_jacobian],
                                                         orbit_states, stiffness_tol, rep))

@@ -10,9 +10,7 @@ interrupted or failed command leaves no staging directory and no directory it cr
 
 from __future__ import annotations
 
-import signal
 import sys
-import threading
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -21,6 +19,7 @@ from typing import Any, Literal
 
 import click
 
+from glass_guidance.core.interrupts import interrupts_outside_compiled_code, surfaced_interrupts
 from glass_guidance.io.writers import GlassWarning
 from glass_guidance.io.writers import check_out_dir as _check_out_dir
 
@@ -74,19 +73,13 @@ def check_out_file(path: Path, option: str) -> None:
     _check_out_dir(path.parent, option)
 
 
-def _on_sigterm(signum: int, frame: Any) -> None:
-    raise Terminated()
-
-
 @contextmanager
 def _cli_environment() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` (so ``finally`` blocks clean up); GlassWarnings print
-    as one ``glass: warning: ...`` line each, every time."""
-    old_term = None
-    main = threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGTERM")
-    if main:
-        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
-    with warnings.catch_warnings():
+    """SIGTERM raises :class:`Terminated` (so ``finally`` blocks clean up), and neither it nor
+    Ctrl-C is raised inside a compiled call's callback (see
+    :func:`~glass_guidance.core.interrupts.interrupts_outside_compiled_code`); GlassWarnings
+    print as one ``glass: warning: ...`` line each, every time."""
+    with interrupts_outside_compiled_code(Terminated), warnings.catch_warnings():
         warnings.simplefilter("always", GlassWarning)
         show = warnings.showwarning
 
@@ -97,16 +90,16 @@ def _cli_environment() -> Iterator[None]:
                 show(message, category, filename, lineno, file, line)
 
         warnings.showwarning = one_line
-        try:
-            yield
-        finally:
-            if main:
-                signal.signal(signal.SIGTERM, old_term if old_term is not None
-                              else signal.SIG_DFL)
+        yield
 
 
 class GlassGroup(click.Group):
     """Click group whose usage errors are one line (``glass: error: ...``), exit status 2."""
+
+    def invoke(self, ctx: click.Context) -> Any:  # noqa: D102
+        # a Ctrl-C that compiled code reported as SystemError is an interruption (exit 130)
+        with surfaced_interrupts():
+            return super().invoke(ctx)
 
     def main(self, *args, **kwargs):  # noqa: D102
         standalone = kwargs.pop("standalone_mode", True)

@@ -32,6 +32,7 @@ def sweep(sweep_file: Path, out: Path, scheduler: str | None, chunk_size: int | 
     One process at a time writes into DIR (a second one exits with status 2); at most 10^7
     runs. Chunk files that overlap (left by older crashes) are repaired with a warning."""
     from glass_guidance.cli.errors import Terminated, check_out_dir, output_errors, user_errors
+    from glass_guidance.core.interrupts import surfaced_interrupts
     from glass_guidance.sweep import load_sweep, run_sweep
 
     with user_errors():
@@ -46,7 +47,7 @@ def sweep(sweep_file: Path, out: Path, scheduler: str | None, chunk_size: int | 
         check_scheduler(scheduler)  # before the store writes anything into DIR
     try:
         # run_sweep takes DIR's lock, then rejects a foreign DIR before running anything
-        with user_errors(), output_errors(out):
+        with surfaced_interrupts(), user_errors(), output_errors(out):
             res = run_sweep(spec, out, scheduler=scheduler, chunk_size=chunk_size,
                             workers=workers, keep_timeseries=keep_timeseries,
                             progress=not no_progress)
@@ -61,4 +62,7 @@ def sweep(sweep_file: Path, out: Path, scheduler: str | None, chunk_size: int | 
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sweep()
+    from glass_guidance.cli.errors import _cli_environment
+
+    with _cli_environment():  # the signal handling of ``glass sweep``
+        sweep()

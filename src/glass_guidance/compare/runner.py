@@ -20,6 +20,7 @@ import pandas as pd
 from glass_guidance.analysis.tuning import RATE_METHOD, tune_law
 from glass_guidance.compare.size import check_compare_size
 from glass_guidance.compare.spec import CompareSpec
+from glass_guidance.core.interrupts import interrupts_outside_compiled_code, raise_if_interrupt
 from glass_guidance.io.scenario import ScenarioError
 from glass_guidance.laws.base import GuidanceLaw
 from glass_guidance.laws.registry import (
@@ -230,6 +231,7 @@ def in_wind(law: GuidanceLaw, vehicle: Any, wind: tuple[float, float],
     return law, vehicle
 
 
+@interrupts_outside_compiled_code()
 def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
     """Run the comparison described by ``spec`` (see :mod:`glass_guidance.compare.spec`).
 
@@ -271,6 +273,7 @@ def run_compare(spec: CompareSpec, progress: bool = False) -> CompareResult:
                     showcase[name] = _simulate(law, vehicle, starts, spec, record=True,
                                                idx=spec.starts.showcase)
             except Exception as exc:  # noqa: BLE001 - becomes a row with status "error"
+                raise_if_interrupt(exc)
                 rows = _rows_for(name, law, spec, vehicle, starts, None,
                                  f"{type(exc).__name__}: {str(exc).splitlines()[0]}")
             if spec.wind is not None:

@@ -34,6 +34,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from glass_guidance.core.interrupts import raise_if_interrupt
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -357,6 +359,7 @@ def write_figure_safely(build: Callable[[], Any], path: str | os.PathLike, dpi: 
             fig = build()
             return write_figure(fig, path, dpi=dpi)
     except Exception as exc:  # noqa: BLE001 - a figure must never cost the data
+        raise_if_interrupt(exc)
         if fig is not None:
             plt.close(fig)
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from glass_guidance.core.frames import enu_from_ned
+from glass_guidance.core.interrupts import raise_if_interrupt
 from glass_guidance.mavlink import modes
 
 __all__ = ["read_tlog", "read_ulog", "read_flight_log", "FLIGHT_LOG_SUFFIXES"]
@@ -121,6 +122,7 @@ def read_ulog(path: str | Path) -> Trajectory:
     try:
         ulog = ULog(str(p), ["vehicle_local_position"])
     except Exception as exc:  # noqa: BLE001 - pyulog raises many kinds for a bad file
+        raise_if_interrupt(exc)
         raise ValueError(f"{p}: not a readable ULog ({type(exc).__name__}: {exc})") from None
     topics = [d for d in ulog.data_list if d.name == "vehicle_local_position"]
     if not topics:

@@ -35,6 +35,7 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
+from glass_guidance.core.interrupts import interrupts_outside_compiled_code, raise_if_interrupt
 from glass_guidance.io.writers import write_json, write_text
 from glass_guidance.reproduce.errata_notes import errata_markdown
 from glass_guidance.reproduce.report_html import write_report_html
@@ -103,6 +104,7 @@ def run_section(out_dir: Path, title: str, entry: SectionFn | str,
         markdown = resolve_section(entry)(out_dir, progress)
         error = None
     except Exception as exc:  # noqa: BLE001 - reported in the report, re-raised at the end
+        raise_if_interrupt(exc)
         error = f"{type(exc).__name__}: {exc}"
         tb = traceback.format_exc(limit=6)
         markdown = (f"**This section failed:** `{error}`\n\n```text\n{tb}```\n")
@@ -192,6 +194,7 @@ def _report(outcomes: list[SectionOutcome], total_s: float, started: datetime,
     return "\n".join(lines) + "\n"
 
 
+@interrupts_outside_compiled_code()
 def reproduce(
     out_dir: str | os.PathLike,
     progress: bool = True,

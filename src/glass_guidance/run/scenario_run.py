@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomli_w
 
+from glass_guidance.core.interrupts import interrupts_outside_compiled_code
 from glass_guidance.io.scenario import Scenario
 from glass_guidance.io.writers import write_csv, write_figure_safely, write_json, write_text
 from glass_guidance.laws.base import GuidanceLaw
@@ -96,6 +97,7 @@ class ScenarioResult:
         return self.series.to_pandas()
 
 
+@interrupts_outside_compiled_code()
 def run_scenario(scenario: Scenario) -> ScenarioResult:
     """Simulate a validated scenario and summarise it."""
     law, vehicle = scenario.build()

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from glass_guidance.core.checks import check_bool, check_number, check_numbers
+from glass_guidance.core.interrupts import interrupts_outside_compiled_code
 from glass_guidance.geometry.curves import MAX_LENGTH, Curve
 from glass_guidance.geometry.kernels import CENTRE_FRACTION
 from glass_guidance.laws.base import GuidanceLaw
@@ -321,6 +322,7 @@ def simulate_packed(
     return _result(vehicle_type, opts, out, meta)
 
 
+@interrupts_outside_compiled_code()
 def simulate(
     law: GuidanceLaw,
     vehicle: Vehicle,

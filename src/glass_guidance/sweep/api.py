@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from glass_guidance.core.interrupts import interrupts_outside_compiled_code, raise_if_interrupt
 from glass_guidance.io.writers import FigureWarning, check_out_dir
 from glass_guidance.sweep.executors import ChunkHook, check_scheduler, run_dask, run_local
 from glass_guidance.sweep.spec import SweepError, SweepSpec
@@ -49,6 +50,7 @@ class SweepOutcome:
     figures: list[Path] = field(default_factory=list)
 
 
+@interrupts_outside_compiled_code()
 def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: Any = None,
               chunk_size: int | None = None, workers: int | None = None,
               keep_timeseries: bool = False, progress: bool = True, report: bool = True,
@@ -155,6 +157,7 @@ def _run(spec: SweepSpec, store: SweepStore, chunk_size: int, scheduler: Any,
         except (OSError, KeyboardInterrupt):
             raise
         except Exception as exc:  # noqa: BLE001 - a figure must never cost the table
+            raise_if_interrupt(exc)
             msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
             warnings.warn(f"summary.md/figures not written: {type(exc).__name__}"
                           f"{': ' + msg if msg else ''}; runs.parquet is complete",
