@@ -12,6 +12,7 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pytest
@@ -81,62 +82,115 @@ def test_raise_if_interrupt_and_surfaced_interrupts():
 _PREMISE = """
 import os, signal, sys, traceback
 import numba.core.serialize as serialize
-unpickle = serialize._numba_unpickle
+from glass_guidance.cli.errors import Terminated
 calls = []
+mode = sys.argv[1]
 def handled_here():
     pass
-def interrupted(*args):
-    calls.append(1)
-    if len(calls) == 4:  # the second array of the second call
-        os.kill(os.getpid(), signal.SIGINT)
-        handled_here()
-    return unpickle(*args)
-serialize._numba_unpickle = interrupted
+class Memo(dict):  # read by Numba's own _numba_unpickle, once per boxed array
+    def __getitem__(self, key):
+        calls.append(1)
+        if len(calls) == 3 and mode == "both":  # Ctrl-C, then SIGTERM, in one call
+            os.kill(os.getpid(), signal.SIGINT)
+            handled_here()
+        if len(calls) == 4:  # the second array of the second call
+            os.kill(os.getpid(), signal.SIGTERM if mode == "both" else signal.SIGINT)
+            handled_here()
+        return dict.__getitem__(self, key)
+serialize._unpickled_memo = Memo(serialize._unpickled_memo)
 import numba as nb, numpy as np
 from glass_guidance.core.interrupts import interrupts_outside_compiled_code, interruption
 @nb.njit
 def two(n):
     return np.zeros(n), np.ones(n)
+two(3)
 def flight():
     for _ in range(100000):
         a, b = two(3)
         assert a.sum() == 0.0 and b.sum() == 3.0
-try:
-    if sys.argv[1] == "deferred":
-        with interrupts_outside_compiled_code():
+def tracer(frame, event, arg):  # someone else's (a debugger, coverage)
+    return None
+for _ in range(2):  # twice in one process: nothing is left waiting
+    calls.clear()
+    try:
+        if mode == "default":
             flight()
-    else:
-        flight()
-except BaseException as exc:
-    frames = [f.name for f in traceback.extract_tb(exc.__traceback__)]
-    print(type(exc).__name__, type(interruption(exc)).__name__, ",".join(frames), len(calls))
+        else:
+            if mode == "traced":
+                sys.settrace(tracer)
+            with interrupts_outside_compiled_code(Terminated):
+                flight()
+        print("not-interrupted - - - -")
+    except BaseException as exc:
+        frames = [f.name for f in traceback.extract_tb(exc.__traceback__)]
+        tracing = sys.gettrace() is (tracer if mode == "traced" else None)
+        print(type(exc).__name__, type(interruption(exc)).__name__, ",".join(frames),
+              len(calls), tracing)
+    finally:
+        sys.settrace(None)
 """
 
 
-@pytest.mark.parametrize("how", ["default", "deferred"])
+@pytest.mark.parametrize("how", ["default", "deferred", "traced", "both"])
 def test_a_ctrl_c_inside_numbas_callback(how):
     """The premise, on the installed Numba, and the cure: a SIGINT handled while a compiled
     function boxes the second of its two arrays becomes a SystemError under Python's own
     handler; under ``interrupts_outside_compiled_code`` it is a KeyboardInterrupt raised in
-    Python code after the call returned whole."""
+    the calling frame right after the call returned whole, every time, with tracing off
+    again; a SIGTERM after the Ctrl-C in the same call outranks it. Under someone else's
+    tracer the handler raises at once (and leaves the tracer)."""
     res = subprocess.run([sys.executable, "-c", _PREMISE, how], capture_output=True,
                          text=True, timeout=300,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert res.returncode == 0, res.stderr
-    kind, behind, frames, calls = res.stdout.split()
-    if how == "default":  # (a Numba that propagates it would print KeyboardInterrupt here)
-        assert (kind, behind) in (("SystemError", "KeyboardInterrupt"),
-                                  ("KeyboardInterrupt", "KeyboardInterrupt"))
-    else:
-        assert kind == "KeyboardInterrupt"
-        # raised in the frame that made the compiled call, right after it returned whole
-        # (by the one-shot trace function), never inside the callback
-        assert frames.split(",")[-2:] == ["flight", "fire"]
-        assert not {"interrupted", "handled_here", "_numba_unpickle"} & set(frames.split(","))
-        assert int(calls) == 4
+    rounds = [line.split() for line in res.stdout.splitlines()]
+    assert len(rounds) == 2, res.stdout
+    for kind, behind, frames, calls, tracing in rounds:
+        assert tracing == "True"
+        if how in ("deferred", "both"):
+            assert kind == ("Terminated" if how == "both" else "KeyboardInterrupt")
+            assert frames.split(",")[-2:] == ["flight", "_fire"]
+            assert not {"__getitem__", "handled_here", "_numba_unpickle"} & set(
+                frames.split(","))
+            assert int(calls) == 4
+        else:  # (a Numba that propagates it would print KeyboardInterrupt here)
+            assert (kind, behind) in (("SystemError", "KeyboardInterrupt"),
+                                      ("KeyboardInterrupt", "KeyboardInterrupt"))
 
 
-def test_the_handler_is_only_swapped_for_pythons_own():
+@pytest.fixture
+def pythons_own_handlers():
+    """Python's own SIGINT handler and SIGTERM's default action, as in a fresh process (a
+    test worker may have been started with SIGINT ignored)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    old_term = signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGTERM, old_term)
+
+
+def test_a_stale_waiting_interrupt_never_swallows_the_next(pythons_own_handlers):
+    from glass_guidance.core import interrupts
+
+    def gone() -> Any:
+        return sys._getframe()
+
+    interrupts._pending.update(frame=gone(), raises=KeyboardInterrupt)  # its frame has ended
+    with interrupts_outside_compiled_code():
+        handler = signal.getsignal(signal.SIGINT)
+        with pytest.raises(KeyboardInterrupt):
+            handler(signal.SIGINT, sys._getframe())
+        assert not interrupts._pending and sys.gettrace() is None
+    interrupts._pending.update(frame=sys._getframe(), raises=Terminated)
+    with pytest.raises(Terminated), interrupts_outside_compiled_code():
+        pass  # one still waiting when the block ends is raised there
+    assert not interrupts._pending and signal.getsignal(signal.SIGINT) is \
+        signal.default_int_handler
+
+
+def test_the_handler_is_only_swapped_for_pythons_own(pythons_own_handlers):
     before = signal.getsignal(signal.SIGINT)
     before_term = signal.getsignal(signal.SIGTERM)
     with interrupts_outside_compiled_code(Terminated):

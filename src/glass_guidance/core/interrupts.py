@@ -11,7 +11,7 @@ such callback can crash the interpreter.
 
 :func:`interrupts_outside_compiled_code` prevents all of it: while it is active, SIGINT and
 SIGTERM are raised only in Python code outside those callbacks. A signal handled inside one is
-raised in the Python frame that made the compiled call, at its next instruction, once the call
+raised in the Python frame that made the compiled call, at its next line, once the call
 has returned whole (a one-shot local trace function on that frame). Every ``glass`` command and
 the long-running calls of the Python API (:func:`~glass_guidance.sim.simulate.simulate`,
 :func:`~glass_guidance.run.scenario_run.run_scenario`, sweeps, comparisons, the reproduction)
@@ -90,7 +90,7 @@ def _compiled_code_caller(frame: FrameType | None) -> FrameType | None:
     return caller
 
 
-#: the frame an interrupt waits in, with what it raises (at most one at a time)
+#: the frame an interrupt waits in ("frame") and what it raises ("raises"); at most one
 _pending: dict[str, Any] = {}
 
 
@@ -99,39 +99,71 @@ def _no_new_frames(frame: FrameType, event: str, arg: Any) -> None:
     return None
 
 
-def _disarm() -> None:
+def _disarm() -> type[BaseException] | None:
+    """Forget the waiting interrupt (tracing off again); returns what it would have raised."""
     frame = _pending.pop("frame", None)
-    _pending.clear()
+    raises = _pending.pop("raises", None)
     if frame is not None:
         frame.f_trace = None
-        frame.f_trace_opcodes = False
-    sys.settrace(None)
+    if sys.gettrace() is _no_new_frames:
+        sys.settrace(None)
+    return raises
+
+
+def _fire(frame: FrameType, event: str, arg: Any) -> None:
+    """The waiting frame's one-shot local trace function: its next line, its return or an
+    exception passing through it raises the interrupt."""
+    raises = _disarm()
+    raise (raises or KeyboardInterrupt)()
 
 
 def _raise_in(caller: FrameType, exc_type: type[BaseException]) -> None:
-    """Raise ``exc_type()`` in ``caller`` at its next instruction (after the compiled call)."""
-
-    def fire(frame: FrameType, event: str, arg: Any) -> None:
+    """Raise ``exc_type()`` in ``caller`` at its next line (after the compiled call)."""
+    try:
+        caller.f_trace = _fire
+        sys.settrace(_no_new_frames)  # tracing on, in this thread only
+        _pending.update(frame=caller, raises=exc_type)
+    except BaseException:  # (another signal's handler raised meanwhile)
+        caller.f_trace = None
         _disarm()
-        raise exc_type()
+        raise
 
-    _pending.update(frame=caller, raises=exc_type)
-    caller.f_trace_opcodes = True
-    caller.f_trace = fire
-    sys.settrace(_no_new_frames)  # tracing on, in this thread only
+
+def _waiting_in(frame: FrameType | None) -> bool:
+    """Whether an interrupt waits in ``frame`` or one of its callers (else it is stale)."""
+    target = _pending.get("frame")
+    while target is not None and frame is not None:
+        if frame is target:
+            return True
+        frame = frame.f_back
+    return False
 
 
 def _raising(exc_type: type[BaseException]) -> Callable[[int, FrameType | None], None]:
     def handler(signum: int, frame: FrameType | None) -> None:
-        if _pending:  # an interrupt already waits for the compiled call to return
-            return
         caller = _compiled_code_caller(frame)
+        if _pending and caller is not None and _waiting_in(caller):
+            # a second signal while the compiled call runs: SIGTERM outranks Ctrl-C
+            if issubclass(exc_type, _pending["raises"]):
+                _pending["raises"] = exc_type
+            return
+        _disarm()  # (stale)
         if caller is None or sys.gettrace() is not None:  # (a tracer of someone else's)
             raise exc_type()
         _raise_in(caller, exc_type)
 
     handler.raises = exc_type  # type: ignore[attr-defined]
     return handler
+
+
+def _restore(previous: dict[int, Any]) -> None:
+    """Put every handler in ``previous`` back, even if a signal handled meanwhile raises."""
+    if previous:
+        signum, handler = previous.popitem()
+        try:
+            signal.signal(signum, handler)
+        finally:
+            _restore(previous)
 
 
 @contextmanager
@@ -142,11 +174,12 @@ def interrupts_outside_compiled_code(
     Within the block, SIGINT raises ``KeyboardInterrupt`` and, when ``sigterm`` is given,
     SIGTERM raises ``sigterm()``, as Python's default handler does, except that a signal
     handled inside a Numba boxing callback is raised in the frame that made the compiled call,
-    as soon as the call has returned. Only handlers that raise (Python's default SIGINT
-    handler, or for SIGTERM the default action or this module's handler) are replaced: an
-    ignored signal stays ignored, a custom handler stays. Main thread only (elsewhere the
-    block does nothing); nested blocks keep the outer handlers; the previous handlers come back
-    on exit. Usable as a decorator.
+    at its next line, once the call has returned. Only handlers that raise (Python's default
+    SIGINT handler; for SIGTERM the default action, or this module's handler for another
+    exception) are replaced: an ignored signal stays ignored, a custom handler (or one
+    installed outside Python) stays. Main thread only (elsewhere the block does nothing);
+    nested blocks keep the outer handlers; the previous handlers come back on exit, and an
+    interrupt still waiting then is raised there. Usable as a decorator.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -157,10 +190,14 @@ def interrupts_outside_compiled_code(
             previous[signal.SIGINT] = signal.signal(signal.SIGINT, _raising(KeyboardInterrupt))
         if sigterm is not None and hasattr(signal, "SIGTERM"):
             current = signal.getsignal(signal.SIGTERM)
-            if current in (signal.SIG_DFL, None) or (
+            if current == signal.SIG_DFL or (
                     getattr(current, "raises", None) not in (None, sigterm)):
                 previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _raising(sigterm))
         yield
     finally:
-        for signum, handler in reversed(previous.items()):
-            signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+        try:
+            if previous and _pending:  # (cannot wait past the block: raise it here)
+                raises = _disarm()
+                raise (raises or KeyboardInterrupt)()
+        finally:
+            _restore(previous)
