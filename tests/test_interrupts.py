@@ -1,7 +1,9 @@
-"""A Ctrl-C that lands inside compiled code is an interruption everywhere: the helpers find it
-behind Numba's SystemError, and ``glass run``, ``glass compare`` and ``glass sweep`` exit 130
-with their one-line message (a sweep keeps its finished chunks), not a traceback or an
-"error" row."""
+"""A Ctrl-C or SIGTERM that lands inside compiled code is an interruption everywhere: under
+``interrupts_outside_compiled_code`` it is raised in the calling frame once the compiled call
+has returned (every time, promptly, whoever calls); the helpers find it behind Numba's
+SystemError; every broad handler lets it through; and ``glass run``, ``glass compare`` and
+``glass sweep`` exit 130 (143) with their one-line message (a sweep keeps its finished
+chunks), not a traceback, a crash or an "error" row."""
 
 from __future__ import annotations
 
