@@ -10,7 +10,10 @@ Each figure is measured in fresh processes, as a user meets it:
    (``res.metrics``, pandas' import) cost on top, and whether Numba's typing and lowering
    registries were loaded (a cached load needs none);
 3. ``glass run examples/table3_row2_outside_paper.toml --out DIR`` end to end (the command's
-   wall time, ``--repeat`` times after a first run), with the figure and with ``--no-figure``.
+   wall time, ``--repeat`` times after a first run), with the figure and with ``--no-figure``;
+4. with ``--cold``, every built-in law on the course loop, one after the other in one process
+   on another fresh cache: each law's first result (the first compiles the vehicle's
+   integrator, which serves every built-in law).
 
 Targets (issue 13): import <= 0.6 s; a second process's first result <= 0.5 s; ``glass run``
 <= 1.5 s on its second invocation.
@@ -60,6 +63,19 @@ from numba.core.registry import cpu_target
 print(json.dumps({"import": t1 - t0, "first_result": t2 - t1, "frame": t3 - t2,
                   "pandas_before": pandas_before,
                   "registries": builtin_registry in cpu_target.target_context._registries}))
+"""
+
+_LAWS = r"""
+import json, time
+from glass_guidance import Circle, CourseLoop, simulate
+from glass_guidance.laws.registry import LAW_INFO, make_law
+veh = CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5)
+times = {}
+for name in LAW_INFO:
+    t = time.perf_counter()
+    res = simulate(make_law(name, Circle(radius=200.0)), veh, [[450.0, -250.0]], t_final=60.0)
+    times[name] = time.perf_counter() - t
+print(json.dumps(times))
 """
 
 _IMPORT = "import time; t = time.perf_counter(); import glass_guidance; " \
@@ -147,6 +163,12 @@ def main() -> None:
     no_fig = [_glass_run(out, env, False) for _ in range(a.repeat)]
     print(f"glass run {SCENARIO.name}: first {t0:.2f} s; then with the figure {_span(with_fig)}, "
           f"with --no-figure {_span(no_fig)} (target <= 1.5 s)")
+    if a.cold:
+        env["GLASS_GUIDANCE_CACHE_DIR"] = str(Path(tmp.name) / "cache-laws")
+        laws = json.loads(_python(_LAWS, env))
+        print("every built-in law on the course loop, first results in one process on a fresh "
+              "cache: " + ", ".join(f"{k} {v:.2f} s" for k, v in laws.items())
+              + f" (total {sum(laws.values()):.2f} s)")
     tmp.cleanup()
 
 

@@ -28,12 +28,30 @@ print(json.dumps({"t": float(r.metrics["tube_entry_time_s"][0]),
 """
 
 
-def _run(pkg_root: Path, cache: Path) -> dict:
+LEAN = """
+import json, sys
+from glass_guidance import Circle, CourseLoop, Glass, simulate
+from glass_guidance.online import Guidance
+law = Glass(curve=Circle(radius=200.0), k=0.02)
+r = simulate(law, CourseLoop(speed=20.0), [[450.0, -250.0], [300.0, 10.0]], t_final=30.0)
+one = simulate(law, CourseLoop(speed=20.0), [450.0, -250.0], t_final=30.0, record=True)
+ts = one.run(0).to_pandas()
+sp = Guidance(law, speed=20.0).update(0.0, (450.0, -250.0, 0.0), (-20.0, 0.0, 0.0))
+from numba.core.imputils import builtin_registry
+from numba.core.registry import cpu_target
+installed = builtin_registry in cpu_target.target_context._registries  # what refresh() installs
+print(json.dumps({"rmin": r.metrics["min_range_m"].tolist(), "lam": float(ts["lambda"].sum()),
+                  "course": sp.course, "registries": installed,
+                  "scipy_linalg": "scipy.linalg" in sys.modules}))
+"""
+
+
+def _run(pkg_root: Path, cache: Path, script: str = SCRIPT) -> dict:
     # the scalar integrator (the one that calls the edited geometry kernel; the SIMD path has
     # its own lane kernels, cached the same way)
     env = {**os.environ, "PYTHONPATH": str(pkg_root), "GLASS_GUIDANCE_CACHE_DIR": str(cache),
            "GLASS_GUIDANCE_VECTOR": "off"}
-    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, check=True,
+    out = subprocess.run([sys.executable, "-c", script], env=env, check=True,
                          capture_output=True, text=True, cwd=pkg_root).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -46,6 +64,7 @@ def _entries(cache: Path) -> dict[str, tuple[int, int]]:
 
 @pytest.mark.slow
 def test_second_process_reuses_and_an_edit_invalidates(tmp_path):
+    # one copy of the package, compiled into a fresh cache twice (before and after the edit)
     pkg = tmp_path / "pkg"
     shutil.copytree(Path(glass_guidance.__file__).parent, pkg / "glass_guidance",
                     ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
@@ -56,6 +75,17 @@ def test_second_process_reuses_and_an_edit_invalidates(tmp_path):
     again = _run(pkg, cache)
     assert again == first
     assert _entries(cache) == files, "the second process compiled again instead of loading"
+    # a later process loads all it uses without Numba's typing and lowering registries (or
+    # scipy.linalg): the integrator compiled above, the online update compiled once here
+    lean_first = _run(pkg, cache, LEAN)
+    assert lean_first.pop("registries"), "the first process compiles, with the registries"
+    files = _entries(cache)
+    lean = _run(pkg, cache, LEAN)
+    assert _entries(cache) == files, "the second process compiled again"
+    assert not lean.pop("registries"), "a cached load installed Numba's registries"
+    assert not lean.pop("scipy_linalg"), "a cached load imported scipy.linalg"
+    lean_first.pop("scipy_linalg")
+    assert lean == lean_first
     # edit a leaf kernel that the integrator calls through another one (curve → law → loop):
     # the circle's radius read from its packed parameters becomes 1 % larger
     kernels = pkg / "glass_guidance" / "geometry" / "kernels.py"
@@ -185,37 +215,6 @@ def test_a_second_process_loads_the_online_update(tmp_path):
     assert _entries(cache) == files, "the second process compiled the update again"
 
 
-LEAN = """
-import json, sys
-from glass_guidance import Circle, CourseLoop, Glass, simulate
-from glass_guidance.online import Guidance
-law = Glass(curve=Circle(radius=200.0), k=0.02)
-r = simulate(law, CourseLoop(speed=20.0), [[450.0, -250.0], [300.0, 10.0]], t_final=30.0)
-one = simulate(law, CourseLoop(speed=20.0), [450.0, -250.0], t_final=30.0, record=True)
-ts = one.run(0).to_pandas()
-sp = Guidance(law, speed=20.0).update(0.0, (450.0, -250.0, 0.0), (-20.0, 0.0, 0.0))
-from numba.core.imputils import builtin_registry
-from numba.core.registry import cpu_target
-installed = builtin_registry in cpu_target.target_context._registries  # what refresh() installs
-print(json.dumps({"rmin": r.metrics["min_range_m"].tolist(), "lam": float(ts["lambda"].sum()),
-                  "course": sp.course, "registries": installed,
-                  "scipy_linalg": "scipy.linalg" in sys.modules}))
-"""
-
-
-@pytest.mark.slow
-def test_a_later_process_loads_without_numbas_registries(tmp_path):
-    cache = tmp_path / "cache"
-    first = _script(LEAN, cache)
-    assert first["registries"], "the first process compiles, with the registries"
-    files = _entries(cache)
-    again = _script(LEAN, cache)
-    assert _entries(cache) == files, "the second process compiled again"
-    assert not again.pop("registries"), "a cached load installed Numba's registries"
-    assert not again.pop("scipy_linalg"), "a cached load imported scipy.linalg"
-    first.pop("registries")
-    first.pop("scipy_linalg")
-    assert again == first
 
 
 @nb.njit

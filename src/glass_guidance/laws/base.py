@@ -41,6 +41,7 @@ from glass_guidance.core.plugin import Registry, check_params, param_fields
 from glass_guidance.core.specialise import specialise
 from glass_guidance.geometry.curves import CURVES, Curve
 from glass_guidance.geometry.kernels import polar_rates
+from glass_guidance.laws.dispatch import dispatch_source, law_index, table_kernels
 
 __all__ = ["GuidanceLaw", "LoiterLaw", "LawCommand", "LAWS", "evaluate_kernel",
            "stateful_law_source", "look_angle_command"]
@@ -77,9 +78,20 @@ def look_angle_command(s, lam, dlam, g, d, chi, speed, ideal):
 _EVALUATE = Path(__file__).with_name("evaluate_template.py")
 
 
+_ONE_LAW = ("import numba as nb\n\n\n@nb.njit(forceinline=True)\n"
+            "def LAW_ID(law, lp, cp, x, y, chi, speed, ideal):\n"
+            "    return LAW(lp, cp, x, y, chi, speed, ideal)\n")
+
+
 @functools.cache
-def _evaluator(kernel: Any) -> Any:
-    return specialise(_EVALUATE, {"LAW": kernel})["evaluate"]
+def _evaluator(kernel: Any) -> tuple[Any, int]:
+    # the compiled loop and the law's index in it: one loop for every built-in law, or one
+    # specialised on a plug-in law
+    index = law_index(LAWS, kernel, stateful=False)
+    if index >= 0:
+        return specialise(_EVALUATE, table_kernels(LAWS, stateful=False),
+                          dispatch_source(LAWS, stateful=False))["evaluate"], index
+    return specialise(_EVALUATE, {"LAW": kernel}, _ONE_LAW)["evaluate"], -1
 
 
 def evaluate_kernel(kernel: Any, lp: NDArray[np.float64], cp: NDArray[np.float64],
@@ -91,7 +103,8 @@ def evaluate_kernel(kernel: Any, lp: NDArray[np.float64], cp: NDArray[np.float64
     Returns the commanded course χ_d [rad] and its rate [rad/s] at every point; ``ideal``
     evaluates the rate along the commanded course itself.
     """
-    return _evaluator(getattr(kernel, "__func__", kernel))(lp, cp, x, y, chi, speed, ideal)
+    evaluate, index = _evaluator(getattr(kernel, "__func__", kernel))
+    return evaluate(index, lp, cp, x, y, chi, speed, ideal)
 
 
 @dataclass(frozen=True)

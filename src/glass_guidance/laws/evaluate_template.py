@@ -1,11 +1,13 @@
 """A law kernel evaluated over flat arrays: the template of :meth:`GuidanceLaw.command`.
 
-Specialised per law kernel by :func:`glass_guidance.core.specialise.specialise` (compiled once
-per machine), so the law kernel is a compile-time constant of the loop.
+Bound by :func:`glass_guidance.core.specialise.specialise` (compiled once per machine) to every
+built-in law at once, ``LAW_ID(law, ...)`` branching on the law's index
+(:mod:`glass_guidance.laws.dispatch`), or to one plug-in law; either way the law kernels are
+compile-time constants of the loop.
 """
 
-# >>> bindings (generated per law kernel; see glass_guidance.core.specialise)
-LAW = None
+# >>> bindings (generated; see glass_guidance.laws.base.evaluate_kernel)
+LAW_ID = None
 CACHE = False
 # <<< bindings
 
@@ -14,11 +16,12 @@ import numpy as np  # noqa: E402
 
 
 @nb.njit(cache=CACHE)
-def evaluate(lp, cp, x, y, chi, speed, ideal):
-    """``(chi_d, rate)`` of the law at every point of the flat arrays (one compiled loop)."""
+def evaluate(law, lp, cp, x, y, chi, speed, ideal):
+    """``(chi_d, rate)`` of law ``law`` (its index for ``LAW_ID``) at every point of the flat
+    arrays (one compiled loop)."""
     n = x.size
     chi_d = np.empty(n)
     rate = np.empty(n)
     for i in range(n):
-        chi_d[i], rate[i] = LAW(lp, cp, x[i], y[i], chi[i], speed[i], ideal)
+        chi_d[i], rate[i] = LAW_ID(law, lp, cp, x[i], y[i], chi[i], speed[i], ideal)
     return chi_d, rate

@@ -61,10 +61,13 @@ SECTIONS: list[tuple[str, SectionFn | str]] = [
 ]
 
 
-#: Seconds each section took on a cold compile cache (2-core machine), used only to start the
-#: longest first when sections run in parallel (a section not listed counts as 1 s).
-COLD_SECONDS: dict[str, float] = {"comparison": 55.0, "arcsine_study": 18.0, "table3": 15.0,
-                                  "os4": 11.0, "table2": 10.0, "curves": 5.0}
+#: The order sections given by name start in when they run in parallel (a section not listed
+#: starts after these, in report order): the comparison first, the longest (on a cold cache it
+#: compiles the course-loop and kinematic integrators that most other sections fly), then the
+#: 6-DOF, the only one on the OS4, so that the two compile different integrators at once and
+#: the sections after them find theirs compiled.
+START_ORDER: tuple[str, ...] = ("comparison", "os4", "arcsine_study", "curves", "table3",
+                                "table2")
 
 
 class ReproductionError(RuntimeError):
@@ -120,8 +123,8 @@ def run_sections(
     """Run ``sections``, catching each one's failure; show a tqdm bar if asked.
 
     With ``jobs`` > 1 the sections given by name run in that many worker processes at once,
-    the longest first (:data:`COLD_SECONDS`; they write disjoint files, and a compiled
-    integrator one of them builds is cached for all);
+    started in :data:`START_ORDER` (they write disjoint files, and a compiled integrator one of
+    them builds is cached for all);
     sections given as callables, and every section when ``jobs`` is 1, run here in order.
     The outcomes are in the order of ``sections`` either way.
     """
@@ -142,7 +145,8 @@ def run_sections(
         try:
             with ProcessPoolExecutor(jobs,
                                      mp_context=multiprocessing.get_context("spawn")) as pool:
-                named.sort(key=lambda i: -COLD_SECONDS.get(str(sections[i][1]), 1.0))
+                order = {name: k for k, name in enumerate(START_ORDER)}
+                named.sort(key=lambda i: order.get(str(sections[i][1]), len(order)))
                 futures = {pool.submit(run_section, out_dir, *sections[i]): i for i in named}
                 for fut in as_completed(futures):
                     i = futures[fut]

@@ -1,4 +1,5 @@
-"""The batch integrator: one compiled run loop per law × vehicle pair, compiled once per machine.
+"""The batch integrator: one compiled run loop per vehicle for every built-in law, compiled once
+per machine.
 
 Fixed-step classical Runge–Kutta (RK4). Each run is integrated independently (slices of runs
 go to a pool of threads, :func:`call_run_batch`), so a result never depends on how runs are
@@ -11,19 +12,27 @@ The hot loop passes borrowed (not reference-counted) array views, see
 The run loop is :mod:`glass_guidance.sim.integrator_template` (``run_batch(opts, runs, out)``:
 a :class:`~glass_guidance.sim.kernel.RunOptions`, :class:`~glass_guidance.sim.kernel.RunInputs`
 and :class:`~glass_guidance.sim.kernel.RunOutputs`). :func:`batch_kernel` binds it to
-one law and one vehicle: the kernels become compile-time constants, so Numba inlines the stages
-and the law kernel into the loop (as arguments, first-class functions stayed calls and measured
-1.6x slower per stage). When every kernel is importable by name, the bound template is written
-as a module into the compile cache (:mod:`glass_guidance.core.jit_cache`) and compiled with
-``cache=True``: a second process loads it instead of compiling. The cache is keyed on the
-sources compiled code depends on (:func:`~glass_guidance.core.jit_cache.compiled_sources`), so an
-edited kernel is never run stale. Kernels defined outside the package (a user's plug-in, a
-test's or a script's function) get the same loop executed in memory, compiled once per process
+one vehicle and to the built-in laws (:mod:`glass_guidance.laws.dispatch`; the law's index is
+read at run time from :attr:`RunOptions.law <glass_guidance.sim.kernel.RunOptions.law>`), or to
+one plug-in law:
+the kernels become compile-time constants, so Numba inlines the stages and the law kernels into
+the loop (as arguments, first-class functions stayed calls and measured 1.6x slower per stage).
+One integrator per vehicle, not per law × vehicle pair, because a process that flies several
+laws on a vehicle (``glass compare``, the reproduction's comparison, tuning) then compiles
+once (``benchmarks/bench_start.py --cold`` prints each law's first result on a fresh cache);
+the results are equal to the bit to those of one integrator per pair. When every kernel is
+importable by name, the bound template is written as a module into the compile cache
+(:mod:`glass_guidance.core.jit_cache`) and compiled with ``cache=True``: a second process loads
+it instead of compiling. The cache is keyed on the sources compiled code depends on
+(:func:`~glass_guidance.core.jit_cache.compiled_sources`), so an edited kernel is never run
+stale. Kernels defined outside the package (a user's plug-in, a test's or a script's function)
+get the same loop executed in memory, compiled once per process
 (:func:`~glass_guidance.core.specialise.cacheable`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 from dataclasses import dataclass
@@ -33,12 +42,13 @@ from typing import Any
 import numpy as np
 
 from glass_guidance.core.specialise import bound_source, specialise
-from glass_guidance.laws.base import stateful_law_source
+from glass_guidance.laws.base import LAWS, stateful_law_source
+from glass_guidance.laws.dispatch import dispatch_source, law_index, table_kernels
 from glass_guidance.sim.compose import COMPOSE_SOURCE
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 
 __all__ = ["IntegratorKey", "integrator_key", "batch_kernel", "call_run_batch",
-           "integrator_source", "slice_runs", "slice_outputs"]
+           "integrator_source", "slice_runs", "slice_outputs", "compiled_key", "run_options"]
 
 _TEMPLATE = Path(__file__).with_name("integrator_template.py")
 
@@ -77,8 +87,23 @@ class IntegratorKey:
     stateful: bool = False
 
 
+def compiled_key(key: IntegratorKey) -> tuple[IntegratorKey, int]:
+    """The integrator ``key`` runs on and the law's index in it: the vehicle's integrator for
+    every built-in law (law ``None``; the index into
+    :func:`~glass_guidance.laws.dispatch.law_table`, and the command's rate a run-time flag),
+    else ``key`` itself and −1."""
+    index = law_index(LAWS, key.law, stateful=True)
+    if index >= 0:
+        return dataclasses.replace(key, law=None, stage_rate=True, stateful=False), index
+    return key, -1
+
+
 def _kernels(key: IntegratorKey) -> dict[str, Any]:
-    kernels = {"LAW": key.law, "POSE": key.pose}
+    if key.law is None:
+        kernels = table_kernels(LAWS, stateful=True)
+    else:
+        kernels = {"LAW": key.law}
+    kernels["POSE"] = key.pose
     if key.rhs is None:
         kernels.update(CTRL=key.controller, PLANT=key.plant)
     else:
@@ -87,26 +112,43 @@ def _kernels(key: IntegratorKey) -> dict[str, Any]:
 
 
 def _header(key: IntegratorKey) -> str:
-    """The bindings after the kernels: the law's stateful signature, the composed right-hand
-    side and the flags."""
-    lines = ["import numba as nb", "from glass_guidance.sim.kernel import _geometry, _no_geometry",
-             f"STAGE_RATE = {key.stage_rate}",
-             f"GEO = {'_geometry' if key.uses_geometry else '_no_geometry'}"]
-    lines += ["", stateful_law_source(key.stateful)]
+    """The bindings after the kernels: the law (one, with the stateful signature, or the
+    dispatch on the built-in laws), the composed right-hand side and the flags."""
+    lines = ["import math", "import numba as nb",
+             f"STAGE_RATE = {key.stage_rate}", f"USES_GEOMETRY = {key.uses_geometry}", ""]
+    if key.law is None:
+        lines.append(dispatch_source(LAWS, stateful=True))
+    else:
+        lines += [stateful_law_source(key.stateful), "",
+                  "@nb.njit(forceinline=True)",
+                  "def LAW_ID(law, lp, cp, x, y, chi, speed, ideal, state):",
+                  "    return LAW_S(lp, cp, x, y, chi, speed, ideal, state)", ""]
     if key.rhs is None:
         lines += ["", COMPOSE_SOURCE.replace("cache=False", "cache=CACHE"), "RHS = rhs"]
     return "\n".join(lines) + "\n"
 
 
 def integrator_source(key: IntegratorKey, cache: bool = True) -> str:
-    """The template bound to ``key``: the text of one integrator."""
+    """The template bound to ``key`` (after :func:`compiled_key`): the text of one integrator."""
+    key = compiled_key(key)[0]
     return bound_source(_TEMPLATE, _kernels(key), _header(key), cache)
 
 
-@functools.cache
 def batch_kernel(key: IntegratorKey) -> Any:
-    """The compiled batch integrator ``run_batch`` for ``key`` (built once per process)."""
+    """The compiled batch integrator ``run_batch`` ``key`` runs on (built once per process;
+    pass it the options of :func:`run_options`)."""
+    return _compiled_kernel(compiled_key(key)[0])
+
+
+@functools.cache
+def _compiled_kernel(key: IntegratorKey) -> Any:
     return specialise(_TEMPLATE, _kernels(key), _header(key))["run_batch"]
+
+
+def run_options(key: IntegratorKey, opts: RunOptions) -> RunOptions:
+    """``opts`` with what :func:`batch_kernel` of ``key`` reads at run time: the law's index
+    and the stage-rate flag."""
+    return opts._replace(law=compiled_key(key)[1], stage_rate=key.stage_rate)
 
 
 def _plain(fn: Any) -> Any:
@@ -153,6 +195,7 @@ def call_run_batch(key: IntegratorKey, opts: RunOptions, runs: RunInputs, out: R
     from concurrent.futures import ThreadPoolExecutor
 
     run_batch = batch_kernel(key)
+    opts = run_options(key, opts)
     n = runs.s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))

@@ -1,37 +1,41 @@
-"""The batch integrator's run loop, as a template instantiated once per law × vehicle pair.
+"""The batch integrator's run loop, as a template instantiated once per vehicle.
 
 :mod:`glass_guidance.sim.integrator` replaces the bindings block below with the kernels of
-one law and one vehicle and the pair's compile-time flags, and either writes the result as a
-module into the package's compile cache (``cache=True``: compiled once per machine, keyed on
-the sources compiled code depends on) or executes it in memory (kernels defined outside
-the package).
-Numba sees the bound kernels as compile-time constants, so the stages and the law kernel are
+one vehicle and of the laws it flies, and the vehicle's compile-time flags, and either writes
+the result as a module into the package's compile cache (``cache=True``: compiled once per
+machine, keyed on the sources compiled code depends on) or executes it in memory (kernels
+defined outside the package). ``LAW_ID(opts.law, ...)`` is the law: every built-in law behind
+a branch on the law's index (one integrator per vehicle serves them all, the index read at run
+time), or the one law of an integrator specialised on it (a user's plug-in).
+Numba sees the bound kernels as compile-time constants, so the stages and the law kernels are
 inlined into the run loop. The file is also valid Python as it stands (its bindings are
 placeholders), so linters read it like any module; it is never called as it stands.
 
 Layout: :func:`run_batch` (the batch: scratch arrays, one :func:`run_one` per run) →
-:func:`run_one` (one run's loop) → small ``forceinline`` helpers, each one piece of a step:
-:func:`_stage` (a step end: law, vehicle, geometry, ė), :func:`_first_sample` (the metrics'
-start values), :func:`_stop_status` (the early stops), :func:`_accumulate` (tube events and
-metrics), :func:`_inner_stages` (RK4 stages 2-4), :func:`_advance` (the RK4 update),
-:func:`_noise` (the step's measurement noise) and :func:`_finish` (the metrics row); those
-that do not depend on the pair (all but :func:`_stage` and :func:`_inner_stages`) live in
-:mod:`glass_guidance.sim.step_parts`, compiled once per machine instead of once per pair. The
-helpers are inlined, so the compiled loop is what one long function would be; the running
-metrics travel as a :class:`~glass_guidance.sim.kernel.Tally` of scalars (kept in registers).
+:func:`run_one` (one run's loop over the four RK4 stages of each step) → small
+``forceinline`` helpers, each one piece of a step: :func:`_stage_input` (the state a stage is
+evaluated at), :func:`_stage` (one stage: law, vehicle; at a step end also the geometry and
+ė), :func:`_stage_sums` (the stage's RK-weighted speed and ω²), :func:`_first_sample` (the
+metrics' start values), :func:`_stop_status` (the early stops), :func:`_accumulate` (tube
+events and metrics), :func:`_advance` (the RK4 update), :func:`_noise` (the step's measurement
+noise) and :func:`_finish` (the metrics row); those that do not depend on the vehicle or law
+live in :mod:`glass_guidance.sim.step_parts`, compiled once per machine. The loop has one
+call site of :func:`_stage`, so the laws and the vehicle are compiled once into it, not once
+for the step end and once for the inner stages. The helpers are inlined, so the compiled loop
+is what one long function would be; the running metrics travel as a
+:class:`~glass_guidance.sim.kernel.Tally` of scalars (kept in registers).
 
 The helpers are inlined by LLVM (``forceinline=True``: compiled once each, then marked
 ``alwaysinline``), not by Numba (``inline="always"``, which copies a function's whole IR,
-everything it has inlined included, into every caller, at every level): the law kernel is then
-inlined at the IR level once, into :func:`_command`, and the pair compiles in about half the
-time for the same speed per stage (measured: 110–113 vs 110–126 ns). Only arrays borrowed
+everything it has inlined included, into every caller, at every level): the law kernels are
+then inlined at the IR level once, into :func:`_command`. Only arrays borrowed
 from the batch (:mod:`glass_guidance.sim.borrow`) cross these calls, so they cost no
 reference counting.
 """
 
 # >>> bindings (generated per integrator; see glass_guidance.sim.integrator)
-LAW_S = POSE = RHS = GEO = None
-STAGE_RATE = True
+LAW_ID = POSE = RHS = None
+STAGE_RATE = USES_GEOMETRY = True
 CACHE = False
 # <<< bindings
 
@@ -55,6 +59,7 @@ from glass_guidance.sim.step_parts import (  # noqa: E402
     _finish,
     _first_sample,
     _noise,
+    _stage_sums,
     _stop_status,
 )
 from glass_guidance.vehicles.base import U_LEN  # noqa: E402
@@ -65,7 +70,8 @@ def _command(opts, lp, cp, vp, s, u, nx, ny, ls):
     # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
     # law sees [m] (e and the events use the truth); ls: the law's memory
     x, y, chi, spd = POSE(vp, s)
-    chi_d, rate, ls_new = LAW_S(lp, cp, x + nx, y + ny, chi, spd, opts.ideal, ls)
+    chi_d, rate, ls_new = LAW_ID(opts.law, lp, cp, x + nx, y + ny, chi, spd, opts.ideal,
+                                  ls)
     u[0] = chi_d
     u[1] = rate
     u[2] = opts.rate_native
@@ -73,69 +79,47 @@ def _command(opts, lp, cp, vp, s, u, nx, ny, ls):
 
 
 @nb.njit(forceinline=True)
-def _inner_stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
-    # an inner Runge–Kutta stage: the derivative only (the geometry only for vehicles that
-    # read it in u); returns (turn rate, command, its rate); the law's memory is not advanced
-    x, y, chi_d, rate, _ = _command(opts, lp, cp, vp, s, u, nx, ny, ls)
-    if not STAGE_RATE:  # a compile-time constant: the unread rate becomes dead code
+def _stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls, end):
+    # one Runge–Kutta stage at (t, s): the law's command and the derivative into sdot; at a
+    # step end (``end``) also the geometry and ė (for the events and metrics). Returns
+    # (e, ė, d, γ, turn rate, saturated, command, its rate, the law's memory after the cycle);
+    # e, ė, d and γ are 0 at an inner stage, whose rate is 0 unless a vehicle reads it
+    x, y, chi_d, rate, ls_new = _command(opts, lp, cp, vp, s, u, nx, ny, ls)
+    if not end and not (STAGE_RATE and opts.stage_rate):  # STAGE_RATE False: dead code
         rate = 0.0
         u[1] = 0.0
-    GEO(cp, x, y, u)
+    d = g = e = r1 = 0.0
+    if end or USES_GEOMETRY:  # inner stages fill the geometry only for vehicles that read it
+        d, g, e, r1 = _geometry(cp, x, y, u)  # r(γ) = d − e
     w, sat = RHS(vp, t, s, u, sdot, aux)
-    return w, chi_d, rate
-
-
-@nb.njit(forceinline=True)
-def _stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls):
-    # a step end: the derivative, the geometry and ė (for the events and metrics), and the
-    # law's memory after this control cycle
-    x, y, chi_d, rate, ls_new = _command(opts, lp, cp, vp, s, u, nx, ny, ls)
-    d, g, e, r1 = _geometry(cp, x, y, u)  # r(γ) = d − e
-    w, sat = RHS(vp, t, s, u, sdot, aux)
-    px = x - cp[1]
-    py = y - cp[2]
-    if d > 0.0:
-        ddot = (px * sdot[0] + py * sdot[1]) / d
-        gdot = (px * sdot[1] - py * sdot[0]) / (d * d)
-    else:
-        ddot = math.nan
-        gdot = math.nan
-    edot = ddot - r1 * gdot
+    edot = 0.0
+    if end:
+        px = x - cp[1]
+        py = y - cp[2]
+        if d > 0.0:
+            ddot = (px * sdot[0] + py * sdot[1]) / d
+            gdot = (px * sdot[1] - py * sdot[0]) / (d * d)
+        else:
+            ddot = math.nan
+            gdot = math.nan
+        edot = ddot - r1 * gdot
     return e, edot, d, g, w, sat, chi_d, rate, ls_new
 
 
-
-
-
-
-
 @nb.njit(forceinline=True)
-def _inner_stages(opts, lp, cp, vp, t, w6, u, aux, nx, ny, ls, w):
-    # RK4 stages 2-4 in one loop (one copy of the inlined law and vehicle): stage q + 2 at
-    # t + c·dt from s + c·dt·k_(q+1), weights 2, 2, 1; returns the step's speed and ω² sums
-    # (RK weights, stage 1 included) and whether the law was defined at every stage
+def _stage_input(w6, q, dt):
+    # the state RK4 stage q is evaluated at: s (q = 0, the step end) or s + c·dt·k_q in the
+    # scratch row (q = 1, 2, 3: c = ½, ½, 1); returns (state, time offset c·dt [s], the row
+    # k_(q+1) goes to)
     s = w6[0]
+    if q == 0:
+        return s, 0.0, w6[2]
     tmp = w6[1]
-    k1 = w6[2]
-    dt = opts.dt
-    sp_sum = math.sqrt(k1[0] * k1[0] + k1[1] * k1[1])
-    w2_sum = w * w
-    feasible = True
-    for q in range(3):
-        c = 1.0 if q == 2 else 0.5
-        kq = w6[2 + q]
-        kn = w6[3 + q]
-        for m in range(s.size):
-            tmp[m] = s[m] + c * dt * kq[m]
-        wq, cq, rq = _inner_stage(opts, lp, cp, vp, t + c * dt, tmp, u, kn, aux, nx, ny, ls)
-        wt = 1.0 if q == 2 else 2.0
-        sp_sum += wt * math.sqrt(kn[0] * kn[0] + kn[1] * kn[1])
-        w2_sum += wt * wq * wq
-        feasible = feasible and math.isfinite(cq) and math.isfinite(rq)
-    return sp_sum, w2_sum, feasible
-
-
-
+    kq = w6[1 + q]
+    c = 1.0 if q == 3 else 0.5
+    for m in range(s.size):
+        tmp[m] = s[m] + c * dt * kq[m]
+    return tmp, c * dt, w6[2 + q]
 
 
 @nb.njit(cache=CACHE)
@@ -176,12 +160,31 @@ def run_one(opts, runs, out, j, work, u, aux):
     status, ls, e, ed, t, i = STATUS_OK, 0.0, 0.0, 0.0, 0.0, 0
     tally = Tally(False, math.nan, math.nan, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                   0.0, 0.0)
+    q, sp_sum, w2_sum, feasible = 0, 0.0, 0.0, True
     while True:
-        # step end i (i = 0: the start): derivative, geometry and ė, then the events and
-        # metrics; one call site, so the law and vehicle are inlined once here
+        # stage q of step i (q = 0: the step end i; i = 0: the start); one call site, so the
+        # law and the vehicle are inlined once
+        x, c_dt, k = _stage_input(w6, q, dt)
+        e_q, ed_q, d, g, w, sat, chi_d, rate, ls_q = _stage(opts, lp, cp, vp, i * dt + c_dt, x,
+                                                           u, k, aux, nx, ny, ls, q == 0)
+        if q > 0:
+            # an inner stage; after the last one, the RK4 update
+            sp_sum, w2_sum, feasible = _stage_sums(q, k, w, chi_d, rate, sp_sum, w2_sum,
+                                                   feasible)
+            if q < 3:
+                q += 1
+                continue
+            if not feasible:
+                status = STATUS_INFEASIBLE
+                break
+            tally = _advance(tally, w6, dt, sp_sum, w2_sum)
+            i += 1
+            nx, ny = _noise(std, seed, i)
+            q = 0
+            continue
+        # the step end: the record, the events and metrics, the early stops
         e_old, ed_old = e, ed
-        e, ed, d, g, w, sat, chi_d, rate, ls = _stage(opts, lp, cp, vp, i * dt, s, u, k1, aux,
-                                                     nx, ny, ls)
+        e, ed, ls = e_q, ed_q, ls_q
         if opts.do_rec and i % opts.rec_every == 0:  # also the sample an early stop describes
             _record(rec, i // opts.rec_every, s, aux, e, d, g, w, chi_d, rate, k1, s.size,
                     opts.naux)
@@ -196,14 +199,8 @@ def run_one(opts, runs, out, j, work, u, aux):
             tally = _accumulate(opts, tally, i, eps, e_old, ed_old, e, ed, w, sat, aux, stats)
         if i >= opts.n_steps or status != STATUS_OK:
             break
-        sp_sum, w2_sum, feasible = _inner_stages(opts, lp, cp, vp, t, w6, u, aux, nx, ny, ls,
-                                                 w)
-        if not feasible:
-            status = STATUS_INFEASIBLE
-            break
-        tally = _advance(tally, w6, dt, sp_sum, w2_sum)
-        i += 1
-        nx, ny = _noise(std, seed, i)
+        sp_sum, w2_sum, feasible = _stage_sums(0, k1, w, chi_d, rate, 0.0, 0.0, True)
+        q = 1
     _finish(met, tally, stats, opts.naux, status, t, e)
     return i
 

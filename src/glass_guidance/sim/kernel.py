@@ -3,7 +3,7 @@ the named structures a batch is passed in, the standoff geometry of a stage and 
 of a sample.
 
 The run loop that uses them is :mod:`glass_guidance.sim.integrator_template`, instantiated per
-law × vehicle pair by :mod:`glass_guidance.sim.integrator`; the vector path
+vehicle by :mod:`glass_guidance.sim.integrator`; the vector path
 (:mod:`glass_guidance.sim.vector`) takes the same :class:`RunOptions`, :class:`RunInputs` and
 :class:`RunOutputs`.
 """
@@ -73,6 +73,12 @@ class RunOptions(NamedTuple):
         Length [s] of the final window of the steady-state statistics.
     naux : int
         Auxiliary outputs of the vehicle.
+    law : int
+        The law's index in the integrator's table of built-in laws (−1: an integrator
+        specialised on one law); set by :func:`glass_guidance.sim.integrator.call_run_batch`.
+    stage_rate : bool
+        Inner stages pass the command's rate (see
+        :class:`~glass_guidance.sim.integrator.IntegratorKey`).
     """
 
     ideal: bool
@@ -83,6 +89,8 @@ class RunOptions(NamedTuple):
     do_rec: bool
     t_ss: float
     naux: int
+    law: int = -1
+    stage_rate: bool = True
 
 
 class RunInputs(NamedTuple):

@@ -1,13 +1,15 @@
-"""The law-independent pieces of the scalar integrator's step, compiled once per machine.
+"""The law- and vehicle-independent pieces of the scalar integrator's step, compiled once
+per machine.
 
-:mod:`glass_guidance.sim.integrator_template` is instantiated once per law × vehicle pair;
-what does not depend on the pair lives here, so it is compiled once (``cache=True``) and not
-again for every pair: the statistics' start values (:func:`_first_sample`), the early stops
-(:func:`_stop_status`), the tube events and running statistics (:func:`_accumulate`,
-:func:`_extremes`), the RK4 update (:func:`_advance`), the step's measurement noise
-(:func:`_noise`) and the metrics row (:func:`_finish`). LLVM inlines them into each pair's run
-loop (``forceinline``), so the compiled loop is the one long function it would be with them in
-the template. Every array they take is a borrowed view (:mod:`glass_guidance.sim.borrow`).
+:mod:`glass_guidance.sim.integrator_template` is instantiated once per vehicle (and once per
+plug-in law); what depends on neither lives here, so it is compiled once (``cache=True``) and
+not again for every integrator: the statistics' start values (:func:`_first_sample`), the
+early stops (:func:`_stop_status`), the tube events and running statistics
+(:func:`_accumulate`, :func:`_extremes`), a stage's RK-weighted sums (:func:`_stage_sums`),
+the RK4 update (:func:`_advance`), the step's measurement noise (:func:`_noise`) and the
+metrics row (:func:`_finish`). LLVM inlines them into each integrator's run loop
+(``forceinline``), so the compiled loop is the one long function it would be with them in the
+template. Every array they take is a borrowed view (:mod:`glass_guidance.sim.borrow`).
 """
 
 from __future__ import annotations
@@ -147,6 +149,18 @@ def _advance(tally, w6, dt, sp_sum, w2_sum):
     return Tally(tl.inside, tl.first, tl.last_exit, tl.settle, tl.peak, tl.nsat, tl.nsamp,
                  tl.path + dt / 6.0 * sp_sum, tl.effort + dt / 6.0 * w2_sum, tl.ss_sum,
                  tl.ss_n, tl.minr, tl.maxr, tl.e0)
+
+
+@nb.njit(cache=True, forceinline=True)
+def _stage_sums(q, k, w, chi_d, rate, sp_sum, w2_sum, feasible):
+    # RK4 stage q's share (weights 1, 2, 2, 1 for q = 0..3) of the step's speed and ω² sums
+    # (k: the stage's derivative, w: its turn rate [rad/s]) and whether the law was defined
+    # at every inner stage (q = 0 starts the sums)
+    if q == 0:
+        return math.sqrt(k[0] * k[0] + k[1] * k[1]), w * w, True
+    wt = 1.0 if q == 3 else 2.0
+    return (sp_sum + wt * math.sqrt(k[0] * k[0] + k[1] * k[1]), w2_sum + wt * w * w,
+            feasible and math.isfinite(chi_d) and math.isfinite(rate))
 
 
 @nb.njit(cache=True, forceinline=True)

@@ -1,0 +1,123 @@
+"""One compiled integrator per vehicle serves every built-in law (the law chosen at run time).
+
+The shared integrator must give each law exactly the results of an integrator specialised on
+that law, pick the right law from its index, and leave a plug-in law (defined outside the
+package) on an integrator of its own.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+import pytest
+
+from glass_guidance.geometry import Circle
+from glass_guidance.laws import Glass, dispatch
+from glass_guidance.laws.base import LAWS
+from glass_guidance.laws.registry import make_law
+from glass_guidance.sim import integrator, simulate
+from glass_guidance.sim.simulate import _batch_key
+from glass_guidance.vehicles import CourseLoop, Kinematic
+
+CIRCLE = Circle(radius=200.0)
+STARTS = np.array([[450.0, -250.0], [-300.0, 520.0], [60.0, 10.0], [0.0, 900.0]])
+
+
+def _key(name: str, vehicle_type: type = CourseLoop) -> integrator.IntegratorKey:
+    vehicle = vehicle_type(speed=20.0)
+    return _batch_key(LAWS[name], vehicle_type, vehicle.params())
+
+
+def test_every_built_in_law_on_a_vehicle_shares_one_integrator():
+    names = LAWS.names()
+    assert len(names) >= 6
+    table = dispatch.law_table(LAWS, stateful=True)
+    compiled = [integrator.compiled_key(_key(n)) for n in names]
+    # one integrator (the law left to run time) and every law's own index into the table
+    assert len({key for key, _ in compiled}) == 1
+    assert compiled[0][0].law is None
+    assert sorted(i for _, i in compiled) == list(range(len(table)))
+    for n, (_, i) in zip(names, compiled, strict=True):
+        cls = LAWS[n]
+        assert table[i][0] is (cls.stateful_kernel or cls.kernel)
+        assert table[i][1] == (cls.stateful_kernel is not None)
+    # batch_kernel is that one integrator for each law; another vehicle has its own
+    assert len({id(integrator.batch_kernel(_key(n))) for n in names}) == 1
+    assert integrator.batch_kernel(_key("glass", Kinematic)) is not \
+        integrator.batch_kernel(_key("glass"))
+    # what the run reads at run time: the law's index and whether inner stages pass the rate
+    opts = integrator.run_options(_key("l1"), _run_options())
+    assert opts.law == dict((n, i) for n, (_, i) in zip(names, compiled, strict=True))["l1"]
+    assert opts.stage_rate == _key("l1").stage_rate
+
+
+def _run_options():
+    from glass_guidance.sim.kernel import RunOptions
+
+    return RunOptions(False, 0.0, 10, 0.01, 1, False, 20.0, 0)
+
+
+@nb.njit(cache=False, inline="always")
+def _outside_kernel(lp, cp, x, y, chi, speed, ideal):  # pragma: no cover - compiled
+    return 0.0, 0.0
+
+
+def test_a_law_defined_outside_the_package_gets_its_own_integrator():
+    key = integrator.integrator_key(_outside_kernel, CourseLoop)
+    compiled, index = integrator.compiled_key(key)
+    assert compiled is key and index == -1
+    assert "LAW_ID" in integrator.integrator_source(key, cache=False)
+    assert "LAW0" not in integrator.integrator_source(key, cache=False)
+
+
+@pytest.fixture
+def every_law_on_its_own(monkeypatch):
+    """Call to empty the table of built-in laws: each law then compiles loops of its own (the
+    evaluator's memo is cleared before and after, so no other test sees them)."""
+    from glass_guidance.laws import base
+
+    def empty() -> None:
+        monkeypatch.setattr(dispatch, "law_table", lambda laws, stateful: ())
+        base._evaluator.cache_clear()
+
+    yield empty
+    base._evaluator.cache_clear()
+
+
+@pytest.mark.parametrize("name", ["l1", "arcsine"])
+def test_the_shared_integrator_gives_a_law_the_results_of_its_own(every_law_on_its_own, name):
+    # l1 carries memory (its latch), arcsine stops where it is undefined (infeasible runs)
+    law = make_law(name, CIRCLE)
+    veh = Kinematic(speed=20.0)
+    kw = dict(t_final=40.0, tube=0.5, dt=0.02, record=True, record_dt=0.5)
+    shared = simulate(law, veh, STARTS, **kw)
+    assert integrator.compiled_key(_key(name, Kinematic))[1] >= 0
+    every_law_on_its_own()
+    assert integrator.compiled_key(_key(name, Kinematic))[1] == -1
+    own = simulate(law, veh, STARTS, **kw)
+    np.testing.assert_array_equal(shared.metric_values, own.metric_values)
+    np.testing.assert_array_equal(shared.records, own.records)
+    assert list(shared.status) == list(own.status)
+    # and the law it ran is the one asked for: another law's results differ
+    other = simulate(Glass(CIRCLE, k=0.02), veh, STARTS, **kw)
+    assert not np.array_equal(other.records, shared.records, equal_nan=True)
+
+
+def test_every_built_in_law_evaluates_through_one_compiled_loop(every_law_on_its_own):
+    from glass_guidance.laws import base
+
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(-600.0, 600.0, (2, 50))
+    course = rng.uniform(-np.pi, np.pi, 50)
+    laws = [make_law(n, CIRCLE) for n in LAWS.names()]
+    shared = [law.command(x, y, course, 20.0) for law in laws]
+    loops = {base._evaluator(type(law).kernel) for law in laws}
+    assert len({id(fn) for fn, _ in loops}) == 1
+    assert sorted(i for _, i in loops) == list(range(len(laws)))
+    every_law_on_its_own()
+    for law, cmd in zip(laws[:2], shared[:2], strict=True):  # a loop of its own each
+        own = law.command(x, y, course, 20.0)
+        assert base._evaluator(type(law).kernel)[1] == -1
+        np.testing.assert_array_equal(cmd.course, own.course)
+        np.testing.assert_array_equal(cmd.course_rate, own.course_rate)
+    assert not np.array_equal(shared[0].course, shared[1].course)
