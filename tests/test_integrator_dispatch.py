@@ -17,7 +17,7 @@ from glass_guidance.laws.base import LAWS
 from glass_guidance.laws.registry import make_law
 from glass_guidance.sim import integrator, simulate
 from glass_guidance.sim.simulate import _batch_key
-from glass_guidance.vehicles import CourseLoop, Kinematic
+from glass_guidance.vehicles import OS4, CourseLoop, Kinematic
 
 CIRCLE = Circle(radius=200.0)
 STARTS = np.array([[450.0, -250.0], [-300.0, 520.0], [60.0, 10.0], [0.0, 900.0]])
@@ -35,7 +35,7 @@ def test_every_built_in_law_on_a_vehicle_shares_one_integrator():
     compiled = [integrator.compiled_key(_key(n)) for n in names]
     # one integrator (the law left to run time) and every law's own index into the table
     assert len({key for key, _ in compiled}) == 1
-    assert compiled[0][0].law is None
+    assert compiled[0][0].law == table
     assert sorted(i for _, i in compiled) == list(range(len(table)))
     for n, (_, i) in zip(names, compiled, strict=True):
         cls = LAWS[n]
@@ -55,6 +55,25 @@ def _run_options():
     from glass_guidance.sim.kernel import RunOptions
 
     return RunOptions(False, 0.0, 10, 0.01, 1, False, 20.0, 0)
+
+
+def test_a_later_registration_never_changes_the_compiled_table():
+    # a law registered by a user (here a subclass that inherits GLASS's kernel, named to sort
+    # first) leaves the table, and so every index, as it was; it flies GLASS's entry
+    table = dispatch.law_table(LAWS, stateful=True)
+    before = {n: integrator.compiled_key(_key(n)) for n in LAWS.names()}
+
+    class FirstGlass(Glass):
+        name = "aaa-first-glass"
+
+    LAWS.register(FirstGlass)
+    try:
+        assert dispatch.law_table(LAWS, stateful=True) == table
+        for n, compiled in before.items():
+            assert integrator.compiled_key(_key(n)) == compiled
+        assert integrator.compiled_key(_key("aaa-first-glass")) == before["glass"]
+    finally:
+        del LAWS._classes["aaa-first-glass"]
 
 
 @nb.njit(cache=False, inline="always")
@@ -77,29 +96,37 @@ def every_law_on_its_own(monkeypatch):
     from glass_guidance.laws import base
 
     def empty() -> None:
-        monkeypatch.setattr(dispatch, "law_table", lambda laws, stateful: ())
+        for module in (integrator, base):  # where the simulator and the evaluator read it
+            monkeypatch.setattr(module, "law_table", lambda laws, stateful: ())
         base._evaluator.cache_clear()
 
     yield empty
     base._evaluator.cache_clear()
 
 
-@pytest.mark.parametrize("name", ["l1", "arcsine"])
-def test_the_shared_integrator_gives_a_law_the_results_of_its_own(every_law_on_its_own, name):
-    # l1 carries memory (its latch), arcsine stops where it is undefined (infeasible runs)
+@pytest.mark.parametrize("name, vehicle", [
+    ("l1", Kinematic(speed=20.0)),  # memory (its latch); the rate passed at inner stages
+    ("arcsine", Kinematic(speed=20.0)),  # stops where it is undefined (infeasible runs)
+    ("glass", CourseLoop(speed=20.0)),  # inner stages pass no rate (run-time flag vs compiled)
+    pytest.param("npfg", OS4(), marks=pytest.mark.slow),  # inner stages fill the geometry
+])
+def test_the_shared_integrator_gives_a_law_the_results_of_its_own(every_law_on_its_own, name,
+                                                                   vehicle):
     law = make_law(name, CIRCLE)
-    veh = Kinematic(speed=20.0)
+    veh = vehicle
     kw = dict(t_final=40.0, tube=0.5, dt=0.02, record=True, record_dt=0.5)
     shared = simulate(law, veh, STARTS, **kw)
-    assert integrator.compiled_key(_key(name, Kinematic))[1] >= 0
+    key = _batch_key(LAWS[name], type(veh), veh.params())
+    assert integrator.compiled_key(key)[1] >= 0
     every_law_on_its_own()
-    assert integrator.compiled_key(_key(name, Kinematic))[1] == -1
+    assert integrator.compiled_key(key)[1] == -1
     own = simulate(law, veh, STARTS, **kw)
     np.testing.assert_array_equal(shared.metric_values, own.metric_values)
     np.testing.assert_array_equal(shared.records, own.records)
     assert list(shared.status) == list(own.status)
     # and the law it ran is the one asked for: another law's results differ
-    other = simulate(Glass(CIRCLE, k=0.02), veh, STARTS, **kw)
+    other = simulate(make_law("nelson" if name == "glass" else "glass", CIRCLE), veh, STARTS,
+                     **kw)
     assert not np.array_equal(other.records, shared.records, equal_nan=True)
 
 

@@ -41,7 +41,7 @@ from glass_guidance.core.plugin import Registry, check_params, param_fields
 from glass_guidance.core.specialise import specialise
 from glass_guidance.geometry.curves import CURVES, Curve
 from glass_guidance.geometry.kernels import polar_rates
-from glass_guidance.laws.dispatch import dispatch_source, law_index, table_kernels
+from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
 
 __all__ = ["GuidanceLaw", "LoiterLaw", "LawCommand", "LAWS", "evaluate_kernel",
            "stateful_law_source", "look_angle_command"]
@@ -87,10 +87,11 @@ _ONE_LAW = ("import numba as nb\n\n\n@nb.njit(forceinline=True)\n"
 def _evaluator(kernel: Any) -> tuple[Any, int]:
     # the compiled loop and the law's index in it: one loop for every built-in law, or one
     # specialised on a plug-in law
-    index = law_index(LAWS, kernel, stateful=False)
+    table = law_table(LAWS, stateful=False)
+    index = law_index(table, kernel)
     if index >= 0:
-        return specialise(_EVALUATE, table_kernels(LAWS, stateful=False),
-                          dispatch_source(LAWS, stateful=False))["evaluate"], index
+        return specialise(_EVALUATE, table_kernels(table),
+                          dispatch_source(table, stateful=False))["evaluate"], index
     return specialise(_EVALUATE, {"LAW": kernel}, _ONE_LAW)["evaluate"], -1
 
 

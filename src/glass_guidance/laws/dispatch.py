@@ -4,11 +4,17 @@ A template specialised on a law kernel (:mod:`glass_guidance.core.specialise`) c
 per kernel. Bound instead to every built-in law at once, with the law's index read at run time,
 it compiles once for all of them: a process that flies or evaluates several laws (``glass
 compare``, tuning, the reproduction's comparison) pays one compilation, not one per law. The
-results are the same to the bit; the branch on a run-wide index costs nothing measurable.
+results are the same to the bit.
 
-Only the package's own laws are in the table (:func:`~glass_guidance.core.specialise.cacheable`
-kernels): a user's plug-in law keeps a template specialised on it, compiled in memory, so the
-compile cache never holds code inlining a module its key does not cover.
+The table holds the laws the package itself defines and registers, whose kernels are the
+package's own (:func:`~glass_guidance.core.specialise.cacheable`), each kernel once, in name
+order: a user's registration never changes it, so an index read at run time always names the
+law the table was compiled with. A law class defined elsewhere that flies a built-in kernel
+(a subclass that inherits it) runs on that kernel's entry; any other law keeps a template
+specialised on it, compiled in memory, so the compile cache never holds code inlining a module
+its key does not cover. Callers pass the table itself into what they compile
+(:func:`table_kernels`, :func:`dispatch_source`) and look indices up in that same table
+(:func:`law_index`).
 """
 
 from __future__ import annotations
@@ -19,47 +25,52 @@ from typing import Any
 from glass_guidance.core.plugin import Registry
 from glass_guidance.core.specialise import cacheable
 
-__all__ = ["law_table", "law_index", "table_kernels", "dispatch_source"]
+__all__ = ["LawTable", "law_table", "law_index", "table_kernels", "dispatch_source"]
+
+#: ``((kernel, has memory), ...)``: what one dispatching loop is compiled with
+LawTable = tuple[tuple[Any, bool], ...]
+
+_PACKAGE = __name__.split(".")[0] + "."
 
 
-def law_table(laws: Registry[Any], stateful: bool) -> tuple[tuple[Any, bool], ...]:
-    """``(kernel, has memory)`` of every law of the registry ``laws`` (the package's
-    :data:`~glass_guidance.laws.base.LAWS`) whose kernel is the package's own, in name order.
+def law_table(laws: Registry[Any], stateful: bool) -> LawTable:
+    """``(kernel, has memory)`` of the package's own laws in the registry ``laws`` (the
+    package's :data:`~glass_guidance.laws.base.LAWS`), each kernel once, in name order.
     ``stateful``: each law's ``stateful_kernel`` where it has one (the simulator's signature),
     else every law's ``kernel`` (:meth:`~glass_guidance.laws.base.GuidanceLaw.command`'s)."""
-    return _table(tuple(cls for _, cls in sorted(laws.items())), stateful)
+    own = tuple(cls for name, cls in sorted(laws.items())
+                if getattr(cls, "__module__", "").startswith(_PACKAGE))
+    return _table(own, stateful)
 
 
 @functools.cache
-def _table(classes: tuple[Any, ...], stateful: bool) -> tuple[tuple[Any, bool], ...]:
-    table = []
+def _table(classes: tuple[Any, ...], stateful: bool) -> LawTable:
+    table: list[tuple[Any, bool]] = []
     for cls in classes:
         memory = stateful and cls.stateful_kernel is not None
         kernel = cls.stateful_kernel if memory else cls.kernel
         kernel = getattr(kernel, "__func__", kernel)
-        if kernel is not None and cacheable(kernel):
+        if kernel is not None and cacheable(kernel) and all(k is not kernel for k, _ in table):
             table.append((kernel, memory))
     return tuple(table)
 
 
-def law_index(laws: Registry[Any], kernel: Any, stateful: bool) -> int:
-    """Index of ``kernel`` in :func:`law_table` (``laws``, ``stateful``), or −1 if it is not
-    there."""
+def law_index(table: LawTable, kernel: Any) -> int:
+    """Index of ``kernel`` in ``table``, or −1 if it is not there."""
     kernel = getattr(kernel, "__func__", kernel)
-    for i, (k, _) in enumerate(law_table(laws, stateful)):
+    for i, (k, _) in enumerate(table):
         if k is kernel:
             return i
     return -1
 
 
-def table_kernels(laws: Registry[Any], stateful: bool) -> dict[str, Any]:
-    """The bindings ``{"LAW0": kernel, ...}`` :func:`dispatch_source` calls."""
-    return {f"LAW{i}": k for i, (k, _) in enumerate(law_table(laws, stateful))}
+def table_kernels(table: LawTable) -> dict[str, Any]:
+    """The bindings ``{"LAW0": kernel, ...}`` that :func:`dispatch_source` calls."""
+    return {f"LAW{i}": k for i, (k, _) in enumerate(table)}
 
 
-def dispatch_source(laws: Registry[Any], stateful: bool) -> str:
-    """Python text of ``LAW_ID``: law ``law`` of :func:`law_table` (``laws``, ``stateful``),
-    inlined.
+def dispatch_source(table: LawTable, stateful: bool) -> str:
+    """Python text of ``LAW_ID``: law ``law`` of ``table``, inlined.
 
     ``stateful``: ``LAW_ID(law, lp, cp, x, y, chi, speed, ideal, state) -> (chi_d, rate,
     state)``, a law without memory passing the state through; else ``LAW_ID(law, lp, cp, x,
@@ -69,7 +80,7 @@ def dispatch_source(laws: Registry[Any], stateful: bool) -> str:
     state = ", state" if stateful else ""
     lines = ["import math", "import numba as nb", "", "",
              "@nb.njit(forceinline=True)", f"def LAW_ID(law, {args}{state}):"]
-    for i, (_, memory) in enumerate(law_table(laws, stateful)):
+    for i, (_, memory) in enumerate(table):
         lines.append(f"    if law == {i}:")
         if memory:
             lines.append(f"        return LAW{i}({args}, state)")

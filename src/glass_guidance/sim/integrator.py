@@ -43,7 +43,7 @@ import numpy as np
 
 from glass_guidance.core.specialise import bound_source, specialise
 from glass_guidance.laws.base import LAWS, stateful_law_source
-from glass_guidance.laws.dispatch import dispatch_source, law_index, table_kernels
+from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
 from glass_guidance.sim.compose import COMPOSE_SOURCE
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 
@@ -59,8 +59,9 @@ class IntegratorKey:
 
     Attributes
     ----------
-    law : Dispatcher
-        The law kernel (its ``stateful_kernel`` when ``stateful``).
+    law : Dispatcher or tuple
+        The law kernel (its ``stateful_kernel`` when ``stateful``); in the key of an integrator
+        for every built-in law (:func:`compiled_key`), the table of their kernels.
     pose : Dispatcher
         The vehicle's pose kernel.
     rhs : Dispatcher or None
@@ -71,8 +72,12 @@ class IntegratorKey:
     uses_geometry : bool
         Inner stages fill the standoff geometry of ``u`` (vehicles that read it).
     stage_rate : bool
-        Inner stages pass the command's rate (False: some vehicle of the batch reads it, see
-        :meth:`Vehicle.reads_command_rate`; then inner stages check only the command for NaN).
+        Inner stages pass the command's rate (True: the law is rate-native or some vehicle of
+        the batch reads the rate, see :meth:`Vehicle.reads_command_rate`; False: inner stages
+        pass 0 and check only the command for NaN). A compile-time flag of an integrator
+        specialised on one law, a run-time one (:attr:`RunOptions.stage_rate
+        <glass_guidance.sim.kernel.RunOptions.stage_rate>`) of the integrator for every
+        built-in law.
     stateful : bool
         The law kernel carries one scalar of memory (committed at step ends).
     """
@@ -88,19 +93,25 @@ class IntegratorKey:
 
 
 def compiled_key(key: IntegratorKey) -> tuple[IntegratorKey, int]:
-    """The integrator ``key`` runs on and the law's index in it: the vehicle's integrator for
-    every built-in law (law ``None``; the index into
-    :func:`~glass_guidance.laws.dispatch.law_table`, and the command's rate a run-time flag),
-    else ``key`` itself and −1."""
-    index = law_index(LAWS, key.law, stateful=True)
+    """The integrator ``key`` runs on and the law's index in it: for a built-in law the
+    vehicle's integrator for every built-in law (its ``law`` the
+    :func:`~glass_guidance.laws.dispatch.law_table` it is compiled with, the command's rate a
+    run-time flag) and the law's index in that table; else ``key`` itself and −1."""
+    table = law_table(LAWS, stateful=True)
+    index = law_index(table, key.law)
     if index >= 0:
-        return dataclasses.replace(key, law=None, stage_rate=True, stateful=False), index
+        return dataclasses.replace(key, law=table, stage_rate=True, stateful=False), index
     return key, -1
 
 
+def _dispatches(key: IntegratorKey) -> bool:
+    # the key of an integrator for every built-in law (its law is the table)
+    return isinstance(key.law, tuple)
+
+
 def _kernels(key: IntegratorKey) -> dict[str, Any]:
-    if key.law is None:
-        kernels = table_kernels(LAWS, stateful=True)
+    if _dispatches(key):
+        kernels = table_kernels(key.law)
     else:
         kernels = {"LAW": key.law}
     kernels["POSE"] = key.pose
@@ -116,8 +127,8 @@ def _header(key: IntegratorKey) -> str:
     dispatch on the built-in laws), the composed right-hand side and the flags."""
     lines = ["import math", "import numba as nb",
              f"STAGE_RATE = {key.stage_rate}", f"USES_GEOMETRY = {key.uses_geometry}", ""]
-    if key.law is None:
-        lines.append(dispatch_source(LAWS, stateful=True))
+    if _dispatches(key):
+        lines.append(dispatch_source(key.law, stateful=True))
     else:
         lines += [stateful_law_source(key.stateful), "",
                   "@nb.njit(forceinline=True)",
@@ -135,8 +146,10 @@ def integrator_source(key: IntegratorKey, cache: bool = True) -> str:
 
 
 def batch_kernel(key: IntegratorKey) -> Any:
-    """The compiled batch integrator ``run_batch`` ``key`` runs on (built once per process;
-    pass it the options of :func:`run_options`)."""
+    """The compiled batch integrator ``run_batch`` ``key`` runs on (built once per process).
+
+    Pass it the options of :func:`run_options`: an integrator for every built-in law reads the
+    law from them (left at −1, every run would be "infeasible")."""
     return _compiled_kernel(compiled_key(key)[0])
 
 
@@ -194,8 +207,9 @@ def call_run_batch(key: IntegratorKey, opts: RunOptions, runs: RunInputs, out: R
     """
     from concurrent.futures import ThreadPoolExecutor
 
-    run_batch = batch_kernel(key)
-    opts = run_options(key, opts)
+    compiled, index = compiled_key(key)  # one look-up: the integrator and the index agree
+    run_batch = _compiled_kernel(compiled)
+    opts = opts._replace(law=index, stage_rate=key.stage_rate)
     n = runs.s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))

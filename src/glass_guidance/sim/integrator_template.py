@@ -83,9 +83,10 @@ def _stage(opts, lp, cp, vp, t, s, u, sdot, aux, nx, ny, ls, end):
     # one Runge–Kutta stage at (t, s): the law's command and the derivative into sdot; at a
     # step end (``end``) also the geometry and ė (for the events and metrics). Returns
     # (e, ė, d, γ, turn rate, saturated, command, its rate, the law's memory after the cycle);
-    # e, ė, d and γ are 0 at an inner stage, whose rate is 0 unless a vehicle reads it
+    # ė is 0 at an inner stage (e, d and γ too unless USES_GEOMETRY), whose rate is 0 unless
+    # the stage passes it; the law computes the rate at every stage (the step end needs it)
     x, y, chi_d, rate, ls_new = _command(opts, lp, cp, vp, s, u, nx, ny, ls)
-    if not end and not (STAGE_RATE and opts.stage_rate):  # STAGE_RATE False: dead code
+    if not end and not (STAGE_RATE and opts.stage_rate):
         rate = 0.0
         u[1] = 0.0
     d = g = e = r1 = 0.0

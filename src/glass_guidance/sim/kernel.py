@@ -176,12 +176,6 @@ def _geometry(cp, x, y, u):
     return d, g, e, r1
 
 
-@nb.njit(forceinline=True)
-def _no_geometry(cp, x, y, u):
-    # inner stages of vehicles that do not read the geometry in u
-    return 0.0, 0.0, 0.0, 0.0
-
-
 @nb.njit(cache=True)
 def _record(rec, j, s, aux, e, d, g, w, chi_d, rate, sdot, ns, naux):
     rec[j, R_X] = s[0]

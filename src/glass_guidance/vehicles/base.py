@@ -121,8 +121,8 @@ class Vehicle:
         ``vp`` (shape (N, n_params)) when driven by a course law.
 
         True by default (safe); a vehicle that provably ignores it (e.g. a course loop without
-        feed-forward) returns False, and the simulator then skips the law's rate computation at
-        the inner Runge–Kutta stages (rate-native laws always pass it).
+        feed-forward) returns False, and the simulator's inner Runge–Kutta stages then pass it
+        0 and check only the command for NaN (rate-native laws always pass it).
         """
         return True
 
