@@ -72,6 +72,10 @@ def test_a_later_registration_never_changes_the_compiled_table():
         for n, compiled in before.items():
             assert integrator.compiled_key(_key(n)) == compiled
         assert integrator.compiled_key(_key("aaa-first-glass")) == before["glass"]
+        x, y = np.array([450.0, -300.0]), np.array([-250.0, 520.0])
+        mine, glass = FirstGlass(CIRCLE).command(x, y), Glass(CIRCLE).command(x, y)
+        np.testing.assert_array_equal(mine.course, glass.course)
+        np.testing.assert_array_equal(mine.course_rate, glass.course_rate)
     finally:
         del LAWS._classes["aaa-first-glass"]
 
@@ -107,8 +111,8 @@ def every_law_on_its_own(monkeypatch):
 @pytest.mark.parametrize("name, vehicle", [
     ("l1", Kinematic(speed=20.0)),  # memory (its latch); the rate passed at inner stages
     ("arcsine", Kinematic(speed=20.0)),  # stops where it is undefined (infeasible runs)
-    ("glass", CourseLoop(speed=20.0)),  # inner stages pass no rate (run-time flag vs compiled)
-    pytest.param("npfg", OS4(), marks=pytest.mark.slow),  # inner stages fill the geometry
+    ("glass", CourseLoop(speed=20.0)),  # the course loop: its integrator shared with the others
+    pytest.param("npfg", OS4(), marks=pytest.mark.slow),  # a composed controller + plant
 ])
 def test_the_shared_integrator_gives_a_law_the_results_of_its_own(every_law_on_its_own, name,
                                                                    vehicle):

@@ -32,7 +32,7 @@ def no_side_effects(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Figure, "savefig", forbidden)
     monkeypatch.setattr(sim_integrator, "call_run_batch", forbidden)
-    monkeypatch.setattr(sim_integrator, "batch_kernel", forbidden)
+    monkeypatch.setattr(sim_integrator, "_compiled_kernel", forbidden)
     yield tmp_path
     assert list(tmp_path.iterdir()) == []
 
