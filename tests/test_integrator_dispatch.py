@@ -46,7 +46,8 @@ def test_every_built_in_law_on_a_vehicle_shares_one_integrator():
     assert integrator.batch_kernel(_key("glass", Kinematic)) is not \
         integrator.batch_kernel(_key("glass"))
     # what the run reads at run time: the law's index and whether inner stages pass the rate
-    opts = integrator.run_options(_key("l1"), _run_options())
+    run_batch, opts = integrator.prepare(_key("l1"), _run_options())
+    assert run_batch is integrator.batch_kernel(_key("l1"))
     assert opts.law == dict((n, i) for n, (_, i) in zip(names, compiled, strict=True))["l1"]
     assert opts.stage_rate == _key("l1").stage_rate
 
@@ -88,9 +89,11 @@ def _outside_kernel(lp, cp, x, y, chi, speed, ideal):  # pragma: no cover - comp
 def test_a_law_defined_outside_the_package_gets_its_own_integrator():
     key = integrator.integrator_key(_outside_kernel, CourseLoop)
     compiled, index = integrator.compiled_key(key)
-    assert compiled is key and index == -1
-    assert "LAW_ID" in integrator.integrator_source(key, cache=False)
-    assert "LAW0" not in integrator.integrator_source(key, cache=False)
+    # a table of one: the same dispatch, on this law alone
+    assert compiled.law == ((_outside_kernel, False),) and index == 0
+    assert compiled.pose is key.pose and compiled.stage_rate == key.stage_rate
+    source = integrator.integrator_source(key, cache=False)
+    assert "def LAW_ID" in source and "LAW0(" in source and "LAW1" not in source
 
 
 @pytest.fixture
@@ -121,9 +124,9 @@ def test_the_shared_integrator_gives_a_law_the_results_of_its_own(every_law_on_i
     kw = dict(t_final=40.0, tube=0.5, dt=0.02, record=True, record_dt=0.5)
     shared = simulate(law, veh, STARTS, **kw)
     key = _batch_key(LAWS[name], type(veh), veh.params())
-    assert integrator.compiled_key(key)[1] >= 0
+    assert len(integrator.compiled_key(key)[0].law) > 1
     every_law_on_its_own()
-    assert integrator.compiled_key(key)[1] == -1
+    assert integrator.compiled_key(key)[0].law == ((key.law, key.stateful),)
     own = simulate(law, veh, STARTS, **kw)
     np.testing.assert_array_equal(shared.metric_values, own.metric_values)
     np.testing.assert_array_equal(shared.records, own.records)
@@ -144,11 +147,13 @@ def test_every_built_in_law_evaluates_through_one_compiled_loop(every_law_on_its
     shared = [law.command(x, y, course, 20.0) for law in laws]
     loops = {base._evaluator(type(law).kernel) for law in laws}
     assert len({id(fn) for fn, _ in loops}) == 1
+    shared_loop = next(iter(loops))[0]
     assert sorted(i for _, i in loops) == list(range(len(laws)))
     every_law_on_its_own()
     for law, cmd in zip(laws[:2], shared[:2], strict=True):  # a loop of its own each
         own = law.command(x, y, course, 20.0)
-        assert base._evaluator(type(law).kernel)[1] == -1
+        own_loop, index = base._evaluator(type(law).kernel)
+        assert own_loop is not shared_loop and index == 0
         np.testing.assert_array_equal(cmd.course, own.course)
         np.testing.assert_array_equal(cmd.course_rate, own.course_rate)
     assert not np.array_equal(shared[0].course, shared[1].course)

@@ -78,21 +78,16 @@ def look_angle_command(s, lam, dlam, g, d, chi, speed, ideal):
 _EVALUATE = Path(__file__).with_name("evaluate_template.py")
 
 
-_ONE_LAW = ("import numba as nb\n\n\n@nb.njit(forceinline=True)\n"
-            "def LAW_ID(law, lp, cp, x, y, chi, speed, ideal):\n"
-            "    return LAW(lp, cp, x, y, chi, speed, ideal)\n")
-
-
 @functools.cache
 def _evaluator(kernel: Any) -> tuple[Any, int]:
-    # the compiled loop and the law's index in it: one loop for every built-in law, or one
-    # specialised on a plug-in law
+    # the compiled loop and the law's index in it: one loop for every built-in law, or one for
+    # a plug-in law alone (a table of one)
     table = law_table(LAWS, stateful=False)
     index = law_index(table, kernel)
-    if index >= 0:
-        return specialise(_EVALUATE, table_kernels(table),
-                          dispatch_source(table, stateful=False))["evaluate"], index
-    return specialise(_EVALUATE, {"LAW": kernel}, _ONE_LAW)["evaluate"], -1
+    if index < 0:
+        table, index = ((kernel, False),), 0
+    return specialise(_EVALUATE, table_kernels(table),
+                      dispatch_source(table, stateful=False))["evaluate"], index
 
 
 def evaluate_kernel(kernel: Any, lp: NDArray[np.float64], cp: NDArray[np.float64],

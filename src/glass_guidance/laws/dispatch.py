@@ -10,11 +10,11 @@ The table holds the laws the package itself defines and registers, whose kernels
 package's own (:func:`~glass_guidance.core.specialise.cacheable`), each kernel once, in name
 order: a user's registration never changes it, so an index read at run time always names the
 law the table was compiled with. A law class defined elsewhere that flies a built-in kernel
-(a subclass that inherits it) runs on that kernel's entry; any other law keeps a template
-specialised on it, compiled in memory, so the compile cache never holds code inlining a module
-its key does not cover. Callers pass the table itself into what they compile
-(:func:`table_kernels`, :func:`dispatch_source`) and look indices up in that same table
-(:func:`law_index`).
+(a subclass that inherits it) runs on that kernel's entry; any other law gets a template of
+its own, the same dispatch over a table of one law (index 0), compiled in memory, so the
+compile cache never holds code inlining a module its key does not cover. Callers pass the
+table itself into what they compile (:func:`table_kernels`, :func:`dispatch_source`) and look
+indices up in that same table (:func:`law_index`).
 """
 
 from __future__ import annotations

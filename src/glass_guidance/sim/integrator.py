@@ -42,13 +42,13 @@ from typing import Any
 import numpy as np
 
 from glass_guidance.core.specialise import bound_source, specialise
-from glass_guidance.laws.base import LAWS, stateful_law_source
+from glass_guidance.laws.base import LAWS
 from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
 from glass_guidance.sim.compose import COMPOSE_SOURCE
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 
 __all__ = ["IntegratorKey", "integrator_key", "batch_kernel", "call_run_batch",
-           "integrator_source", "slice_runs", "slice_outputs", "compiled_key", "run_options"]
+           "integrator_source", "slice_runs", "slice_outputs", "compiled_key", "prepare"]
 
 _TEMPLATE = Path(__file__).with_name("integrator_template.py")
 
@@ -60,8 +60,8 @@ class IntegratorKey:
     Attributes
     ----------
     law : Dispatcher or tuple
-        The law kernel (its ``stateful_kernel`` when ``stateful``); in the key of an integrator
-        for every built-in law (:func:`compiled_key`), the table of their kernels.
+        The law kernel (its ``stateful_kernel`` when ``stateful``); in a compiled key
+        (:func:`compiled_key`), the table of law kernels the integrator dispatches on.
     pose : Dispatcher
         The vehicle's pose kernel.
     rhs : Dispatcher or None
@@ -93,28 +93,20 @@ class IntegratorKey:
 
 
 def compiled_key(key: IntegratorKey) -> tuple[IntegratorKey, int]:
-    """The integrator ``key`` runs on and the law's index in it: for a built-in law the
-    vehicle's integrator for every built-in law (its ``law`` the
-    :func:`~glass_guidance.laws.dispatch.law_table` it is compiled with, the command's rate a
-    run-time flag) and the law's index in that table; else ``key`` itself and −1."""
+    """The integrator ``key`` runs on and the law's index in it; the compiled key's ``law`` is
+    the table of law kernels it dispatches on. For a built-in law: the vehicle's integrator for
+    every built-in law (:func:`~glass_guidance.laws.dispatch.law_table`; the command's rate a
+    run-time flag). Else an integrator for that one law (a table of one, index 0)."""
     table = law_table(LAWS, stateful=True)
     index = law_index(table, key.law)
     if index >= 0:
         return dataclasses.replace(key, law=table, stage_rate=True, stateful=False), index
-    return key, -1
-
-
-def _dispatches(key: IntegratorKey) -> bool:
-    # the key of an integrator for every built-in law (its law is the table)
-    return isinstance(key.law, tuple)
+    return dataclasses.replace(key, law=((key.law, key.stateful),)), 0
 
 
 def _kernels(key: IntegratorKey) -> dict[str, Any]:
-    if _dispatches(key):
-        kernels = table_kernels(key.law)
-    else:
-        kernels = {"LAW": key.law}
-    kernels["POSE"] = key.pose
+    # key: a compiled key (its law a table)
+    kernels = {**table_kernels(key.law), "POSE": key.pose}
     if key.rhs is None:
         kernels.update(CTRL=key.controller, PLANT=key.plant)
     else:
@@ -123,17 +115,10 @@ def _kernels(key: IntegratorKey) -> dict[str, Any]:
 
 
 def _header(key: IntegratorKey) -> str:
-    """The bindings after the kernels: the law (one, with the stateful signature, or the
-    dispatch on the built-in laws), the composed right-hand side and the flags."""
-    lines = ["import math", "import numba as nb",
-             f"STAGE_RATE = {key.stage_rate}", f"USES_GEOMETRY = {key.uses_geometry}", ""]
-    if _dispatches(key):
-        lines.append(dispatch_source(key.law, stateful=True))
-    else:
-        lines += [stateful_law_source(key.stateful), "",
-                  "@nb.njit(forceinline=True)",
-                  "def LAW_ID(law, lp, cp, x, y, chi, speed, ideal, state):",
-                  "    return LAW_S(lp, cp, x, y, chi, speed, ideal, state)", ""]
+    """The bindings after the kernels of a compiled key: the dispatch on its table of laws, the
+    composed right-hand side and the flags."""
+    lines = [f"STAGE_RATE = {key.stage_rate}", f"USES_GEOMETRY = {key.uses_geometry}", "",
+             dispatch_source(key.law, stateful=True)]
     if key.rhs is None:
         lines += ["", COMPOSE_SOURCE.replace("cache=False", "cache=CACHE"), "RHS = rhs"]
     return "\n".join(lines) + "\n"
@@ -148,8 +133,8 @@ def integrator_source(key: IntegratorKey, cache: bool = True) -> str:
 def batch_kernel(key: IntegratorKey) -> Any:
     """The compiled batch integrator ``run_batch`` ``key`` runs on (built once per process).
 
-    Pass it the options of :func:`run_options`: an integrator for every built-in law reads the
-    law from them (left at −1, every run would be "infeasible")."""
+    It reads the law's index from its options: pass it those of :func:`prepare` (left at −1,
+    every run would be "infeasible")."""
     return _compiled_kernel(compiled_key(key)[0])
 
 
@@ -158,10 +143,11 @@ def _compiled_kernel(key: IntegratorKey) -> Any:
     return specialise(_TEMPLATE, _kernels(key), _header(key))["run_batch"]
 
 
-def run_options(key: IntegratorKey, opts: RunOptions) -> RunOptions:
-    """``opts`` with what :func:`batch_kernel` of ``key`` reads at run time: the law's index
-    and the stage-rate flag."""
-    return opts._replace(law=compiled_key(key)[1], stage_rate=key.stage_rate)
+def prepare(key: IntegratorKey, opts: RunOptions) -> tuple[Any, RunOptions]:
+    """The compiled integrator ``key`` runs on and ``opts`` with what it reads at run time (the
+    law's index and the stage-rate flag), from one look-up, so the two agree."""
+    compiled, index = compiled_key(key)
+    return _compiled_kernel(compiled), opts._replace(law=index, stage_rate=key.stage_rate)
 
 
 def _plain(fn: Any) -> Any:
@@ -207,9 +193,7 @@ def call_run_batch(key: IntegratorKey, opts: RunOptions, runs: RunInputs, out: R
     """
     from concurrent.futures import ThreadPoolExecutor
 
-    compiled, index = compiled_key(key)  # one look-up: the integrator and the index agree
-    run_batch = _compiled_kernel(compiled)
-    opts = opts._replace(law=index, stage_rate=key.stage_rate)
+    run_batch, opts = prepare(key, opts)
     n = runs.s0.shape[0]
     threads = threads or min(os.cpu_count() or 1, 8)
     threads = max(1, min(threads, n))

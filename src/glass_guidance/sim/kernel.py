@@ -74,8 +74,10 @@ class RunOptions(NamedTuple):
     naux : int
         Auxiliary outputs of the vehicle.
     law : int
-        The law's index in the integrator's table of built-in laws (−1: an integrator
-        specialised on one law); set by :func:`glass_guidance.sim.integrator.call_run_batch`.
+        The law's index in the table of laws the integrator dispatches on (see
+        :func:`glass_guidance.sim.integrator.compiled_key`); set by
+        :func:`~glass_guidance.sim.integrator.prepare`. The default −1 names no law (every run
+        "infeasible").
     stage_rate : bool
         Inner stages pass the command's rate (see
         :class:`~glass_guidance.sim.integrator.IntegratorKey`).
