@@ -64,6 +64,8 @@ def check_numbers(name: str, value: Any, *, gt: float | None = None, ge: float |
     if arr.dtype.kind not in "iuf":
         raise TypeError(f"{name} must be numbers, got {_short(value)}")
     arr = arr.astype(float)
+    if arr.size and _finite_within(arr, gt, ge, lt, le):
+        return arr  # the usual case, in four NumPy calls (the full check below takes ~15)
     info = Param(gt=gt, ge=ge, lt=lt, le=le)
     with np.errstate(invalid="ignore"):
         nan = np.isnan(arr)
@@ -88,6 +90,18 @@ def check_numbers(name: str, value: Any, *, gt: float | None = None, ge: float |
         raise ValueError(f"{name} must be numbers {info.describe_range()}, got "
                          f"{_entry(first, arr)}")
     return arr
+
+
+def _finite_within(arr: NDArray[np.float64], gt: float | None, ge: float | None,
+                   lt: float | None, le: float | None) -> bool:
+    """True when every entry of the non-empty ``arr`` is finite and within the bounds (then
+    :func:`check_numbers` accepts it whatever it admits besides); False says "look closer"."""
+    if not np.isfinite(arr).all():
+        return False
+    lo = float(arr.min())
+    hi = float(arr.max())
+    return ((gt is None or lo > gt) and (ge is None or lo >= ge)
+            and (lt is None or hi < lt) and (le is None or hi <= le))
 
 
 def check_bool(name: str, value: Any) -> bool:

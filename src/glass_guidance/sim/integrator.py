@@ -48,7 +48,8 @@ from glass_guidance.sim.compose import COMPOSE_SOURCE
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 
 __all__ = ["IntegratorKey", "integrator_key", "batch_kernel", "call_run_batch",
-           "integrator_source", "slice_runs", "slice_outputs", "compiled_key", "prepare"]
+           "integrator_source", "slice_runs", "slice_outputs", "compiled_key", "prepare",
+           "default_threads"]
 
 _TEMPLATE = Path(__file__).with_name("integrator_template.py")
 
@@ -182,6 +183,13 @@ def slice_outputs(out: RunOutputs, a: int, b: int, do_rec: bool) -> RunOutputs:
     return out._replace(**rows, rec=out.rec[a:b] if do_rec else out.rec)
 
 
+@functools.cache
+def default_threads() -> int:
+    """Worker threads of a batch when none are asked for: one per core, at most 8 (asked
+    once per process: ``os.cpu_count`` reads a file each time)."""
+    return min(os.cpu_count() or 1, 8)
+
+
 def call_run_batch(key: IntegratorKey, opts: RunOptions, runs: RunInputs, out: RunOutputs, *,
                    threads: int | None = None) -> None:
     """Run the integrator of ``key`` over slices of the runs on a pool of threads (the GIL is
@@ -195,8 +203,7 @@ def call_run_batch(key: IntegratorKey, opts: RunOptions, runs: RunInputs, out: R
 
     run_batch, opts = prepare(key, opts)
     n = runs.s0.shape[0]
-    threads = threads or min(os.cpu_count() or 1, 8)
-    threads = max(1, min(threads, n))
+    threads = max(1, min(threads or default_threads(), n))
     if threads == 1:
         run_batch(opts, runs, out)
         return

@@ -120,8 +120,12 @@ def aux_metric_columns(vehicle_type: type[Vehicle], aux_stats: dict[str, AuxStat
     """
     out = {}
     for am in vehicle_type.aux_metrics:
-        stack = np.stack([getattr(aux_stats[c], am.stat) for c in am.channels])
-        out[am.name] = am.scale * _COMBINE[am.stat](stack, axis=0)
+        if len(am.channels) == 1:  # the statistic itself (what combining one channel gives)
+            col = getattr(aux_stats[am.channels[0]], am.stat)
+        else:
+            stack = np.stack([getattr(aux_stats[c], am.stat) for c in am.channels])
+            col = _COMBINE[am.stat](stack, axis=0)
+        out[am.name] = am.scale * col
     return out
 
 

@@ -210,7 +210,7 @@ def call_batch(key: _integrator.IntegratorKey, opts: RunOptions, runs: RunInputs
     "why_scalar": the reason a batch ran scalar ("" for the vector path)}``.
     """
     n = runs.s0.shape[0]
-    nthreads = threads or min(os.cpu_count() or 1, 8)
+    nthreads = threads or _integrator.default_threads()
     plan, why = vector_plan(key, opts, runs)
     if plan is None:
         _integrator.call_run_batch(key, opts, runs, out, threads=threads)
