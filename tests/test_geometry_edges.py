@@ -208,3 +208,25 @@ def test_polar_state_range_has_no_under_or_overflow(off):
         assert d == pytest.approx(math.hypot(px, py), rel=1e-15)
         assert g == pytest.approx(math.atan2(py, px), rel=1e-15)
         assert e == d - r
+
+
+def test_norm2_is_hypot_within_an_ulp_over_the_whole_range():
+    from glass_guidance.geometry.kernels import norm2
+
+    rng = np.random.default_rng(7)
+    mag = 10.0 ** rng.uniform(-320, 308, 20_000)  # subnormal to near overflow
+    xs = mag * rng.choice([-1.0, 1.0], mag.size)
+    with np.errstate(over="ignore"):  # some products overflow to inf: hypot's inf case
+        ys = xs * 10.0 ** rng.uniform(-20, 20, mag.size) * rng.choice([-1.0, 1.0], mag.size)
+    ys[::7] = 0.0
+    for x, y in zip(xs, ys, strict=True):
+        want = math.hypot(x, y)
+        got = norm2(x, y)
+        if math.isinf(want):
+            assert got == want
+        else:
+            assert abs(got - want) <= math.ulp(want), (x, y)
+    for x, y in [(0.0, 0.0), (-0.0, 0.0), (math.inf, 1.0), (-math.inf, math.nan),
+                 (math.nan, 2.0), (1e300, 1e300), (3e-300, 4e-300), (3.0, 4.0)]:
+        assert norm2(x, y) == math.hypot(x, y) or (math.isnan(norm2(x, y))
+                                                  and math.isnan(math.hypot(x, y)))

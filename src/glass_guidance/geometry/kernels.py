@@ -88,6 +88,21 @@ def curve_polar(cp, gamma):
 
 
 @nb.njit(cache=True, inline="always")
+def norm2(x, y):
+    """√(x² + y²), the length of the vector (x, y) (any unit; NaN if either is NaN and the
+    other finite, like ``math.hypot``).
+
+    The square root of the squares' sum, not ``math.hypot``: within 1 ulp of it and 4-7x
+    faster (glibc's hypot is a correctly rounded library call), where the squares neither
+    under- nor overflow; ``math.hypot`` beyond (lengths below 1e-150 or above 1e150).
+    """
+    d = math.sqrt(x * x + y * y)
+    if not 1e-150 < d < 1e150:
+        d = math.hypot(x, y)
+    return d
+
+
+@nb.njit(cache=True, inline="always")
 def polar_state(cp, x, y):
     """Range, LOS angle and standoff error of the point (x, y) [m] w.r.t. the packed curve.
 
@@ -95,9 +110,7 @@ def polar_state(cp, x, y):
     """
     px = x - cp[1]
     py = y - cp[2]
-    d = math.sqrt(px * px + py * py)  # not hypot: ~4x faster where the squares are exact
-    if not 1e-150 < d < 1e150:  # the squares under/overflow: a start 1e-300 m off the centre
-        d = math.hypot(px, py)
+    d = norm2(px, py)
     g = math.atan2(py, px)
     r, r1, r2 = curve_polar(cp, g)
     return d, g, d - r, r, r1, r2

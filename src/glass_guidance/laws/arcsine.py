@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from glass_guidance.analysis.closed_form import arcsine_tube_time
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.core.plugin import param
-from glass_guidance.geometry.kernels import polar_rates
+from glass_guidance.geometry.kernels import norm2, polar_rates
 from glass_guidance.laws.base import LAWS, GuidanceLaw, circle_radius
 
 __all__ = ["Arcsine", "arcsine_kernel", "matched_arcsine_gain", "arcsine_feasible"]
@@ -34,7 +34,7 @@ def arcsine_kernel(lp, cp, x, y, chi, speed, ideal):
     rd = cp[4]
     px = x - cp[1]
     py = y - cp[2]
-    d = math.hypot(px, py)
+    d = norm2(px, py)
     g = math.atan2(py, px)
     u = kd * (rd / d - 1.0)
     if not (abs(u) < 1.0):

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from glass_guidance.analysis.closed_form import tube_entry_time
 from glass_guidance.core.angles import wrap_angle
 from glass_guidance.core.plugin import param
-from glass_guidance.geometry.kernels import polar_rates, polar_state
+from glass_guidance.geometry.kernels import norm2, polar_rates, polar_state
 from glass_guidance.laws.base import LAWS, GuidanceLaw
 
 __all__ = ["Glass", "glass_kernel"]
@@ -61,7 +61,7 @@ def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     root = 1.0
     vg = speed
     if windy:  # air speed from the measured ground velocity and the known wind
-        va = math.hypot(speed * math.cos(chi) - wx, speed * math.sin(chi) - wy)
+        va = norm2(speed * math.cos(chi) - wx, speed * math.sin(chi) - wy)
     d, g, e, r, r1, r2 = polar_state(cp, x, y)
     a = r1 / d
     th = math.tanh(k * e)

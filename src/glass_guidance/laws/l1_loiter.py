@@ -48,6 +48,7 @@ from glass_guidance.core.frames import (
     ne_from_enu,
 )
 from glass_guidance.core.plugin import param
+from glass_guidance.geometry.kernels import norm2
 from glass_guidance.laws.base import LAWS, LoiterLaw
 
 __all__ = ["L1Loiter", "l1_loiter_kernel", "l1_loiter_accel_ne", "l1_loiter_accel_latched_ne",
@@ -101,14 +102,14 @@ def l1_loiter_accel_latched_ne(period, damping, direction, radius, an, ae, vn, v
     kx = omega * omega
     kv = 2.0 * damping * omega
     k_l1 = 4.0 * damping * damping
-    vg = max(math.hypot(vn, ve), 1.0)
+    vg = max(norm2(vn, ve), 1.0)
     l1 = damping * period * vg / math.pi
-    dist = math.hypot(an, ae)
+    dist = norm2(an, ae)
     if dist > 0.1:
         un = an / dist
         ue = ae / dist
     else:
-        sp = math.hypot(vn, ve)
+        sp = norm2(vn, ve)
         if sp > 0.1:
             un = vn / sp
             ue = ve / sp

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.core.plugin import param
+from glass_guidance.geometry.kernels import norm2
 from glass_guidance.laws.base import LAWS, GuidanceLaw, look_angle_command
 
 __all__ = ["Nelson", "nelson_kernel"]
@@ -34,7 +35,7 @@ def nelson_kernel(lp, cp, x, y, chi, speed, ideal):
     s = lp[1]
     px = x - cp[1]
     py = y - cp[2]
-    d = math.hypot(px, py)
+    d = norm2(px, py)
     if d == 0.0:
         return math.nan, math.nan
     g = math.atan2(py, px)

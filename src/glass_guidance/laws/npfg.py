@@ -64,6 +64,7 @@ from glass_guidance.core.frames import (
     ne_from_enu,
 )
 from glass_guidance.core.plugin import param
+from glass_guidance.geometry.kernels import norm2
 from glass_guidance.laws.base import LAWS, LoiterLaw
 
 __all__ = ["Npfg", "npfg_kernel", "npfg_loiter_ne", "npfg_loiter_wind_ne", "AIRSPEED_BUFFER",
@@ -76,12 +77,12 @@ _R_MIN = 0.5
 def _loiter_geometry(direction, radius, an, ae, vn, ve):
     """Range d, path tangent (tn, te), track error e (+ right of the path) and curvature κ of
     the loiter circle at the centre→aircraft vector (an, ae), North-East (PX4's convention)."""
-    d = math.hypot(an, ae)
+    d = norm2(an, ae)
     if d > 1e-6:
         un = an / d
         ue = ae / d
     else:
-        sp = math.hypot(vn, ve)
+        sp = norm2(vn, ve)
         if sp > 1e-6:
             un = vn / sp
             ue = ve / sp
@@ -109,7 +110,7 @@ def npfg_loiter_ne(period, damping, direction, radius, an, ae, speed, vn, ve):
     sg = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
     bn = math.cos(theta) * (-sg * nn) + math.sin(theta) * tn
     be = math.cos(theta) * (-sg * ne) + math.sin(theta) * te
-    bnorm = math.hypot(bn, be)
+    bnorm = norm2(bn, be)
     bn /= bnorm
     be /= bnorm
     cross = vn * be - ve * bn
@@ -118,7 +119,7 @@ def npfg_loiter_ne(period, damping, direction, radius, an, ae, speed, vn, ve):
     else:
         a_fb = kp * speed * (1.0 if cross >= 0.0 else -1.0)
     kpf = kappa / max(1.0 - kappa * e, abs(kappa) * _R_MIN)
-    sp = max(math.hypot(vn, ve), 1e-9)
+    sp = max(norm2(vn, ve), 1e-9)
     along = (vn * tn + ve * te) / sp
     a_ff = speed * speed * kpf * max(along, 0.0)
     return a_fb + prox * a_ff, bn, be
@@ -148,11 +149,11 @@ def npfg_loiter_wind_ne(period, damping, direction, radius, an, ae, vn, ve, wn, 
     with (an_ref, ae_ref) the air-velocity reference [m/s].
     """
     d, tn, te, e, kappa = _loiter_geometry(direction, radius, an, ae, vn, ve)
-    gspeed = math.hypot(vn, ve)
+    gspeed = norm2(vn, ve)
     avn = vn - wn
     ave = ve - we
-    va = math.hypot(avn, ave)
-    ws = math.hypot(wn, we)
+    va = norm2(avn, ave)
+    ws = norm2(wn, we)
     # on-track wind triangle and feasibility
     wx_t = wn * te - we * tn
     wd_t = wn * tn + we * te
@@ -175,7 +176,7 @@ def npfg_loiter_wind_ne(period, damping, direction, radius, an, ae, vn, ve, wn, 
     sg = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
     bn = math.cos(theta) * (sg * te) + math.sin(theta) * tn
     be = math.cos(theta) * (-sg * tn) + math.sin(theta) * te
-    bnorm = math.hypot(bn, be)
+    bnorm = norm2(bn, be)
     bn /= bnorm
     be /= bnorm
     # wind triangle along the bearing, and the air-velocity reference
@@ -190,10 +191,10 @@ def npfg_loiter_wind_ne(period, damping, direction, radius, an, ae, vn, ve, wn, 
         k = math.sqrt(max(ws * ws - va * va, 0.0))
         rn = k * bn - wn
         re = k * be - we
-        rnorm = max(math.hypot(rn, re), 1e-9)
+        rnorm = max(norm2(rn, re), 1e-9)
         rn *= va / rnorm
         re *= va / rnorm
-    rref = max(math.hypot(rn, re), 1e-9)
+    rref = max(norm2(rn, re), 1e-9)
     cross = avn * re - ave * rn
     if avn * rn + ave * re < 0.0:
         a_fb = kp * va * (1.0 if cross >= 0.0 else -1.0)

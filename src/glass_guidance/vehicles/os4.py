@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.core.limits import MAX_LENGTH, MAX_SPEED
 from glass_guidance.core.plugin import check_params, param
+from glass_guidance.geometry.kernels import norm2
 from glass_guidance.vehicles.base import VEHICLES, AuxMetric, Vehicle
 from glass_guidance.vehicles.os4_control import AUX_NAMES, N_PARAMS, PARAM_NAMES, os4_controller
 from glass_guidance.vehicles.os4_model import (
@@ -53,7 +54,7 @@ _ROTORS = ("omega_1", "omega_2", "omega_3", "omega_4")
 @nb.njit(cache=True)
 def os4_pose(vp, s):
     """Planar pose of the quadrotor: (x, y, atan2(ẏ, ẋ), hypot(ẋ, ẏ))."""
-    return s[S_X], s[S_Y], math.atan2(s[S_VY], s[S_VX]), math.hypot(s[S_VX], s[S_VY])
+    return s[S_X], s[S_Y], math.atan2(s[S_VY], s[S_VX]), norm2(s[S_VX], s[S_VY])
 
 
 @VEHICLES.register

@@ -61,6 +61,7 @@ import math
 import numba as nb
 
 from glass_guidance.core.angles import saturate, wrap_angle
+from glass_guidance.geometry.kernels import norm2
 from glass_guidance.vehicles.base import (
     U_CHI_D,
     U_D,
@@ -302,7 +303,7 @@ def _velocity_loop(vp, s, u, cg, sg, ct, st, gdot, vt, vtdot, chi_dot, improved)
         beta = cdrag / m
         ax += beta * (vx - wx)
         ay += beta * (vy - wy)
-    an = math.hypot(ax, ay)
+    an = norm2(ax, ay)
     limited = an > amax
     if limited:
         ax *= amax / an
@@ -324,7 +325,7 @@ def _thrust_and_tilt(vp, s, ax, ay, cpsi, spsi, limited, improved):
         az = saturate(vp[C_KZ] * zerr - vp[C_KVZ] * vz, vp[C_AZMAX])
         gz = g + az
         hmax = gz * math.tan(min(vp[C_PHIMAX], vp[C_THMAX]))
-        h = math.hypot(ax, ay)
+        h = norm2(ax, ay)
         if h > hmax:
             limited = True
             ax *= hmax / h

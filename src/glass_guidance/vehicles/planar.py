@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from glass_guidance.core.angles import saturate, wrap_angle
 from glass_guidance.core.limits import MAX_SPEED
 from glass_guidance.core.plugin import check_params, param
+from glass_guidance.geometry.kernels import norm2
 from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE, VEHICLES, Vehicle
 
 __all__ = ["Kinematic", "CourseLoop"]
@@ -42,7 +43,7 @@ def _ground_pose(s, v, wx, wy):
         return s[0], s[1], s[2], v
     gx = v * math.cos(s[2]) + wx
     gy = v * math.sin(s[2]) + wy
-    return s[0], s[1], math.atan2(gy, gx), math.hypot(gx, gy)
+    return s[0], s[1], math.atan2(gy, gx), norm2(gx, gy)
 
 
 @nb.njit(cache=True)
