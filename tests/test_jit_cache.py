@@ -235,7 +235,8 @@ def test_only_package_kernels_are_cached_on_disk():
 def test_the_online_update_of_a_kernel_outside_the_package_runs_in_memory():
     from glass_guidance.online.step import update_kernel
 
-    update = update_kernel(_local_law, False)
+    update, index = update_kernel(_local_law, False)
+    assert index == 0
     from numba.core.caching import NullCache
 
     assert "glass_guidance_local" in update.py_func.__module__

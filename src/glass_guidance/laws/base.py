@@ -44,21 +44,7 @@ from glass_guidance.geometry.kernels import polar_rates
 from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
 
 __all__ = ["GuidanceLaw", "LoiterLaw", "LawCommand", "LAWS", "evaluate_kernel",
-           "stateful_law_source", "look_angle_command"]
-
-
-def stateful_law_source(stateful: bool) -> str:
-    """Python text binding ``LAW_S`` to the law kernel ``LAW`` with the stateful signature
-    ``(lp, cp, x, y, chi, speed, ideal, state) -> (chi_d, rate, state)``: ``LAW`` itself when it
-    has it (``stateful``), else an inlined adapter that passes the state through. For the
-    headers of templates specialised on a law kernel (:mod:`glass_guidance.core.specialise`)."""
-    if stateful:
-        return "LAW_S = LAW\n"
-    return ("import numba as nb\n\n\n"
-            "@nb.njit(forceinline=True)\n"
-            "def LAW_S(lp, cp, x, y, chi, speed, ideal, state):\n"
-            "    chi_d, rate = LAW(lp, cp, x, y, chi, speed, ideal)\n"
-            "    return chi_d, rate, state\n")
+           "look_angle_command"]
 
 
 @nb.njit(cache=True)

@@ -166,7 +166,8 @@ class Guidance:
         stateful_kernel = getattr(law, "stateful_kernel", None) if stateful else None
         self.stateful = stateful_kernel is not None
         kernel = stateful_kernel if self.stateful else law.kernel
-        self._update = update_kernel(getattr(kernel, "__func__", kernel), self.stateful)
+        self._update, law_id = update_kernel(getattr(kernel, "__func__", kernel),
+                                             self.stateful)
         self._ned = frame == "ned"
         self._wind_slots = law.wind_slots()
         self._estimator: WindEstimator | None = None
@@ -178,7 +179,7 @@ class Guidance:
                            min_speed=self.min_speed, yaw_code=YAW_CODES[yaw],
                            altitude=_NAN if self.altitude is None else self.altitude,
                            k_z=self.k_z, vz_max=self.vz_max, wind_slots=self._wind_slots,
-                           rate_native=bool(law.rate_native))
+                           rate_native=bool(law.rate_native), law=law_id)
         if isinstance(wind, str):
             if wind != "estimate":
                 raise ValueError(f"wind must be None, a vector (w_1, w_2) [m/s] or 'estimate', "

@@ -11,10 +11,12 @@ below, the configuration, the guidance memory (updated in place) and the law's a
 curve's packed parameters::
 
     [ned, speed, min_speed, yaw_code, altitude, k_z, vz_max, n_lp,     configuration
-     wind_x_slot, wind_y_slot, rate_native,                           the law's wind
+     wind_x_slot, wind_y_slot, rate_native, law,                      the law's wind, index
      hold_yaw, last_course, last_yaw, law_state,                      memory (ENU, rad)
      lp..., cp...]                                                    law, curve
 
+``law`` is the law's index in the table the update was compiled with (one compiled update
+serves every built-in law, as the integrators do: :mod:`glass_guidance.laws.dispatch`).
 ``hold_yaw`` is NaN until the first valid update, ``law_state`` the stateful law's state
 (L1: the last ν; 0.0 after a reset). One array and eight scalars keep the Python-side call
 cheap: the dispatcher's cost grows with every argument it must type. ``wind_*_slot`` are the
@@ -48,7 +50,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from glass_guidance.core.specialise import specialise
-from glass_guidance.laws.base import stateful_law_source
+from glass_guidance.laws.base import LAWS
+from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
 
 __all__ = ["update_kernel", "pack", "UPDATE_SIGNATURE", "YAW_CODES", "CENTRE_RANGE", "MEMORY",
            "MEMORY_RESET", "LAW_PARAMS"]
@@ -63,9 +66,9 @@ CENTRE_RANGE = 1e-6
 
 # offsets in the packed block
 _NED, _SPEED, _MIN_SPEED, _YAW, _ALT, _KZ, _VZMAX, _NLP = range(8)
-_WIND_X, _WIND_Y, _RATE_NATIVE = range(8, 11)
-_HOLD_YAW, _LAST_COURSE, _LAST_YAW, _LAW_STATE = range(11, 15)
-_LP = 15
+_WIND_X, _WIND_Y, _RATE_NATIVE, _LAW = range(8, 12)
+_HOLD_YAW, _LAST_COURSE, _LAST_YAW, _LAW_STATE = range(12, 16)
+_LP = 16
 #: offset of the law's packed parameters ``lp`` in the block
 LAW_PARAMS = _LP
 #: slice of the memory in the packed block, and its value after a reset
@@ -82,35 +85,54 @@ UPDATE_SIGNATURE = (nb.float64[::1], _f8, _f8, _f8, _f8, _f8, _f8, _f8, nb.boole
 
 def pack(lp: NDArray[np.float64], cp: NDArray[np.float64], *, ned: bool, speed: float,
          min_speed: float, yaw_code: int, altitude: float, k_z: float, vz_max: float,
-         wind_slots: tuple[int, int] | None = None, rate_native: bool = False
+         wind_slots: tuple[int, int] | None = None, rate_native: bool = False, law: int = 0
          ) -> NDArray[np.float64]:
     """The packed block of the compiled update (see the module docstring), memory reset.
 
     ``wind_slots``: indices in ``lp`` of the law's wind (w_x, w_y), None for a law without
-    one; ``rate_native``: the law returns the current course and a turn rate."""
+    one; ``rate_native``: the law returns the current course and a turn rate; ``law``: its
+    index in the update's table (what :func:`update_kernel` returns with the update)."""
     wx, wy = (-1, -1) if wind_slots is None else wind_slots
     head = [1.0 if ned else 0.0, speed, min_speed, float(yaw_code), altitude, k_z, vz_max,
-            float(len(lp)), float(wx), float(wy), 1.0 if rate_native else 0.0,
+            float(len(lp)), float(wx), float(wy), 1.0 if rate_native else 0.0, float(law),
             *MEMORY_RESET]
     return np.ascontiguousarray(np.concatenate([head, lp, cp]), dtype=np.float64)
 
 
 @functools.cache
-def update_kernel(law_kernel: Any, stateful: bool) -> Any:
-    """The compiled update for one law kernel (a Numba dispatcher; bound methods unwrapped).
+def update_kernel(law_kernel: Any, stateful: bool) -> tuple[Any, int]:
+    """The compiled update that serves ``law_kernel`` (a Numba dispatcher; bound methods
+    unwrapped), and the law's index in it (the block's ``law`` entry, :func:`pack`).
 
     ``stateful``: ``law_kernel`` has the stateful signature
     ``(lp, cp, x, y, chi, speed, ideal, state) -> (chi_d, rate, state)`` (e.g.
     :func:`~glass_guidance.laws.l1_loiter.l1_loiter_latched_kernel`); otherwise the law
     kernel's ``(lp, cp, x, y, chi, speed, ideal) -> (chi_d, rate)`` and the state passes
-    through. :mod:`glass_guidance.online.update_template` is bound to the kernel
-    (:func:`~glass_guidance.core.specialise.specialise`): it is a compile-time constant there
-    and is inlined. Compiled for :data:`UPDATE_SIGNATURE` once per machine when the kernel is
-    importable by name (a later process loads it from the compile cache, as the integrators
-    are), else once per process (a kernel defined in a script).
+    through. A built-in kernel is served by an update bound to every built-in law
+    (:mod:`glass_guidance.laws.dispatch`; the index read at run time), the simulator's table
+    of them where the kernel is in it; any other kernel by an update bound to it alone (index
+    0). The template :mod:`glass_guidance.online.update_template` is bound with
+    :func:`~glass_guidance.core.specialise.specialise`: the kernels are compile-time constants
+    there and are inlined. Compiled for :data:`UPDATE_SIGNATURE` once per machine when every
+    kernel is the package's own (a later process loads it from the compile cache, as the
+    integrators are), else once per process (a kernel defined in a script).
     """
     law_kernel = getattr(law_kernel, "__func__", law_kernel)
-    update = specialise(_TEMPLATE, {"LAW": law_kernel}, stateful_law_source(stateful))["update"]
+    # the simulator's table first (every law's stateful kernel where it has one, so GLASS and
+    # the latched L1 share an update), then every law's own kernel (the unlatched L1)
+    for memory in (True, False):
+        table = law_table(LAWS, memory)
+        index = law_index(table, law_kernel)
+        if index >= 0 and table[index][1] == stateful:
+            return _update(table), index
+    return _update(((law_kernel, stateful),)), 0
+
+
+@functools.cache
+def _update(table: Any) -> Any:
+    # the compiled update of one law table (every law's entry with the stateful signature)
+    update = specialise(_TEMPLATE, table_kernels(table),
+                        dispatch_source(table, stateful=True))["update"]
     update.compile(UPDATE_SIGNATURE)
     update.disable_compile()
     return update

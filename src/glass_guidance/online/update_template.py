@@ -1,14 +1,15 @@
 """The compiled guidance update: the template of :func:`glass_guidance.online.step.update_kernel`.
 
-Specialised per law kernel by :func:`glass_guidance.core.specialise.specialise` (compiled once
-per machine and cached, like the integrators), so the law kernel is a compile-time constant and
-is inlined. ``LAW_S`` is the law with the stateful signature
-(:func:`glass_guidance.laws.base.stateful_law_source`). The packed block, the offsets and the
+Bound by :func:`glass_guidance.core.specialise.specialise` to a table of law kernels (every
+built-in law, or one plug-in law; compiled once per machine and cached, like the integrators),
+so the kernels are compile-time constants and are inlined. ``LAW_ID(law, ...)`` is law ``law``
+of the table with the stateful signature (:func:`glass_guidance.laws.dispatch.
+dispatch_source`), its index read from the block. The packed block, the offsets and the
 returned tuple are described in :mod:`glass_guidance.online.step`.
 """
 
-# >>> bindings (generated per law kernel; see glass_guidance.core.specialise)
-LAW = LAW_S = None
+# >>> bindings (generated per law table; see glass_guidance.core.specialise)
+LAW_ID = None
 CACHE = False
 # <<< bindings
 
@@ -18,7 +19,7 @@ import numba as nb  # noqa: E402
 
 from glass_guidance.core.angles import saturate, wrap_angle  # noqa: E402
 from glass_guidance.core.frames import course_ne_from_enu, enu_from_ned, ned_from_enu  # noqa: E402
-from glass_guidance.geometry.kernels import CENTRE_FRACTION, polar_state  # noqa: E402
+from glass_guidance.geometry.kernels import CENTRE_FRACTION, norm2, polar_state  # noqa: E402
 from glass_guidance.online.setpoint import (  # noqa: E402
     STATUS_AT_CENTRE,
     STATUS_INFEASIBLE,
@@ -34,6 +35,7 @@ from glass_guidance.online.step import (  # noqa: E402
     _KZ,
     _LAST_COURSE,
     _LAST_YAW,
+    _LAW,
     _LAW_STATE,
     _LP,
     _MIN_SPEED,
@@ -75,6 +77,7 @@ def update(block, t, p0, p1, p2, v0, v1, v2, has_z):  # pragma: no cover - compi
         wy = lp[int(block[_WIND_Y])]
     windy = wx != 0.0 or wy != 0.0
     rate_native = block[_RATE_NATIVE] != 0.0
+    law = int(block[_LAW])
     if ned:
         x, y, z = enu_from_ned(p0, p1, p2)
         vx, vy, vz = enu_from_ned(v0, v1, v2)
@@ -128,8 +131,8 @@ def update(block, t, p0, p1, p2, v0, v1, v2, has_z):  # pragma: no cover - compi
             chi_d = nan
             rate = nan
         else:
-            chi_d, rate, state_new = LAW_S(lp, cp, x, y, chi_now, used, not moving,
-                                              law_state)
+            chi_d, rate, state_new = LAW_ID(law, lp, cp, x, y, chi_now, used, not moving,
+                                            law_state)
             status = STATUS_OK if math.isfinite(chi_d) and math.isfinite(rate) \
                 else STATUS_INFEASIBLE
         if status == STATUS_OK and windy:  # heading -> ground course (module docstring)
@@ -137,10 +140,10 @@ def update(block, t, p0, p1, p2, v0, v1, v2, has_z):  # pragma: no cover - compi
                 psi = math.atan2(vy - wy, vx - wx)
             else:
                 psi = chi_d
-            va = math.hypot(vx - wx, vy - wy) if moving else speed
+            va = norm2(vx - wx, vy - wy) if moving else speed
             gx = va * math.cos(psi) + wx
             gy = va * math.sin(psi) + wy
-            vg = math.hypot(gx, gy)
+            vg = norm2(gx, gy)
             if vg > 0.0 and math.isfinite(vg):
                 heading = wrap_angle(psi)
                 heading_rate = rate
