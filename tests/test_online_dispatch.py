@@ -61,18 +61,20 @@ def _fly(guidance: Guidance, n: int = 60) -> np.ndarray:
 def test_the_shared_update_gives_a_law_the_setpoints_of_its_own(monkeypatch, name, stateful):
     law = make_law(name, CIRCLE)
     shared = _fly(Guidance(law, speed=20.0, stateful=stateful))
-    # the same law with every table emptied: an update bound to this law alone (index 0)
-    monkeypatch.setattr(step, "law_table", lambda laws, stateful: ())
-    step.update_kernel.cache_clear()
-    try:
-        g = Guidance(law, speed=20.0, stateful=stateful)
-        assert g._update is not step._update(dispatch.law_table(LAWS, stateful=True))
-        own = _fly(g)
-    finally:
-        step.update_kernel.cache_clear()
-    np.testing.assert_array_equal(shared, own)
-    assert np.isfinite(shared).all()
-    # and the law it ran is the one asked for
+    # the law it ran is the one asked for: another law's setpoints differ
     other = _fly(Guidance(make_law("nelson" if name == "glass" else "glass", CIRCLE),
                            speed=20.0))
     assert not np.array_equal(other, shared)
+    # the same law with every table emptied: an update bound to this law alone (index 0);
+    # the memo is cleared inside and after, so no other test sees those updates
+    with monkeypatch.context() as patch:
+        patch.setattr(step, "law_table", lambda laws, stateful: ())
+        step.update_kernel.cache_clear()
+        try:
+            g = Guidance(law, speed=20.0, stateful=stateful)
+            assert g._update is not step._update(dispatch.law_table(LAWS, stateful=True))
+            own = _fly(g)
+        finally:
+            step.update_kernel.cache_clear()
+    np.testing.assert_array_equal(shared, own)
+    assert np.isfinite(shared).all()

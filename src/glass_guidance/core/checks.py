@@ -98,8 +98,8 @@ def _finite_within(arr: NDArray[np.float64], gt: float | None, ge: float | None,
     :func:`check_numbers` accepts it whatever it admits besides); False says "look closer"."""
     if not np.isfinite(arr).all():
         return False
-    lo = float(arr.min())
-    hi = float(arr.max())
+    lo = arr.min()  # float64 scalars: compared with a bound as the array itself would be
+    hi = arr.max()
     return ((gt is None or lo > gt) and (ge is None or lo >= ge)
             and (lt is None or hi < lt) and (le is None or hi <= le))
 

@@ -1,6 +1,6 @@
 """The compiled scalar update behind :class:`~glass_guidance.online.Guidance`.
 
-:func:`update_kernel` builds, once per law kernel and machine (the template
+:func:`update_kernel` builds, once per machine for every built-in law (the template
 :mod:`glass_guidance.online.update_template`, cached like the integrators), one Numba function
 that does a whole guidance update on plain floats: frame conversion, input checks, the speed
 threshold, the law (its kernel inlined), the setpoints (velocity, feed-forward, altitude hold,

@@ -120,7 +120,7 @@ def aux_metric_columns(vehicle_type: type[Vehicle], aux_stats: dict[str, AuxStat
     """
     out = {}
     for am in vehicle_type.aux_metrics:
-        if len(am.channels) == 1:  # the statistic itself (what combining one channel gives)
+        if len(am.channels) == 1 and am.stat in ("max", "min"):  # the statistic itself
             col = getattr(aux_stats[am.channels[0]], am.stat)
         else:
             stack = np.stack([getattr(aux_stats[c], am.stat) for c in am.channels])
