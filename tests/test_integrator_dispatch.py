@@ -11,6 +11,8 @@ import numba as nb
 import numpy as np
 import pytest
 
+from glass_guidance.core import jit_cache
+from glass_guidance.core.specialise import cacheable
 from glass_guidance.geometry import Circle
 from glass_guidance.laws import Glass, dispatch
 from glass_guidance.laws.base import LAWS
@@ -92,8 +94,67 @@ def test_a_law_defined_outside_the_package_gets_its_own_integrator():
     # a table of one: the same dispatch, on this law alone
     assert compiled.law == ((_outside_kernel, False),) and index == 0
     assert compiled.pose is key.pose and compiled.stage_rate == key.stage_rate
-    source = integrator.integrator_source(key, cache=False)
-    assert "def LAW_ID" in source and "LAW0(" in source and "LAW1" not in source
+    # its dispatch, compiled in memory (never into the cache), is not the built-in laws'
+    law_id = integrator._kernels(compiled)["LAW_ID"]
+    assert law_id is dispatch.law_dispatch(((_outside_kernel, False),))
+    assert not cacheable(law_id)
+    assert law_id is not dispatch.law_dispatch(dispatch.law_table(LAWS, stateful=True))
+    assert "def run_batch" in integrator.integrator_source(key, cache=False)
+
+
+def test_one_compiled_dispatch_serves_the_integrators_the_command_and_the_online_update():
+    from glass_guidance.laws import base
+    from glass_guidance.online import step
+
+    table = dispatch.law_table(LAWS, stateful=True)
+    shared = dispatch.law_dispatch(table)
+    assert cacheable(shared) == (jit_cache.cache_dir() is not None)
+    for vehicle in (CourseLoop, Kinematic, OS4):
+        assert integrator._kernels(integrator.compiled_key(_key("glass", vehicle))[0])[
+            "LAW_ID"] is shared
+    evaluate, index = base._evaluator(Glass.kernel)
+    assert evaluate.py_func.__globals__["LAW_ID"] is shared
+    assert table[index][0] is Glass.kernel
+    update, _ = step.update_kernel(Glass.kernel, False)
+    assert update.py_func.__globals__["LAW_ID"] is shared
+    # the loops call it with the same argument types, so Numba compiles the laws once for all
+    law = Glass(CIRCLE)
+    simulate(law, Kinematic(speed=20.0), STARTS, t_final=1.0, tube=0.5)
+    law.command(STARTS[:, 0], STARTS[:, 1], None, 20.0)
+    law.command(STARTS[:, 0], STARTS[:, 1], np.zeros(len(STARTS)), 20.0)
+    assert len(shared.signatures) == 1
+
+
+def test_a_law_with_memory_commands_from_its_stateful_entry_after_a_reset():
+    # the command of every built-in law is evaluated on the simulator's table, where a law
+    # with memory has its stateful kernel: with the state of a reset (0.0) that kernel must
+    # command exactly what the law's own kernel does
+    table = dispatch.law_table(LAWS, stateful=True)
+    for name in LAWS.names():
+        cls = LAWS[name]
+        index = dispatch.command_index(LAWS, table, cls.kernel)
+        assert table[index][0] is (cls.stateful_kernel or cls.kernel)
+    assert dispatch.command_index(LAWS, table, _outside_kernel) == -1
+    assert dispatch.command_index(LAWS, (), Glass.kernel) == -1
+    from glass_guidance.laws.l1_loiter import (
+        L1Loiter,
+        l1_loiter_kernel,
+        l1_loiter_latched_kernel,
+    )
+
+    assert L1Loiter.stateful_kernel is l1_loiter_latched_kernel
+    rng = np.random.default_rng(11)
+    lp, cp = make_law("l1", CIRCLE).params(), CIRCLE.params()
+    law = make_law("l1", CIRCLE)
+    for _ in range(200):
+        x, y = rng.uniform(-900.0, 900.0, 2)
+        chi, speed = rng.uniform(-np.pi, np.pi), rng.uniform(1.0, 40.0)
+        for ideal in (False, True):
+            plain = l1_loiter_kernel(lp, cp, x, y, chi, speed, ideal)
+            latched = l1_loiter_latched_kernel(lp, cp, x, y, chi, speed, ideal, 0.0)
+            assert plain == latched[:2]
+            cmd = law.command(x, y, None if ideal else chi, speed)
+            assert (float(cmd.course), float(cmd.course_rate)) == plain
 
 
 @pytest.fixture

@@ -30,6 +30,8 @@ from glass_guidance.core import jit_cache
 __all__ = ["specialise", "importable_name", "cacheable", "bound_source"]
 
 _END = "# <<< bindings"
+#: the prefix of a specialised module's name (one written into the cache)
+_SPECIALISED = "glass_guidance_specialised_"
 
 
 def importable_name(fn: Any) -> tuple[str, str] | None:
@@ -50,7 +52,8 @@ def importable_name(fn: Any) -> tuple[str, str] | None:
 
 def cacheable(fn: Any) -> bool:
     """Whether a kernel may be compiled into the on-disk cache: importable by name from a
-    module of this package. The cache is keyed on the package's compiled sources
+    module of this package, or from a template this package specialised into the cache
+    (itself bound only to such kernels). The cache is keyed on the package's compiled sources
     (:func:`glass_guidance.core.jit_cache.compiled_sources`); a kernel of another module (a
     user's plug-in, a test's) is not covered by that key, so code inlining it is compiled in
     memory, once per process, and never runs stale after that module is edited."""
@@ -59,7 +62,14 @@ def cacheable(fn: Any) -> bool:
         return False
     module = sys.modules.get(found[0])
     path = getattr(module, "__file__", None)
-    return path is not None and Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR)
+    if path is None:
+        return False
+    path = Path(path).resolve()
+    if path.is_relative_to(jit_cache.PACKAGE_DIR):
+        return True
+    root = jit_cache.cache_dir()
+    return (found[0].startswith(_SPECIALISED) and root is not None
+            and path.is_relative_to((root / "specialised").resolve()))
 
 
 #: held while a specialised module runs (re-entrant: a template may specialise another)
@@ -104,7 +114,7 @@ def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dic
         except OSError:
             pass
         else:
-            name = f"glass_guidance_specialised_{template.stem}_{digest}"
+            name = f"{_SPECIALISED}{template.stem}_{digest}"
             with _IMPORTING:  # another thread sees the module only once it has run
                 if name not in sys.modules:
                     spec = importlib.util.spec_from_file_location(name, path)

@@ -41,7 +41,7 @@ from glass_guidance.core.plugin import Registry, check_params, param_fields
 from glass_guidance.core.specialise import specialise
 from glass_guidance.geometry.curves import CURVES, Curve
 from glass_guidance.geometry.kernels import polar_rates
-from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
+from glass_guidance.laws.dispatch import command_index, law_dispatch, law_table
 
 __all__ = ["GuidanceLaw", "LoiterLaw", "LawCommand", "LAWS", "evaluate_kernel",
            "look_angle_command"]
@@ -66,14 +66,14 @@ _EVALUATE = Path(__file__).with_name("evaluate_template.py")
 
 @functools.cache
 def _evaluator(kernel: Any) -> tuple[Any, int]:
-    # the compiled loop and the law's index in it: one loop for every built-in law, or one for
-    # a plug-in law alone (a table of one)
-    table = law_table(LAWS, stateful=False)
-    index = law_index(table, kernel)
+    # the compiled loop and the law's index in it: one loop for every built-in law, on the
+    # simulator's table (its compiled dispatch shared with the integrators), or one for a
+    # plug-in law alone (a table of one)
+    table = law_table(LAWS, stateful=True)
+    index = command_index(LAWS, table, kernel)
     if index < 0:
         table, index = ((kernel, False),), 0
-    return specialise(_EVALUATE, table_kernels(table),
-                      dispatch_source(table, stateful=False))["evaluate"], index
+    return specialise(_EVALUATE, {"LAW_ID": law_dispatch(table)})["evaluate"], index
 
 
 def evaluate_kernel(kernel: Any, lp: NDArray[np.float64], cp: NDArray[np.float64],

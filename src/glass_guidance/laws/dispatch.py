@@ -15,17 +15,28 @@ its own, the same dispatch over a table of one law (index 0), compiled in memory
 compile cache never holds code inlining a module its key does not cover. Callers pass the
 table itself into what they compile (:func:`table_kernels`, :func:`dispatch_source`) and look
 indices up in that same table (:func:`law_index`).
+
+The branch itself, ``LAW_ID``, is compiled once per table (:func:`law_dispatch`): a module of
+its own, cached once per machine for the built-in table, and bound into every loop that flies
+or evaluates a law (the integrators of every vehicle, :meth:`GuidanceLaw.command
+<glass_guidance.laws.base.GuidanceLaw.command>`, the online update). It is ``forceinline``, so
+LLVM still inlines it, and the law kernels in it, into each loop; Numba types and lowers the
+laws once, not once per loop (on a cold cache that was about 2–2.5 s a loop).
 """
 
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 from typing import Any
 
 from glass_guidance.core.plugin import Registry
-from glass_guidance.core.specialise import cacheable
+from glass_guidance.core.specialise import cacheable, specialise
 
-__all__ = ["LawTable", "law_table", "law_index", "table_kernels", "dispatch_source"]
+__all__ = ["LawTable", "law_table", "law_index", "command_index", "table_kernels",
+           "dispatch_source", "law_dispatch"]
+
+_TEMPLATE = Path(__file__).with_name("dispatch_template.py")
 
 #: ``((kernel, has memory), ...)``: what one dispatching loop is compiled with
 LawTable = tuple[tuple[Any, bool], ...]
@@ -55,6 +66,22 @@ def _table(classes: tuple[Any, ...], stateful: bool) -> LawTable:
     return tuple(table)
 
 
+def command_index(laws: Registry[Any], table: LawTable, kernel: Any) -> int:
+    """Index in ``table`` (the stateful table of ``laws``, :func:`law_table` with
+    ``stateful=True``) of the package's law whose command kernel (:attr:`GuidanceLaw.kernel
+    <glass_guidance.laws.base.GuidanceLaw.kernel>`) is ``kernel``, or −1 if it is not there. A
+    law with memory has its ``stateful_kernel`` in that table, which with the state of a reset
+    (0.0) commands what its ``kernel`` does, so one table serves the simulator and the
+    command."""
+    kernel = getattr(kernel, "__func__", kernel)
+    for _, cls in sorted(laws.items()):
+        if (getattr(cls, "__module__", "").startswith(_PACKAGE)
+                and getattr(cls.kernel, "__func__", cls.kernel) is kernel):
+            entry = cls.stateful_kernel if cls.stateful_kernel is not None else cls.kernel
+            return law_index(table, entry)
+    return -1
+
+
 def law_index(table: LawTable, kernel: Any) -> int:
     """Index of ``kernel`` in ``table``, or −1 if it is not there."""
     kernel = getattr(kernel, "__func__", kernel)
@@ -69,17 +96,20 @@ def table_kernels(table: LawTable) -> dict[str, Any]:
     return {f"LAW{i}": k for i, (k, _) in enumerate(table)}
 
 
-def dispatch_source(table: LawTable, stateful: bool) -> str:
+def dispatch_source(table: LawTable, stateful: bool, cached: bool = False) -> str:
     """Python text of ``LAW_ID``: law ``law`` of ``table``, inlined.
 
     ``stateful``: ``LAW_ID(law, lp, cp, x, y, chi, speed, ideal, state) -> (chi_d, rate,
     state)``, a law without memory passing the state through; else ``LAW_ID(law, lp, cp, x,
     y, chi, speed, ideal) -> (chi_d, rate)``. An index outside the table commands NaN.
+    ``cached``: compiled with ``cache=CACHE`` (the text of a module of its own,
+    :func:`law_dispatch`).
     """
     args = "lp, cp, x, y, chi, speed, ideal"
     state = ", state" if stateful else ""
+    flags = "forceinline=True, cache=CACHE" if cached else "forceinline=True"
     lines = ["import math", "import numba as nb", "", "",
-             "@nb.njit(forceinline=True)", f"def LAW_ID(law, {args}{state}):"]
+             f"@nb.njit({flags})", f"def LAW_ID(law, {args}{state}):"]
     for i, (_, memory) in enumerate(table):
         lines.append(f"    if law == {i}:")
         if memory:
@@ -88,3 +118,13 @@ def dispatch_source(table: LawTable, stateful: bool) -> str:
             lines += [f"        chi_d, rate = LAW{i}({args})", f"        return chi_d, rate{state}"]
     lines.append(f"    return math.nan, math.nan{state}")
     return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def law_dispatch(table: LawTable) -> Any:
+    """The compiled ``LAW_ID`` of ``table`` with the stateful signature (:func:`dispatch_source`),
+    built once per process: a module of its own, cached once per machine when every kernel of
+    ``table`` is the package's own (compiled in memory otherwise). Bound into a template as the
+    kernel ``LAW_ID``; it is ``forceinline``, so LLVM inlines it into the loop that calls it."""
+    return specialise(_TEMPLATE, table_kernels(table),
+                      dispatch_source(table, stateful=True, cached=True))["LAW_ID"]

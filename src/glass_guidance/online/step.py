@@ -51,7 +51,7 @@ from numpy.typing import NDArray
 
 from glass_guidance.core.specialise import specialise
 from glass_guidance.laws.base import LAWS
-from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
+from glass_guidance.laws.dispatch import law_dispatch, law_index, law_table
 
 __all__ = ["update_kernel", "pack", "UPDATE_SIGNATURE", "YAW_CODES", "CENTRE_RANGE", "MEMORY",
            "MEMORY_RESET", "LAW_PARAMS"]
@@ -131,8 +131,7 @@ def update_kernel(law_kernel: Any, stateful: bool) -> tuple[Any, int]:
 @functools.cache
 def _update(table: Any) -> Any:
     # the compiled update of one law table (every law's entry with the stateful signature)
-    update = specialise(_TEMPLATE, table_kernels(table),
-                        dispatch_source(table, stateful=True))["update"]
+    update = specialise(_TEMPLATE, {"LAW_ID": law_dispatch(table)})["update"]
     update.compile(UPDATE_SIGNATURE)
     update.disable_compile()
     return update

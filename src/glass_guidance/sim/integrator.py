@@ -43,7 +43,7 @@ import numpy as np
 
 from glass_guidance.core.specialise import bound_source, specialise
 from glass_guidance.laws.base import LAWS
-from glass_guidance.laws.dispatch import dispatch_source, law_index, law_table, table_kernels
+from glass_guidance.laws.dispatch import law_dispatch, law_index, law_table
 from glass_guidance.sim.compose import COMPOSE_SOURCE
 from glass_guidance.sim.kernel import RunInputs, RunOptions, RunOutputs
 
@@ -107,7 +107,7 @@ def compiled_key(key: IntegratorKey) -> tuple[IntegratorKey, int]:
 
 def _kernels(key: IntegratorKey) -> dict[str, Any]:
     # key: a compiled key (its law a table)
-    kernels = {**table_kernels(key.law), "POSE": key.pose}
+    kernels = {"LAW_ID": law_dispatch(key.law), "POSE": key.pose}
     if key.rhs is None:
         kernels.update(CTRL=key.controller, PLANT=key.plant)
     else:
@@ -116,12 +116,12 @@ def _kernels(key: IntegratorKey) -> dict[str, Any]:
 
 
 def _header(key: IntegratorKey) -> str:
-    """The bindings after the kernels of a compiled key: the dispatch on its table of laws, the
-    composed right-hand side and the flags."""
-    lines = [f"STAGE_RATE = {key.stage_rate}", f"USES_GEOMETRY = {key.uses_geometry}", "",
-             dispatch_source(key.law, stateful=True)]
+    """The bindings after the kernels of a compiled key: the flags and the composed right-hand
+    side (the dispatch on its table of laws is a kernel, :func:`law_dispatch`)."""
+    lines = [f"STAGE_RATE = {key.stage_rate}", f"USES_GEOMETRY = {key.uses_geometry}"]
     if key.rhs is None:
-        lines += ["", COMPOSE_SOURCE.replace("cache=False", "cache=CACHE"), "RHS = rhs"]
+        lines += ["", "import numba as nb", COMPOSE_SOURCE.replace("cache=False", "cache=CACHE"),
+                  "RHS = rhs"]
     return "\n".join(lines) + "\n"
 
 
