@@ -117,12 +117,48 @@ def test_one_compiled_dispatch_serves_the_integrators_the_command_and_the_online
     assert table[index][0] is Glass.kernel
     update, _ = step.update_kernel(Glass.kernel, False)
     assert update.py_func.__globals__["LAW_ID"] is shared
-    # the loops call it with the same argument types, so Numba compiles the laws once for all
-    law = Glass(CIRCLE)
-    simulate(law, Kinematic(speed=20.0), STARTS, t_final=1.0, tube=0.5)
-    law.command(STARTS[:, 0], STARTS[:, 1], None, 20.0)
-    law.command(STARTS[:, 0], STARTS[:, 1], np.zeros(len(STARTS)), 20.0)
-    assert len(shared.signatures) == 1
+
+
+_ONE_COMPILE = """
+import numpy as np
+from glass_guidance import Circle, Glass, Guidance, Kinematic, simulate
+from glass_guidance.laws.base import LAWS
+from glass_guidance.laws.dispatch import law_dispatch, law_table
+law = Glass(Circle(radius=200.0))
+simulate(law, Kinematic(speed=20.0), np.array([[450.0, -250.0]]), t_final=1.0, tube=0.5)
+law.command(np.array([450.0]), np.array([-250.0]), None, 20.0)
+law.command(np.array([450.0]), np.array([-250.0]), np.zeros(1), 20.0)
+Guidance(law, speed=20.0)
+print(len(law_dispatch(law_table(LAWS, stateful=True)).signatures))
+"""
+
+
+@pytest.mark.slow
+def test_every_loop_calls_the_dispatch_with_the_same_types(tmp_path):
+    # on an empty cache, the integrator, both kinds of command and the online update compile
+    # the dispatch once between them: they call it with the same argument types
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "GLASS_GUIDANCE_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", _ONE_COMPILE], env=env, capture_output=True,
+                         text=True, timeout=600, check=True)
+    assert out.stdout.split()[-1] == "1", out.stdout + out.stderr
+
+
+def test_without_the_cache_every_loop_binds_a_dispatch_compiled_in_memory(monkeypatch):
+    # no compile cache: the dispatch runs in memory, so nothing that binds it is cached, and
+    # the integrator's text is that of the in-memory module
+    monkeypatch.setattr(jit_cache, "cache_dir", lambda: None)
+    dispatch.law_dispatch.cache_clear()
+    try:
+        law_id = dispatch.law_dispatch(dispatch.law_table(LAWS, stateful=True))
+        assert not cacheable(law_id)
+        source = integrator.integrator_source(_key("glass"))
+        assert "def run_batch" in source and "import LAW_ID" not in source
+    finally:
+        dispatch.law_dispatch.cache_clear()
 
 
 def test_a_law_with_memory_commands_from_its_stateful_entry_after_a_reset():
@@ -130,31 +166,54 @@ def test_a_law_with_memory_commands_from_its_stateful_entry_after_a_reset():
     # with memory has its stateful kernel: with the state of a reset (0.0) that kernel must
     # command exactly what the law's own kernel does
     table = dispatch.law_table(LAWS, stateful=True)
+    memory = [n for n in LAWS.names() if LAWS[n].stateful_kernel is not None]
+    assert "l1" in memory
     for name in LAWS.names():
         cls = LAWS[name]
         index = dispatch.command_index(LAWS, table, cls.kernel)
         assert table[index][0] is (cls.stateful_kernel or cls.kernel)
     assert dispatch.command_index(LAWS, table, _outside_kernel) == -1
     assert dispatch.command_index(LAWS, (), Glass.kernel) == -1
-    from glass_guidance.laws.l1_loiter import (
-        L1Loiter,
-        l1_loiter_kernel,
-        l1_loiter_latched_kernel,
-    )
-
-    assert L1Loiter.stateful_kernel is l1_loiter_latched_kernel
     rng = np.random.default_rng(11)
-    lp, cp = make_law("l1", CIRCLE).params(), CIRCLE.params()
-    law = make_law("l1", CIRCLE)
-    for _ in range(200):
-        x, y = rng.uniform(-900.0, 900.0, 2)
-        chi, speed = rng.uniform(-np.pi, np.pi), rng.uniform(1.0, 40.0)
-        for ideal in (False, True):
-            plain = l1_loiter_kernel(lp, cp, x, y, chi, speed, ideal)
-            latched = l1_loiter_latched_kernel(lp, cp, x, y, chi, speed, ideal, 0.0)
-            assert plain == latched[:2]
-            cmd = law.command(x, y, None if ideal else chi, speed)
-            assert (float(cmd.course), float(cmd.course_rate)) == plain
+    for name in memory:
+        law = make_law(name, CIRCLE)
+        lp, cp = law.params(), CIRCLE.params()
+        plain_kernel, memory_kernel = type(law).kernel, type(law).stateful_kernel
+        for _ in range(200):
+            x, y = rng.uniform(-900.0, 900.0, 2)
+            chi, speed = rng.uniform(-np.pi, np.pi), rng.uniform(1.0, 40.0)
+            for ideal in (False, True):
+                plain = plain_kernel(lp, cp, x, y, chi, speed, ideal)
+                reset = memory_kernel(lp, cp, x, y, chi, speed, ideal, 0.0)
+                assert plain == reset[:2], (name, x, y, chi, speed, ideal)
+                cmd = law.command(x, y, None if ideal else chi, speed)
+                assert (float(cmd.course), float(cmd.course_rate)) == plain
+
+
+def test_a_subclass_replacing_the_kernel_is_not_paired_with_an_inherited_memory_kernel():
+    from glass_guidance.laws.l1_loiter import L1Loiter
+    from glass_guidance.laws.nelson import nelson_kernel
+
+    table = dispatch.law_table(LAWS, stateful=True)
+    nelson = dispatch.law_index(table, nelson_kernel)
+    assert nelson >= 0
+
+    class Replaced(L1Loiter):  # as if the package declared it, sorting first
+        name = "aaa-replaced"
+        kernel = _outside_kernel
+
+    Replaced.__module__ = L1Loiter.__module__
+    LAWS.register(Replaced)
+    try:
+        # its kernel is not the latched L1's, so the latched entry does not serve it
+        assert dispatch.command_index(LAWS, table, _outside_kernel) == -1
+        # and a built-in kernel such a class flies still maps to its own law's entry
+        Replaced.kernel = nelson_kernel
+        assert dispatch.command_index(LAWS, table, nelson_kernel) == nelson
+    finally:
+        del LAWS._classes["aaa-replaced"]
+    assert dispatch.command_index(LAWS, table, L1Loiter.kernel) == dispatch.law_index(
+        table, L1Loiter.stateful_kernel)
 
 
 @pytest.fixture

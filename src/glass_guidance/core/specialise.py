@@ -4,7 +4,8 @@ Numba inlines a kernel into a loop only when the kernel is a compile-time consta
 loop (a global or a closure variable), and it cannot cache closures across processes. A
 *template* is a module whose bindings block (between ``# >>> bindings`` and ``# <<< bindings``)
 names the kernels it is specialised on. :func:`specialise` binds it: when every kernel is
-importable by name from a module of this package (:func:`cacheable`) and the compile cache is
+importable by name from a module of this package, or from a module it specialised itself from
+one of the package's templates (:func:`cacheable`), and the compile cache is
 available (:mod:`glass_guidance.core.jit_cache`), the bound template is written into the cache
 as a module and its functions compile with ``cache=True`` (the next process loads them);
 otherwise the same text runs in memory with the kernels bound as objects (a user's plug-in, a
@@ -52,8 +53,9 @@ def importable_name(fn: Any) -> tuple[str, str] | None:
 
 def cacheable(fn: Any) -> bool:
     """Whether a kernel may be compiled into the on-disk cache: importable by name from a
-    module of this package, or from a template this package specialised into the cache
-    (itself bound only to such kernels). The cache is keyed on the package's compiled sources
+    module of this package, or from a module :func:`specialise` wrote into the cache from a
+    template of this package (bound only to such kernels, so covered by the same key). The
+    cache is keyed on the package's compiled sources
     (:func:`glass_guidance.core.jit_cache.compiled_sources`); a kernel of another module (a
     user's plug-in, a test's) is not covered by that key, so code inlining it is compiled in
     memory, once per process, and never runs stale after that module is edited."""
@@ -64,16 +66,14 @@ def cacheable(fn: Any) -> bool:
     path = getattr(module, "__file__", None)
     if path is None:
         return False
-    path = Path(path).resolve()
-    if path.is_relative_to(jit_cache.PACKAGE_DIR):
-        return True
-    root = jit_cache.cache_dir()
-    return (found[0].startswith(_SPECIALISED) and root is not None
-            and path.is_relative_to((root / "specialised").resolve()))
+    return found[0] in _TRUSTED or Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR)
 
 
 #: held while a specialised module runs (re-entrant: a template may specialise another)
 _IMPORTING = threading.RLock()
+#: the cached modules specialised here from a template of this package: their functions are
+#: as cacheable as the package's own (:func:`cacheable`)
+_TRUSTED: set[str] = set()
 
 
 def _body(template: Path) -> str:
@@ -125,6 +125,8 @@ def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dic
                     except BaseException:
                         del sys.modules[name]
                         raise
+                    if template.resolve().is_relative_to(jit_cache.PACKAGE_DIR):
+                        _TRUSTED.add(name)
                 return vars(sys.modules[name])
     namespace: dict[str, Any] = {**{k: getattr(v, "__func__", v) for k, v in kernels.items()},
                                  "__name__": f"glass_guidance_local_{template.stem}"}

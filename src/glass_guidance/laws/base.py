@@ -83,7 +83,9 @@ def evaluate_kernel(kernel: Any, lp: NDArray[np.float64], cp: NDArray[np.float64
     """Evaluate a scalar law kernel over flat arrays (one compiled loop, cached per machine).
 
     Returns the commanded course χ_d [rad] and its rate [rad/s] at every point; ``ideal``
-    evaluates the rate along the commanded course itself.
+    evaluates the rate along the commanded course itself. A built-in law is evaluated on the
+    simulator's table of laws (a law with memory through its ``stateful_kernel`` at the state
+    of a reset, which commands what ``kernel`` does); any other kernel by a loop of its own.
     """
     evaluate, index = _evaluator(getattr(kernel, "__func__", kernel))
     return evaluate(index, lp, cp, x, y, chi, speed, ideal)
@@ -132,7 +134,9 @@ class GuidanceLaw:
     kernel: ClassVar[Any] = None
     #: optional kernel with one scalar of memory, ``(lp, cp, x, y, chi, speed, ideal, state)
     #: -> (chi_d, rate, new_state)``; the state starts at 0.0 and is committed once per control
-    #: cycle (a simulator step end), e.g. ArduPilot L1's anti-indecision latch
+    #: cycle (a simulator step end), e.g. ArduPilot L1's anti-indecision latch. With the state
+    #: of a reset (0.0) it must return exactly the ``(chi_d, rate)`` of ``kernel``: a built-in
+    #: law's command is evaluated through it (:func:`~glass_guidance.laws.dispatch.command_index`)
     stateful_kernel: ClassVar[Any] = None
     #: names of the entries of :meth:`params` (the kernel's ``lp``), in order
     packed_layout: ClassVar[tuple[str, ...]] = ()

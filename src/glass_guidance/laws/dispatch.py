@@ -12,9 +12,9 @@ order: a user's registration never changes it, so an index read at run time alwa
 law the table was compiled with. A law class defined elsewhere that flies a built-in kernel
 (a subclass that inherits it) runs on that kernel's entry; any other law gets a template of
 its own, the same dispatch over a table of one law (index 0), compiled in memory, so the
-compile cache never holds code inlining a module its key does not cover. Callers pass the
-table itself into what they compile (:func:`table_kernels`, :func:`dispatch_source`) and look
-indices up in that same table (:func:`law_index`).
+compile cache never holds code inlining a module its key does not cover. Callers bind the
+table's compiled dispatch into what they compile (:func:`law_dispatch`) and look indices up in
+that same table (:func:`law_index`; :func:`command_index` for a law's plain ``kernel``).
 
 The branch itself, ``LAW_ID``, is compiled once per table (:func:`law_dispatch`): a module of
 its own, cached once per machine for the built-in table, and bound into every loop that flies
@@ -68,17 +68,30 @@ def _table(classes: tuple[Any, ...], stateful: bool) -> LawTable:
 
 def command_index(laws: Registry[Any], table: LawTable, kernel: Any) -> int:
     """Index in ``table`` (the stateful table of ``laws``, :func:`law_table` with
-    ``stateful=True``) of the package's law whose command kernel (:attr:`GuidanceLaw.kernel
-    <glass_guidance.laws.base.GuidanceLaw.kernel>`) is ``kernel``, or −1 if it is not there. A
-    law with memory has its ``stateful_kernel`` in that table, which with the state of a reset
-    (0.0) commands what its ``kernel`` does, so one table serves the simulator and the
-    command."""
+    ``stateful=True``) that serves a law's command kernel ``kernel`` (:attr:`GuidanceLaw.kernel
+    <glass_guidance.laws.base.GuidanceLaw.kernel>`), or −1 if none does.
+
+    A law without memory has ``kernel`` itself in the table. A law with memory has its
+    ``stateful_kernel`` there, which with the state of a reset (0.0) must command what its
+    ``kernel`` does (see :attr:`GuidanceLaw.stateful_kernel
+    <glass_guidance.laws.base.GuidanceLaw.stateful_kernel>`); its entry serves ``kernel`` only
+    when one class of the package declares both kernels itself (a subclass that replaces
+    ``kernel`` but inherits the memory kernel is not paired with it), so one table serves the
+    simulator and the command."""
     kernel = getattr(kernel, "__func__", kernel)
+    index = law_index(table, kernel)
+    if index >= 0:
+        return index
     for _, cls in sorted(laws.items()):
-        if (getattr(cls, "__module__", "").startswith(_PACKAGE)
-                and getattr(cls.kernel, "__func__", cls.kernel) is kernel):
-            entry = cls.stateful_kernel if cls.stateful_kernel is not None else cls.kernel
-            return law_index(table, entry)
+        if not getattr(cls, "__module__", "").startswith(_PACKAGE):
+            continue
+        if cls.stateful_kernel is None or getattr(cls.kernel, "__func__", cls.kernel) \
+                is not kernel:
+            continue
+        owners = [next((c for c in cls.__mro__ if attr in vars(c)), None)
+                  for attr in ("kernel", "stateful_kernel")]
+        if owners[0] is owners[1]:
+            return law_index(table, cls.stateful_kernel)
     return -1
 
 

@@ -1,10 +1,10 @@
 """The compiled guidance update: the template of :func:`glass_guidance.online.step.update_kernel`.
 
-Bound by :func:`glass_guidance.core.specialise.specialise` to a table of law kernels (every
-built-in law, or one plug-in law; compiled once per machine and cached, like the integrators),
-so the kernels are compile-time constants and are inlined. ``LAW_ID(law, ...)`` is law ``law``
-of the table with the stateful signature
-(:func:`~glass_guidance.laws.dispatch.dispatch_source`), its index read from the block. The
+Bound by :func:`glass_guidance.core.specialise.specialise` to the compiled dispatch on a
+table of law kernels (every built-in law, or one plug-in law; compiled once per machine and
+cached, like the integrators), so the kernels are compile-time constants and are inlined.
+``LAW_ID(law, ...)`` is law ``law`` of the table with the stateful signature
+(:func:`~glass_guidance.laws.dispatch.law_dispatch`), its index read from the block. The
 packed block, the offsets and the returned tuple are described in
 :mod:`glass_guidance.online.step`.
 """

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from glass_guidance.core.specialise import bound_source, specialise
+from glass_guidance.core.specialise import bound_source, cacheable, specialise
 from glass_guidance.laws.base import LAWS
 from glass_guidance.laws.dispatch import law_dispatch, law_index, law_table
 from glass_guidance.sim.compose import COMPOSE_SOURCE
@@ -126,9 +126,17 @@ def _header(key: IntegratorKey) -> str:
 
 
 def integrator_source(key: IntegratorKey, cache: bool = True) -> str:
-    """The template bound to ``key`` (after :func:`compiled_key`): the text of one integrator."""
+    """The template bound to ``key`` (after :func:`compiled_key`): the text of one integrator.
+
+    ``cache``: the text of the cached module, its kernels imported by name (the law dispatch
+    from its own cached module, :func:`~glass_guidance.laws.dispatch.law_dispatch`), when every
+    kernel can be cached (:func:`~glass_guidance.core.specialise.cacheable`); otherwise, or if
+    False, the text run in memory, the kernels left to its namespace.
+    """
     key = compiled_key(key)[0]
-    return bound_source(_TEMPLATE, _kernels(key), _header(key), cache)
+    kernels = _kernels(key)
+    cache = cache and all(cacheable(fn) for fn in kernels.values())
+    return bound_source(_TEMPLATE, kernels, _header(key), cache)
 
 
 def batch_kernel(key: IntegratorKey) -> Any:

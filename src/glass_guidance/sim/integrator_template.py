@@ -1,7 +1,8 @@
 """The batch integrator's run loop, as a template instantiated once per vehicle.
 
 :mod:`glass_guidance.sim.integrator` replaces the bindings block below with the kernels of
-one vehicle and of the laws it flies, and the vehicle's compile-time flags, and either writes
+one vehicle, the compiled dispatch on the laws it flies, and the vehicle's compile-time flags,
+and either writes
 the result as a module into the package's compile cache (``cache=True``: compiled once per
 machine, keyed on the sources compiled code depends on) or executes it in memory (kernels
 defined outside the package). ``LAW_ID(opts.law, ...)`` is the law: every built-in law behind
@@ -28,7 +29,9 @@ is what one long function would be; the running metrics travel as a
 The helpers are inlined by LLVM (``forceinline=True``: compiled once each, then marked
 ``alwaysinline``), not by Numba (``inline="always"``, which copies a function's whole IR,
 everything it has inlined included, into every caller, at every level): the law kernels are
-then inlined at the IR level once, into :func:`_command`. Only arrays borrowed
+inlined at the IR level once, into the dispatch ``LAW_ID`` that every loop shares
+(:func:`glass_guidance.laws.dispatch.law_dispatch`), which LLVM inlines into
+:func:`_command`. Only arrays borrowed
 from the batch (:mod:`glass_guidance.sim.borrow`) cross these calls, so they cost no
 reference counting.
 """
