@@ -119,34 +119,6 @@ def test_one_compiled_dispatch_serves_the_integrators_the_command_and_the_online
     assert update.py_func.__globals__["LAW_ID"] is shared
 
 
-_ONE_COMPILE = """
-import numpy as np
-from glass_guidance import Circle, Glass, Guidance, Kinematic, simulate
-from glass_guidance.laws.base import LAWS
-from glass_guidance.laws.dispatch import law_dispatch, law_table
-law = Glass(Circle(radius=200.0))
-simulate(law, Kinematic(speed=20.0), np.array([[450.0, -250.0]]), t_final=1.0, tube=0.5)
-law.command(np.array([450.0]), np.array([-250.0]), None, 20.0)
-law.command(np.array([450.0]), np.array([-250.0]), np.zeros(1), 20.0)
-Guidance(law, speed=20.0)
-print(len(law_dispatch(law_table(LAWS, stateful=True)).signatures))
-"""
-
-
-@pytest.mark.slow
-def test_every_loop_calls_the_dispatch_with_the_same_types(tmp_path):
-    # on an empty cache, the integrator, both kinds of command and the online update compile
-    # the dispatch once between them: they call it with the same argument types
-    import os
-    import subprocess
-    import sys
-
-    env = {**os.environ, "GLASS_GUIDANCE_CACHE_DIR": str(tmp_path)}
-    out = subprocess.run([sys.executable, "-c", _ONE_COMPILE], env=env, capture_output=True,
-                         text=True, timeout=600, check=True)
-    assert out.stdout.split()[-1] == "1", out.stdout + out.stderr
-
-
 def test_without_the_cache_every_loop_binds_a_dispatch_compiled_in_memory(monkeypatch):
     # no compile cache: the dispatch runs in memory, so nothing that binds it is cached, and
     # the integrator's text is that of the in-memory module

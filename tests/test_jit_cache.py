@@ -18,13 +18,22 @@ import pytest
 
 import glass_guidance
 
+#: how the process came by the law dispatch every loop binds: signatures compiled, loaded
+DISPATCH = """
+from glass_guidance.laws.base import LAWS
+from glass_guidance.laws.dispatch import law_dispatch, law_table
+stats = law_dispatch(law_table(LAWS, stateful=True)).stats
+dispatch = [sum(stats.cache_misses.values()), sum(stats.cache_hits.values())]
+"""
+
 SCRIPT = """
 import json
 from glass_guidance import Circle, CourseLoop, Glass, simulate
 r = simulate(Glass(curve=Circle(radius=200.0), k=0.02), CourseLoop(speed=20.0),
              [450.0, -250.0], t_final=40.0, tube=0.5, record=False)
+""" + DISPATCH + """
 print(json.dumps({"t": float(r.metrics["tube_entry_time_s"][0]),
-                  "rmin": float(r.metrics["min_range_m"][0])}))
+                  "rmin": float(r.metrics["min_range_m"][0]), "dispatch": dispatch}))
 """
 
 
@@ -40,9 +49,10 @@ sp = Guidance(law, speed=20.0).update(0.0, (450.0, -250.0, 0.0), (-20.0, 0.0, 0.
 from numba.core.imputils import builtin_registry
 from numba.core.registry import cpu_target
 installed = builtin_registry in cpu_target.target_context._registries  # what refresh() installs
+""" + DISPATCH + """
 print(json.dumps({"rmin": r.metrics["min_range_m"].tolist(), "lam": float(ts["lambda"].sum()),
                   "course": sp.course, "registries": installed,
-                  "scipy_linalg": "scipy.linalg" in sys.modules}))
+                  "scipy_linalg": "scipy.linalg" in sys.modules, "dispatch": dispatch}))
 """
 
 
@@ -70,17 +80,24 @@ def test_second_process_reuses_and_an_edit_invalidates(tmp_path):
                     ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
     cache = tmp_path / "cache"
     first = _run(pkg, cache)
+    # the integrator and the command's loop (the start's course) call the law dispatch with
+    # the same argument types: one compile of it serves both
+    assert first.pop("dispatch") == [1, 0]
     files = _entries(cache)
     assert any(f.endswith(".nbi") for f in files) and any("integrators" in f for f in files)
     again = _run(pkg, cache)
+    assert again.pop("dispatch") == [0, 0], "both loops load, the dispatch inlined in them"
     assert again == first
     assert _entries(cache) == files, "the second process compiled again instead of loading"
     # a later process loads all it uses without Numba's typing and lowering registries (or
-    # scipy.linalg): the integrator compiled above, the online update compiled once here
+    # scipy.linalg): the integrator compiled above, the online update compiled once here,
+    # on the dispatch the integrator compiled (loaded: the same argument types again)
     lean_first = _run(pkg, cache, LEAN)
+    assert lean_first.pop("dispatch") == [0, 1]
     assert lean_first.pop("registries"), "the first process compiles, with the registries"
     files = _entries(cache)
     lean = _run(pkg, cache, LEAN)
+    assert lean.pop("dispatch") == [0, 0]
     assert _entries(cache) == files, "the second process compiled again"
     assert not lean.pop("registries"), "a cached load installed Numba's registries"
     assert not lean.pop("scipy_linalg"), "a cached load imported scipy.linalg"
@@ -93,6 +110,7 @@ def test_second_process_reuses_and_an_edit_invalidates(tmp_path):
     assert text.count("return cp[4], 0.0, 0.0") == 1
     kernels.write_text(text.replace("return cp[4], 0.0, 0.0", "return 1.01 * cp[4], 0.0, 0.0"))
     edited = _run(pkg, cache)
+    assert edited.pop("dispatch") == [1, 0], "the edit compiled the dispatch again"
     assert edited["rmin"] != pytest.approx(first["rmin"], abs=0.5)
     assert edited["rmin"] == pytest.approx(first["rmin"] * 1.01, rel=2e-3)
 
