@@ -133,6 +133,37 @@ def test_without_the_cache_every_loop_binds_a_dispatch_compiled_in_memory(monkey
         dispatch.law_dispatch.cache_clear()
 
 
+def test_only_modules_specialised_from_the_package_s_templates_are_trusted(tmp_path):
+    # a template outside the package, bound to a package kernel, is cached, but its functions
+    # are not cacheable into another loop (its text could import a module the key does not
+    # cover); nor is a module that merely carries the specialised modules' name prefix
+    import sys
+    import types
+
+    from glass_guidance.core.specialise import specialise
+
+    if jit_cache.cache_dir() is None:
+        pytest.skip("no compile cache here")
+    template = tmp_path / "outside_template.py"
+    template.write_text("# >>> bindings\nK = None\nCACHE = False\n# <<< bindings\n"
+                        "import numba as nb\n\n\n@nb.njit(cache=CACHE)\ndef f(x):\n"
+                        "    return K(x, x)\n")
+    from glass_guidance.geometry.kernels import norm2
+
+    ns = specialise(template, {"K": norm2})
+    assert ns["__name__"].startswith("glass_guidance_specialised_")
+    assert not cacheable(ns["f"])
+    fake = types.ModuleType("glass_guidance_specialised_fake")
+    fake.__file__ = str(jit_cache.cache_dir() / "specialised" / "fake.py")
+    exec("import numba as nb\n\n\n@nb.njit\ndef g(x):\n    return x\n", vars(fake))
+    sys.modules[fake.__name__] = fake
+    try:
+        assert not cacheable(fake.g)
+    finally:
+        del sys.modules[fake.__name__]
+    assert cacheable(dispatch.law_dispatch(dispatch.law_table(LAWS, stateful=True)))
+
+
 def test_a_law_with_memory_commands_from_its_stateful_entry_after_a_reset():
     # the command of every built-in law is evaluated on the simulator's table, where a law
     # with memory has its stateful kernel: with the state of a reset (0.0) that kernel must
@@ -143,7 +174,7 @@ def test_a_law_with_memory_commands_from_its_stateful_entry_after_a_reset():
     for name in LAWS.names():
         cls = LAWS[name]
         index = dispatch.command_index(LAWS, table, cls.kernel)
-        assert table[index][0] is (cls.stateful_kernel or cls.kernel)
+        assert index >= 0 and table[index][0] is (cls.stateful_kernel or cls.kernel)
     assert dispatch.command_index(LAWS, table, _outside_kernel) == -1
     assert dispatch.command_index(LAWS, (), Glass.kernel) == -1
     rng = np.random.default_rng(11)

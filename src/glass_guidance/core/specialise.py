@@ -54,7 +54,8 @@ def importable_name(fn: Any) -> tuple[str, str] | None:
 def cacheable(fn: Any) -> bool:
     """Whether a kernel may be compiled into the on-disk cache: importable by name from a
     module of this package, or from a module :func:`specialise` wrote into the cache from a
-    template of this package (bound only to such kernels, so covered by the same key). The
+    template of this package (bound only to such kernels, and to a header the package's own
+    code writes, so covered by the same key). The
     cache is keyed on the package's compiled sources
     (:func:`glass_guidance.core.jit_cache.compiled_sources`); a kernel of another module (a
     user's plug-in, a test's) is not covered by that key, so code inlining it is compiled in

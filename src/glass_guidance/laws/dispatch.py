@@ -21,7 +21,7 @@ its own, cached once per machine for the built-in table, and bound into every lo
 or evaluates a law (the integrators of every vehicle, :meth:`GuidanceLaw.command
 <glass_guidance.laws.base.GuidanceLaw.command>`, the online update). It is ``forceinline``, so
 LLVM still inlines it, and the law kernels in it, into each loop; Numba types and lowers the
-laws once, not once per loop (on a cold cache that was about 2–2.5 s a loop).
+laws once, not once per loop (on a cold cache that was 2.0–2.6 s a loop).
 """
 
 from __future__ import annotations

@@ -15,8 +15,10 @@ and :class:`~glass_guidance.sim.kernel.RunOutputs`). :func:`batch_kernel` binds 
 one vehicle and to the built-in laws (:mod:`glass_guidance.laws.dispatch`; the law's index is
 read at run time from :attr:`RunOptions.law <glass_guidance.sim.kernel.RunOptions.law>`), or to
 one plug-in law:
-the kernels become compile-time constants, so Numba inlines the stages and the law kernels into
-the loop (as arguments, first-class functions stayed calls and measured 1.6x slower per stage).
+the kernels become compile-time constants, so they are inlined into the loop (Numba inlines the
+law kernels into the shared dispatch, :func:`~glass_guidance.laws.dispatch.law_dispatch`, and
+LLVM the dispatch and the stages into the loop; as arguments, first-class functions stayed
+calls and measured 1.6x slower per stage).
 One integrator per vehicle, not per law × vehicle pair, because a process that flies several
 laws on a vehicle (``glass compare``, the reproduction's comparison, tuning) then compiles
 once (``benchmarks/bench_start.py --cold`` prints each law's first result on a fresh cache);
@@ -41,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from glass_guidance.core import jit_cache
 from glass_guidance.core.specialise import bound_source, cacheable, specialise
 from glass_guidance.laws.base import LAWS
 from glass_guidance.laws.dispatch import law_dispatch, law_index, law_table
@@ -135,7 +138,8 @@ def integrator_source(key: IntegratorKey, cache: bool = True) -> str:
     """
     key = compiled_key(key)[0]
     kernels = _kernels(key)
-    cache = cache and all(cacheable(fn) for fn in kernels.values())
+    cache = (cache and jit_cache.cache_dir() is not None
+             and all(cacheable(fn) for fn in kernels.values()))
     return bound_source(_TEMPLATE, kernels, _header(key), cache)
 
 
