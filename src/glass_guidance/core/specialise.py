@@ -28,11 +28,9 @@ from typing import Any
 
 from glass_guidance.core import jit_cache
 
-__all__ = ["specialise", "importable_name", "cacheable", "bound_source"]
+__all__ = ["specialise", "importable_name", "cacheable", "caches", "bound_source"]
 
 _END = "# <<< bindings"
-#: the prefix of a specialised module's name (one written into the cache)
-_SPECIALISED = "glass_guidance_specialised_"
 
 
 def importable_name(fn: Any) -> tuple[str, str] | None:
@@ -70,6 +68,12 @@ def cacheable(fn: Any) -> bool:
     return found[0] in _TRUSTED or Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR)
 
 
+def caches(kernels: dict[str, Any]) -> bool:
+    """Whether :func:`specialise` writes a template bound to ``kernels`` into the compile cache:
+    the cache is available and every kernel is :func:`cacheable`."""
+    return jit_cache.cache_dir() is not None and all(cacheable(fn) for fn in kernels.values())
+
+
 #: held while a specialised module runs (re-entrant: a template may specialise another)
 _IMPORTING = threading.RLock()
 #: the cached modules specialised here from a template of this package: their functions are
@@ -101,7 +105,7 @@ def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dic
     module under the compile cache when possible (see the module docstring).
     """
     root = jit_cache.cache_dir()
-    if root is not None and all(cacheable(fn) for fn in kernels.values()):
+    if root is not None and caches(kernels):
         text = bound_source(template, kernels, header, cache=True)
         digest = hashlib.sha256(text.encode()).hexdigest()[:24]
         folder = root / "specialised"
@@ -115,7 +119,7 @@ def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dic
         except OSError:
             pass
         else:
-            name = f"{_SPECIALISED}{template.stem}_{digest}"
+            name = f"glass_guidance_specialised_{template.stem}_{digest}"
             with _IMPORTING:  # another thread sees the module only once it has run
                 if name not in sys.modules:
                     spec = importlib.util.spec_from_file_location(name, path)

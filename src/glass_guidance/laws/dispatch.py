@@ -49,9 +49,13 @@ def law_table(laws: Registry[Any], stateful: bool) -> LawTable:
     package's :data:`~glass_guidance.laws.base.LAWS`), each kernel once, in name order.
     ``stateful``: each law's ``stateful_kernel`` where it has one (the simulator's signature),
     else every law's ``kernel`` (:meth:`~glass_guidance.laws.base.GuidanceLaw.command`'s)."""
-    own = tuple(cls for name, cls in sorted(laws.items())
-                if getattr(cls, "__module__", "").startswith(_PACKAGE))
-    return _table(own, stateful)
+    return _table(_own(laws), stateful)
+
+
+def _own(laws: Registry[Any]) -> tuple[Any, ...]:
+    # the law classes of ``laws`` the package itself defines, in name order
+    return tuple(cls for _, cls in sorted(laws.items())
+                 if getattr(cls, "__module__", "").startswith(_PACKAGE))
 
 
 @functools.cache
@@ -82,9 +86,7 @@ def command_index(laws: Registry[Any], table: LawTable, kernel: Any) -> int:
     index = law_index(table, kernel)
     if index >= 0:
         return index
-    for _, cls in sorted(laws.items()):
-        if not getattr(cls, "__module__", "").startswith(_PACKAGE):
-            continue
+    for cls in _own(laws):
         if cls.stateful_kernel is None or getattr(cls.kernel, "__func__", cls.kernel) \
                 is not kernel:
             continue
@@ -109,20 +111,19 @@ def table_kernels(table: LawTable) -> dict[str, Any]:
     return {f"LAW{i}": k for i, (k, _) in enumerate(table)}
 
 
-def dispatch_source(table: LawTable, stateful: bool, cached: bool = False) -> str:
+def dispatch_source(table: LawTable, stateful: bool) -> str:
     """Python text of ``LAW_ID``: law ``law`` of ``table``, inlined.
 
     ``stateful``: ``LAW_ID(law, lp, cp, x, y, chi, speed, ideal, state) -> (chi_d, rate,
     state)``, a law without memory passing the state through; else ``LAW_ID(law, lp, cp, x,
     y, chi, speed, ideal) -> (chi_d, rate)``. An index outside the table commands NaN.
-    ``cached``: compiled with ``cache=CACHE`` (the text of a module of its own,
-    :func:`law_dispatch`).
+    The text compiles with ``cache=CACHE``, the flag the bindings of a template set (the
+    module of its own of :func:`law_dispatch`).
     """
     args = "lp, cp, x, y, chi, speed, ideal"
     state = ", state" if stateful else ""
-    flags = "forceinline=True, cache=CACHE" if cached else "forceinline=True"
     lines = ["import math", "import numba as nb", "", "",
-             f"@nb.njit({flags})", f"def LAW_ID(law, {args}{state}):"]
+             "@nb.njit(forceinline=True, cache=CACHE)", f"def LAW_ID(law, {args}{state}):"]
     for i, (_, memory) in enumerate(table):
         lines.append(f"    if law == {i}:")
         if memory:
@@ -140,4 +141,4 @@ def law_dispatch(table: LawTable) -> Any:
     ``table`` is the package's own (compiled in memory otherwise). Bound into a template as the
     kernel ``LAW_ID``; it is ``forceinline``, so LLVM inlines it into the loop that calls it."""
     return specialise(_TEMPLATE, table_kernels(table),
-                      dispatch_source(table, stateful=True, cached=True))["LAW_ID"]
+                      dispatch_source(table, stateful=True))["LAW_ID"]

@@ -43,8 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from glass_guidance.core import jit_cache
-from glass_guidance.core.specialise import bound_source, cacheable, specialise
+from glass_guidance.core.specialise import bound_source, caches, specialise
 from glass_guidance.laws.base import LAWS
 from glass_guidance.laws.dispatch import law_dispatch, law_index, law_table
 from glass_guidance.sim.compose import COMPOSE_SOURCE
@@ -133,14 +132,12 @@ def integrator_source(key: IntegratorKey, cache: bool = True) -> str:
 
     ``cache``: the text of the cached module, its kernels imported by name (the law dispatch
     from its own cached module, :func:`~glass_guidance.laws.dispatch.law_dispatch`), when every
-    kernel can be cached (:func:`~glass_guidance.core.specialise.cacheable`); otherwise, or if
+    kernel can be cached (:func:`~glass_guidance.core.specialise.caches`); otherwise, or if
     False, the text run in memory, the kernels left to its namespace.
     """
     key = compiled_key(key)[0]
     kernels = _kernels(key)
-    cache = (cache and jit_cache.cache_dir() is not None
-             and all(cacheable(fn) for fn in kernels.values()))
-    return bound_source(_TEMPLATE, kernels, _header(key), cache)
+    return bound_source(_TEMPLATE, kernels, _header(key), cache and caches(kernels))
 
 
 def batch_kernel(key: IntegratorKey) -> Any:
