@@ -153,9 +153,14 @@ def test_telemetry_loss_holds_within_0_6_s(tmp_path):
     hold = [e for e in ev if e["event"] == "mode" and e["mode"] == "AUTO_LOITER"][-1]
     cut = next(e for e in ev if e["event"] == "downlink-cut")
     df = pd.read_parquet(log)
-    last_telemetry = float((df.wall_s - df.telemetry_age_s).max())  # wall time it arrived
+    # the wall time the last telemetry arrived: a row's wall_s is taken just after its setpoint
+    # went out, latency_s after the telemetry it answers (wall_s - telemetry_age_s would be late
+    # by the cycle's compute, which made the lower bound below fail by 0.03 ms once under load)
+    last_telemetry = float((df.wall_s - df.latency_s).max())
     assert last_telemetry <= cut["wall"] + 0.01
-    assert 0.5 <= hold["wall"] - last_telemetry <= 0.6
+    # the hold comes after the 0.5 s timeout (1 ms: the clock reads around a row's send) and
+    # by the next 20 Hz cycle after it
+    assert 0.5 - 1e-3 <= hold["wall"] - last_telemetry <= 0.6
 
 
 def test_ctrl_c_leaves_the_vehicle_in_hold(tmp_path):
