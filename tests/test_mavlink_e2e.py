@@ -153,13 +153,17 @@ def test_telemetry_loss_holds_within_0_6_s(tmp_path):
     hold = [e for e in ev if e["event"] == "mode" and e["mode"] == "AUTO_LOITER"][-1]
     cut = next(e for e in ev if e["event"] == "downlink-cut")
     df = pd.read_parquet(log)
-    # the wall time the last telemetry arrived: a row's wall_s is taken just after its setpoint
-    # went out, latency_s after the telemetry it answers (wall_s - telemetry_age_s would be late
-    # by the cycle's compute, which made the lower bound below fail by 0.03 ms once under load)
-    last_telemetry = float((df.wall_s - df.latency_s).max())
+    # the wall time the last telemetry arrived: latency_s is the time from a telemetry's arrival
+    # to the setpoint that answers it, and wall_s is read just after that send, so each row
+    # dates its telemetry's arrival a little late (wall_s - telemetry_age_s would be later still,
+    # by the cycle's work, which made the lower bound below fail by 0.03 ms once under load).
+    # Several cycles answer the last telemetry after the cut: the earliest estimate of each
+    # telemetry (t_s, the vehicle's time) is the closest
+    arrival = (df.wall_s - df.latency_s).groupby(df.t_s).min()
+    last_telemetry = float(arrival.max())
     assert last_telemetry <= cut["wall"] + 0.01
-    # the hold comes after the 0.5 s timeout (1 ms: the clock reads around a row's send) and
-    # by the next 20 Hz cycle after it
+    # the hold comes after the 0.5 s timeout (1 ms for the clock reads around a setpoint's send,
+    # which only make the interval look shorter) and by the next 20 Hz cycle after it
     assert 0.5 - 1e-3 <= hold["wall"] - last_telemetry <= 0.6
 
 
