@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from glass_guidance.core.angles import saturate, wrap_angle, wrap_angles
+from glass_guidance.core.angles import saturate, sin_nonnegative, wrap_angle, wrap_angles
 
 
 def test_wrap_seam():
@@ -57,3 +57,42 @@ def test_wrap_angles_is_the_ufunc_in_a_compiled_loop():
     one = wrap_angles(3.5)
     assert isinstance(one, np.float64) and one == wrap_angle(3.5)
     assert wrap_angles([]).shape == (0,)
+
+
+def _around(x: float, k: int = 3) -> list[float]:
+    # x and its k float neighbours on each side
+    out = [x]
+    lo = hi = x
+    for _ in range(k):
+        lo, hi = np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+        out += [float(lo), float(hi)]
+    return out
+
+
+def test_sin_nonnegative_is_the_sign_of_the_library_sine():
+    # where its comparisons replace the call: the zeros of sin near 0, ±π, ±2π and the ends of
+    # the compared range, to the last float, plus a dense sample and values beyond it
+    pts = [-0.0, 0.0, 5e-324, -5e-324, math.nan, math.inf, -math.inf, 1e300, -1e300]
+    for c in (0.0, math.pi, -math.pi, 2.0 * math.pi, -2.0 * math.pi, 3.0 * math.pi,
+              -3.0 * math.pi, 0.5 * math.pi, -0.5 * math.pi):
+        pts += _around(c, 4)
+    pts += np.random.default_rng(3).uniform(-10.0, 10.0, 20_000).tolist()
+    x = np.array(pts)
+    want = np.array([math.sin(v) >= 0.0 if math.isfinite(v) else False for v in pts])
+    with np.errstate(invalid="ignore"):  # the sine of ±inf is NaN, as for np.sin
+        got = sin_nonnegative(x)
+    assert got.dtype == np.bool_
+    np.testing.assert_array_equal(got, want)
+    # and inside a compiled kernel, one value at a time
+    import numba as nb
+
+    @nb.njit
+    def each(a):
+        out = np.empty(a.size, dtype=np.bool_)
+        for i in range(a.size):
+            out[i] = sin_nonnegative(a[i])
+        return out
+
+    np.testing.assert_array_equal(each(x), want)
+    # sin(−0) = −0 counts as non-negative; so does sin(π) = 1.2e-16 for the float π
+    assert sin_nonnegative(-0.0) and sin_nonnegative(math.pi) and not sin_nonnegative(-math.pi)

@@ -1,6 +1,6 @@
-"""Angle wrapping and saturation: the one helper for each idea.
+"""Angle wrapping, saturation and the side an angle points to: the one helper for each idea.
 
-Both functions are Numba ufuncs, so the same code runs on Python scalars, NumPy
+The three scalar functions are Numba ufuncs, so the same code runs on Python scalars, NumPy
 arrays and inside compiled kernels. :func:`wrap_angles` is :func:`wrap_angle` over an array for
 Python code on a start-up path: a ufunc called from Python builds its loop in every process
 (with Numba's typing and lowering registries, ~0.25 s), a cached compiled loop does not.
@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["wrap_angle", "wrap_angles", "saturate", "TWO_PI"]
+__all__ = ["wrap_angle", "wrap_angles", "saturate", "sin_nonnegative", "TWO_PI"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -85,3 +85,26 @@ def saturate(value, limit):  # pragma: no cover - compiled
     if value < -limit:
         return -limit
     return value
+
+
+@nb.vectorize(cache=True)
+def sin_nonnegative(angle):  # pragma: no cover - compiled
+    """Whether sin(angle) >= 0, the same as ``math.sin(angle) >= 0.0`` for every float.
+
+    On [−2π, 2π] (the difference of two wrapped angles) it compares instead of calling the
+    library: with π the float ``math.pi`` (just below the real π), sin is ≥ 0 exactly on
+    [0, π] and [−2π, −π), and sin(−0) = −0 counts as ≥ 0. Elsewhere (and for NaN: False) it
+    calls ``math.sin``.
+
+    Parameters
+    ----------
+    angle : float or ndarray
+        Angle in radians.
+
+    Returns
+    -------
+    bool or ndarray of bool
+    """
+    if -TWO_PI <= angle <= TWO_PI:
+        return (0.0 <= angle <= math.pi) or angle < -math.pi
+    return math.sin(angle) >= 0.0

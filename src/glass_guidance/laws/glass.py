@@ -75,7 +75,8 @@ def glass_kernel(lp, cp, x, y, chi, speed, ideal):
     # acos(σ/√(1+a²)) = atan2(√(1+a²−σ²), σ) and 1 − σ² = sech², so the sine side
     # √(a² + sech²) keeps full precision where tanh rounds to ±1 (far field)
     den = math.sqrt(a * a + sech2)
-    lam_d = -math.atan(a) + s * math.atan2(den, sig)
+    # −atan(a), without the library call where r' = 0 (a circle; atan(±0) = ±0, so to the bit)
+    lam_d = (-math.atan(a) if a != 0.0 else -a) + s * math.atan2(den, sig)
     chi_d = g + lam_d
     if windy:  # the wind triangle along the commanded ground course
         cd = math.cos(chi_d)

@@ -60,7 +60,7 @@ import math
 
 import numba as nb
 
-from glass_guidance.core.angles import saturate, wrap_angle
+from glass_guidance.core.angles import saturate, sin_nonnegative, wrap_angle
 from glass_guidance.geometry.kernels import norm2
 from glass_guidance.vehicles.base import (
     U_CHI_D,
@@ -262,7 +262,7 @@ def _tangential_speed(vp, s, u, cg, sg):
     kgam = vp[C_KGAM]
     vmin = vp[C_VMIN]
     vmax = vp[C_VMAX]
-    sdir = 1.0 if math.sin(chi_d - gam) >= 0.0 else -1.0
+    sdir = 1.0 if sin_nonnegative(chi_d - gam) else -1.0
     gdot = (cg * vy - sg * vx) / dist
     xidot = gdot - sdir * v0 / rr
     vt = v0
