@@ -1,5 +1,6 @@
 import math
 
+import numba as nb
 import numpy as np
 import pytest
 from hypothesis import given
@@ -84,8 +85,6 @@ def test_sin_nonnegative_is_the_sign_of_the_library_sine():
     assert got.dtype == np.bool_
     np.testing.assert_array_equal(got, want)
     # and inside a compiled kernel, one value at a time
-    import numba as nb
-
     @nb.njit
     def each(a):
         out = np.empty(a.size, dtype=np.bool_)
@@ -96,3 +95,8 @@ def test_sin_nonnegative_is_the_sign_of_the_library_sine():
     np.testing.assert_array_equal(each(x), want)
     # sin(−0) = −0 counts as non-negative; so does sin(π) = 1.2e-16 for the float π
     assert sin_nonnegative(-0.0) and sin_nonnegative(math.pi) and not sin_nonnegative(-math.pi)
+
+
+@given(st.floats(-2.0 * math.pi, 2.0 * math.pi))
+def test_sin_nonnegative_on_the_compared_range(a):
+    assert bool(sin_nonnegative(a)) == (math.sin(a) >= 0.0)

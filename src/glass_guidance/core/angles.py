@@ -89,7 +89,8 @@ def saturate(value, limit):  # pragma: no cover - compiled
 
 @nb.vectorize(cache=True)
 def sin_nonnegative(angle):  # pragma: no cover - compiled
-    """Whether sin(angle) >= 0, the same as ``math.sin(angle) >= 0.0`` for every float.
+    """Whether sin(angle) >= 0: ``math.sin(angle) >= 0.0`` for every finite float (±inf and
+    NaN: False).
 
     On [−2π, 2π] (the difference of two wrapped angles) it compares instead of calling the
     library: with π the float ``math.pi`` (just below the real π), sin is ≥ 0 exactly on
@@ -104,6 +105,7 @@ def sin_nonnegative(angle):  # pragma: no cover - compiled
     Returns
     -------
     bool or ndarray of bool
+        True where sin(angle) ≥ 0 (sin(−0) = −0 counts).
     """
     if -TWO_PI <= angle <= TWO_PI:
         return (0.0 <= angle <= math.pi) or angle < -math.pi
