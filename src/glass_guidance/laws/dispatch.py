@@ -111,34 +111,30 @@ def table_kernels(table: LawTable) -> dict[str, Any]:
     return {f"LAW{i}": k for i, (k, _) in enumerate(table)}
 
 
-def dispatch_source(table: LawTable, stateful: bool) -> str:
-    """Python text of ``LAW_ID``: law ``law`` of ``table``, inlined.
-
-    ``stateful``: ``LAW_ID(law, lp, cp, x, y, chi, speed, ideal, state) -> (chi_d, rate,
-    state)``, a law without memory passing the state through; else ``LAW_ID(law, lp, cp, x,
-    y, chi, speed, ideal) -> (chi_d, rate)``. An index outside the table commands NaN.
-    The text compiles with ``cache=CACHE``, the flag the bindings of a template set (the
-    module of its own of :func:`law_dispatch`).
+def dispatch_source(table: LawTable) -> str:
+    """Python text of ``LAW_ID(law, lp, cp, x, y, chi, speed, ideal, state) -> (chi_d, rate,
+    state)``: law ``law`` of ``table``, inlined, a law without memory passing the state
+    through. An index outside the table commands NaN. The text compiles with
+    ``cache=CACHE``, the flag the bindings of a template set (the module of its own of
+    :func:`law_dispatch`).
     """
     args = "lp, cp, x, y, chi, speed, ideal"
-    state = ", state" if stateful else ""
     lines = ["import math", "import numba as nb", "", "",
-             "@nb.njit(forceinline=True, cache=CACHE)", f"def LAW_ID(law, {args}{state}):"]
+             "@nb.njit(forceinline=True, cache=CACHE)", f"def LAW_ID(law, {args}, state):"]
     for i, (_, memory) in enumerate(table):
         lines.append(f"    if law == {i}:")
         if memory:
             lines.append(f"        return LAW{i}({args}, state)")
         else:
-            lines += [f"        chi_d, rate = LAW{i}({args})", f"        return chi_d, rate{state}"]
-    lines.append(f"    return math.nan, math.nan{state}")
+            lines += [f"        chi_d, rate = LAW{i}({args})", "        return chi_d, rate, state"]
+    lines.append("    return math.nan, math.nan, state")
     return "\n".join(lines) + "\n"
 
 
 @functools.cache
 def law_dispatch(table: LawTable) -> Any:
-    """The compiled ``LAW_ID`` of ``table`` with the stateful signature (:func:`dispatch_source`),
+    """The compiled ``LAW_ID`` of ``table`` (:func:`dispatch_source`),
     built once per process: a module of its own, cached once per machine when every kernel of
     ``table`` is the package's own (compiled in memory otherwise). Bound into a template as the
     kernel ``LAW_ID``; it is ``forceinline``, so LLVM inlines it into the loop that calls it."""
-    return specialise(_TEMPLATE, table_kernels(table),
-                      dispatch_source(table, stateful=True))["LAW_ID"]
+    return specialise(_TEMPLATE, table_kernels(table), dispatch_source(table))["LAW_ID"]
