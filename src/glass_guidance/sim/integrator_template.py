@@ -13,27 +13,36 @@ inlined into the run loop. The file is also valid Python as it stands (its bindi
 placeholders), so linters read it like any module; it is never called as it stands.
 
 Layout: :func:`run_batch` (the batch: scratch arrays, one :func:`run_one` per run) →
-:func:`run_one` (one run's loop over the four RK4 stages of each step) → small
-``forceinline`` helpers, each one piece of a step: :func:`_stage_input` (the state a stage is
-evaluated at), :func:`_stage` (one stage: law, vehicle; at a step end also the geometry and
-ė), :func:`_stage_sums` (the stage's RK-weighted speed and ω²), :func:`_first_sample` (the
-metrics' start values), :func:`_stop_status` (the early stops), :func:`_accumulate` (tube
-events and metrics), :func:`_advance` (the RK4 update), :func:`_noise` (the step's measurement
-noise) and :func:`_finish` (the metrics row); those that do not depend on the vehicle or law
-live in :mod:`glass_guidance.sim.step_parts`, compiled once per machine. The loop has one
-call site of :func:`_stage`, so the laws and the vehicle are compiled once into it, not once
-for the step end and once for the inner stages. The helpers are inlined, so the compiled loop
-is what one long function would be; the running metrics travel as a
-:class:`~glass_guidance.sim.kernel.Tally` of scalars (kept in registers).
+:func:`run_one` (one run's loop over the four RK4 stages of each step) → small helpers, each
+one piece of a step: :func:`_stage_input` (the state a stage is evaluated at), :func:`_stage`
+(one stage: :func:`_command`, the law's command, then the vehicle; at a step end also the
+geometry and ė), :func:`_stage_sums` (the stage's RK-weighted speed and ω²),
+:func:`_first_sample` (the metrics' start values), :func:`_stop_status` (the early stops),
+:func:`_accumulate` (tube events and metrics), :func:`_advance` (the RK4 update),
+:func:`_noise` (the step's measurement noise) and :func:`_finish` (the metrics row); those
+that do not depend on the vehicle or law live in :mod:`glass_guidance.sim.step_parts`,
+compiled once per machine. The loop has one call site of :func:`_stage`, so the laws and the
+vehicle are compiled once into it, not once for the step end and once for the inner stages.
+The helpers are inlined, so the compiled loop is what one long function would be; the running
+metrics travel as a :class:`~glass_guidance.sim.kernel.Tally` of scalars (kept in registers).
 
-The helpers are inlined by LLVM (``forceinline=True``: compiled once each, then marked
-``alwaysinline``), not by Numba (``inline="always"``, which copies a function's whole IR,
-everything it has inlined included, into every caller, at every level): the law kernels are
-inlined at the IR level once, into the dispatch ``LAW_ID`` that every loop shares
-(:func:`glass_guidance.laws.dispatch.law_dispatch`), which LLVM inlines into
-:func:`_command`. Only arrays borrowed
-from the batch (:mod:`glass_guidance.sim.borrow`) cross these calls, so they cost no
-reference counting.
+How each piece is inlined
+    Every compiled function is a library of its own, and finalising one runs LLVM's module
+    passes and machine-code generation over everything linked into it: a helper compiled
+    apart is optimised and generated once on its own and again in every function above it.
+    So the two with one caller each and nothing to share, :func:`run_one` (called once, by
+    :func:`run_batch`) and :func:`_command` (once, by :func:`_stage`), are inlined by Numba
+    (``inline="always"``: one copy of their IR, no library of their own). The others are
+    inlined by LLVM (``forceinline=True``: compiled once each, then marked ``alwaysinline``):
+    the step parts, compiled once per machine for every vehicle, and :func:`_stage` and
+    :func:`_stage_input`: the two Numba-inlined as well made the OS4's loop slower (4.2–4.6 ms
+    against 3.4–3.6 ms a flight). Numba's inlining copies a function's whole IR, everything
+    it has inlined included, into each caller, so nothing with several callers is inlined
+    that way; the law kernels are inlined at the IR level once, into the dispatch ``LAW_ID``
+    that every loop shares (:func:`glass_guidance.laws.dispatch.law_dispatch`), which LLVM
+    inlines into :func:`_stage`. Only arrays borrowed from the batch
+    (:mod:`glass_guidance.sim.borrow`) cross the LLVM-inlined calls, so they cost no reference
+    counting.
 """
 
 # >>> bindings (generated per integrator; see glass_guidance.sim.integrator)
@@ -68,7 +77,7 @@ from glass_guidance.sim.step_parts import (  # noqa: E402
 from glass_guidance.vehicles.base import U_LEN  # noqa: E402
 
 
-@nb.njit(forceinline=True)
+@nb.njit(inline="always")
 def _command(opts, lp, cp, vp, s, u, nx, ny, ls):
     # the law's command at state s into u[0:3]; (nx, ny): measurement noise on the position the
     # law sees [m] (e and the events use the truth); ls: the law's memory
@@ -126,7 +135,7 @@ def _stage_input(w6, q, dt):
     return tmp, c * dt, w6[2 + q]
 
 
-@nb.njit(cache=CACHE)
+@nb.njit(inline="always")
 def run_one(opts, runs, out, j, work, u, aux):
     """Integrate run ``j`` of ``runs``; fill its row of ``out`` (metrics, aux statistics and,
     if ``opts.do_rec``, the record) and return the steps integrated.
@@ -134,10 +143,9 @@ def run_one(opts, runs, out, j, work, u, aux):
     The run stops early with the status that names the cause: the law undefined
     (``infeasible``), a NaN/inf state or error (``non-finite``), the vehicle lost
     (``lost-control``), the range below :data:`CENTRE_FRACTION` of the curve's range
-    (``reached-centre``), within two steps of the centre where the step cannot resolve
-    γ̇ = V sin λ / d (``step-too-coarse``), or the ground speed above ``v_max`` [m/s]
-    (``diverged``: an unstable integration). Every metric then refers to the stop time
-    ``end_time_s``.
+    (``reached-centre``), within two steps of the centre where the step cannot resolve γ̇ =
+    V sin λ / d (``step-too-coarse``), or the ground speed above ``v_max`` [m/s] (``diverged``:
+    an unstable integration). Every metric then refers to the stop time ``end_time_s``.
 
     ``noise_std`` > 0 [m] adds white Gaussian noise to the position the law sees, drawn per
     step from ``noise_seed`` (:func:`glass_guidance.sim.noise.position_noise`) and held over the
@@ -160,11 +168,12 @@ def run_one(opts, runs, out, j, work, u, aux):
         s[m] = runs.s0[j, m]
     for m in range(aux.size):
         aux[m] = 0.0
-    nx, ny = _noise(std, seed, 0)
-    status, ls, e, ed, t, i = STATUS_OK, 0.0, 0.0, 0.0, 0.0, 0
+    # int64 and bool from the start: a call typed on the literals 0 and True compiles twice
+    i, feasible = np.int64(0), np.bool_(True)
+    nx, ny = _noise(std, seed, i)
+    status, ls, e, ed, t, q, sp_sum, w2_sum = STATUS_OK, 0.0, 0.0, 0.0, 0.0, 0, 0.0, 0.0
     tally = Tally(False, math.nan, math.nan, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                   0.0, 0.0)
-    q, sp_sum, w2_sum, feasible = 0, 0.0, 0.0, True
     while True:
         # stage q of step i (q = 0: the step end i; i = 0: the start); one call site, so the
         # law and the vehicle are inlined once
