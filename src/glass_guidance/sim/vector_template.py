@@ -19,14 +19,21 @@ No recording, no measurement noise, no auxiliary outputs, course laws only.
 
 Compile time: the lane kernels are inlined by Numba (``inline="always"``) into the lane loops
 that call them, and the elementary functions (:mod:`glass_guidance.sim.fastmath`) by LLVM
-(``forceinline``); the phases of a step (the step end, the inner stages, the update, loading
-and storing a block) are ordinary compiled functions called once per step. Numba's IR-level
-inlining copies the whole IR of an inlined function at every level it is inlined through:
-inlining the phases into the step loop too, and the elementary functions at the IR level,
-made the course-loop variant compile in about 16 s instead of 8 for the same speed per stage
-(14.5–15.1 ns). The lane kernels and the two phases that run lane loops stay IR-inlined: as
-LLVM-inlined calls they measured 19–28 ns per stage (``blk`` crossing a call in a lane loop
-is reference counted).
+(``forceinline``); the phases of a step (the step end, the inner stages, the update) are
+ordinary compiled functions called once per step. Numba's IR-level inlining copies the whole
+IR of an inlined function at every level it is inlined through: inlining the phases into the
+step loop too, and the elementary functions at the IR level, made the course-loop variant
+compile in about 16 s instead of 8 for the same speed per stage (14.5–15.1 ns); inlining the
+step end and the inner stages alone, 10–11 s against 5–6 s. The lane kernels and the two
+phases that run lane loops stay IR-inlined: as LLVM-inlined calls they measured 19–28 ns per
+stage (``blk`` crossing a call in a lane loop is reference counted). The glue with one caller
+each, :func:`run_block` (the step loop of one block) and loading and storing a block, is
+IR-inlined into :func:`run_blocks`: each compiled function is finalised (LLVM's module passes
+and machine code) over everything linked into it, so a function of its own there costs one
+more pass over the whole loop. The step index starts as an int64, not the literal 0, so the
+event phase is compiled once, not also for the literal. The course-loop variant about a circle
+then compiled in 4.9–5.9 s, against 6.9–8.9 s with the index alone and 9.7–10.9 s before, at
+the same speed per stage (two alternating rounds on the 2-core EPYC).
 """
 
 # >>> bindings (generated per kernel; see glass_guidance.sim.vector)
@@ -361,13 +368,13 @@ def _update(blk, dt):
         blk[R_EFFORT * B + j] = blk[R_EFFORT * B + j] + h6 * blk[R_W2 * B + j]
 
 
-@nb.njit(error_model="numpy", cache=CACHE)
+@nb.njit(inline="always", error_model="numpy")
 def run_block(blk, n_steps, dt, t_ss):
     """Integrate the ``BLOCK`` lanes loaded in ``blk``; returns (samples, steady samples)."""
     t_final = n_steps * dt
     nsamp = 0.0
     ss_n = 0.0
-    i = 0
+    i = np.int64(0)  # not the literal 0: a call typed on a literal is compiled once more
     _start(blk)
     while True:
         if i == 0:
@@ -388,7 +395,7 @@ def run_block(blk, n_steps, dt, t_ss):
     return nsamp, ss_n
 
 
-@nb.njit(error_model="numpy")
+@nb.njit(inline="always", error_model="numpy")
 def _load(blk, runs, a):
     # runs a .. a + BLOCK - 1 into the block's rows (a short last block repeats its last run)
     n = runs.s0.shape[0]
@@ -408,7 +415,7 @@ def _load(blk, runs, a):
         blk[R_VMAX * B + j] = runs.v_max[r]
 
 
-@nb.njit(error_model="numpy")
+@nb.njit(inline="always", error_model="numpy")
 def _store(blk, opts, out, redo, a, nsamp, ss_n):
     # the metrics of the block's runs that stayed ok; the others are marked in redo
     met = out.met
