@@ -371,8 +371,8 @@ def test_the_block_loops_are_simd():
     import numba as nb
     from numba import types
 
-    # compiled here, with the cached function's options: a function loaded from the compile
-    # cache (a second run of the suite) has no assembly to inspect
+    # compiled here, with its own options (it is Numba-inlined into the cached run_blocks; a
+    # function loaded from the compile cache has no assembly to inspect)
     options = {k: v for k, v in module["run_block"].targetoptions.items() if k != "nopython"}
     run_block = nb.njit(**options)(module["run_block"].py_func)
     sig = (types.float64[::1], types.int64, types.float64, types.float64)

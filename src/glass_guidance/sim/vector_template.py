@@ -23,8 +23,9 @@ that call them, and the elementary functions (:mod:`glass_guidance.sim.fastmath`
 ordinary compiled functions called once per step. Numba's IR-level inlining copies the whole
 IR of an inlined function at every level it is inlined through: inlining the phases into the
 step loop too, and the elementary functions at the IR level, made the course-loop variant
-compile in about 16 s instead of 8 for the same speed per stage (14.5–15.1 ns); inlining the
-step end and the inner stages alone, 10–11 s against 5–6 s. The lane kernels and the two
+compile in about 16 s instead of 8 for the same speed per stage (14.5–15.1 ns; measured
+earlier, in a quieter spell of the machine); inlining the step end and the inner stages alone,
+10–11 s against 5–6 s in one round each. The lane kernels and the two
 phases that run lane loops stay IR-inlined: as LLVM-inlined calls they measured 19–28 ns per
 stage (``blk`` crossing a call in a lane loop is reference counted). The glue with one caller
 each, :func:`run_block` (the step loop of one block) and loading and storing a block, is
@@ -32,8 +33,9 @@ IR-inlined into :func:`run_blocks`: each compiled function is finalised (LLVM's 
 and machine code) over everything linked into it, so a function of its own there costs one
 more pass over the whole loop. The step index starts as an int64, not the literal 0, so the
 event phase is compiled once, not also for the literal. The course-loop variant about a circle
-then compiled in 4.9–5.9 s, against 6.9–8.9 s with the index alone and 9.7–10.9 s before, at
-the same speed per stage (two alternating rounds on the 2-core EPYC).
+then compiled in 4.6–7.5 s against 6.7–10.8 s before (``benchmarks/bench_compile.py``, five
+alternating rounds on the 2-core EPYC; 2.2–4.2 s less in four of them, 0.8 s more in one), at
+the same speed per stage.
 """
 
 # >>> bindings (generated per kernel; see glass_guidance.sim.vector)
