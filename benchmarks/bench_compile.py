@@ -46,7 +46,7 @@ for name, lw, veh, starts, kw in flights:
     t = time.process_time()
     res = simulate(lw, veh, starts, t_final=40.0, tube=0.5, record=False, **kw)
     out[name] = time.process_time() - t
-    entry[name] = float(res.metrics["tube_entry_time_s"][0])
+    entry[name] = float(res.metric("tube_entry_time_s")[0])
 os.environ["GLASS_GUIDANCE_VECTOR"] = "on"
 rng = np.random.default_rng(1)
 pos = np.column_stack([rng.uniform(250.0, 600.0, 64), rng.uniform(-600.0, 600.0, 64)])
@@ -67,8 +67,9 @@ def one_round() -> dict:
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "GLASS_GUIDANCE_CACHE_DIR": cache}
         env.pop("GLASS_GUIDANCE_VECTOR", None)
+        # stderr passes through, so a failing child's traceback is shown
         out = subprocess.run([sys.executable, "-c", CHILD], env=env, check=True,
-                             capture_output=True, text=True).stdout
+                             stdout=subprocess.PIPE, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -76,6 +77,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="rounds (fresh processes)")
     args = ap.parse_args()
+    if args.repeat < 1:
+        ap.error(f"--repeat must be at least 1, got {args.repeat}")
     rounds = []
     for k in range(args.repeat):
         r = one_round()

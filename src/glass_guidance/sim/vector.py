@@ -17,7 +17,7 @@ otherwise. The vector path covers:
 * no recorded time series, no measurement noise;
 * batches big enough to pay for the vector integrator's one-time compile: at least
   :data:`AUTO_MIN_RUN_STEPS` run-steps (runs × steps). The vector integrator of one law ×
-  vehicle × curve kind takes 5–7 s to compile on a cold 2-core machine (once per machine;
+  vehicle × curve kind takes 5–8 s to compile on a cold 2-core machine (once per machine;
   loaded in well under a second after that), on top of the scalar one, which every batch needs
   anyway for the runs that leave the ``ok`` path and which integrates that many run-steps in
   about a second.

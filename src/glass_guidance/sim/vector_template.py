@@ -25,7 +25,7 @@ IR of an inlined function at every level it is inlined through: inlining the pha
 step loop too, and the elementary functions at the IR level, made the course-loop variant
 compile in about 16 s instead of 8 for the same speed per stage (14.5–15.1 ns; measured
 earlier, in a quieter spell of the machine); inlining the step end and the inner stages alone,
-10–11 s against 5–6 s in one round each. The lane kernels and the two
+10–11 s against 5–6 s (two rounds of each). The lane kernels and the two
 phases that run lane loops stay IR-inlined: as LLVM-inlined calls they measured 19–28 ns per
 stage (``blk`` crossing a call in a lane loop is reference counted). The glue with one caller
 each, :func:`run_block` (the step loop of one block) and loading and storing a block, is
@@ -35,7 +35,7 @@ more pass over the whole loop. The step index starts as an int64, not the litera
 event phase is compiled once, not also for the literal. The course-loop variant about a circle
 then compiled in 4.6–7.5 s against 6.7–10.8 s before (``benchmarks/bench_compile.py``, five
 alternating rounds on the 2-core EPYC; 2.2–4.2 s less in four of them, 0.8 s more in one), at
-the same speed per stage.
+the same speed per stage within the machine's drift.
 """
 
 # >>> bindings (generated per kernel; see glass_guidance.sim.vector)
