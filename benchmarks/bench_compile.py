@@ -1,16 +1,21 @@
 """Benchmark: what a cold machine pays to compile each integrator (prints its figures).
 
 Each round starts a fresh Python process on an empty compile cache (its own temporary
-``GLASS_GUIDANCE_CACHE_DIR``) that flies GLASS, one vehicle after the other, and times the
-first ``simulate`` call on each in process CPU time (compiling is single-threaded, so CPU time
-is what it costs, and it leaves out time the process waited for a core):
+``GLASS_GUIDANCE_CACHE_DIR``) that evaluates GLASS once and then flies it, one vehicle after
+the other, and times the first call of each step in process CPU time (compiling is
+single-threaded, so CPU time is what it costs, and it leaves out time the process waited for a
+core):
 
-1. the kinematic vehicle: the first integrator of the process, so also the law dispatch, the
-   command's loop (the start's course) and the step parts every vehicle shares;
-2. the course loop (its own parts only);
-3. the OS4 in paper mode (its controller and plant);
-4. a course-loop batch about a circle on the vector path (``GLASS_GUIDANCE_VECTOR=on``: the
+1. the law dispatch: the first ``Glass.command`` call of the process (the branch on the law's
+   index over every built-in law, and the command's loop), timed on its own;
+2. the kinematic vehicle: the first integrator of the process, with the step parts every
+   vehicle shares (the law dispatch now loaded);
+3. the course loop (its own parts only);
+4. the OS4 in paper mode (its controller and plant);
+5. a course-loop batch about a circle on the vector path (``GLASS_GUIDANCE_VECTOR=on``: the
    SIMD integrator of GLASS × course loop × circle).
+
+Before the law dispatch was timed on its own (step 1), step 2 included it.
 
 It also prints the import time and whether the tube-entry times are the same in every round.
 
@@ -34,6 +39,9 @@ from glass_guidance import Circle, CourseLoop, Glass, Kinematic, simulate
 from glass_guidance.vehicles.os4 import OS4
 out = {"import": time.process_time() - t}
 law = Glass(Circle(radius=200.0), k=0.02)
+t = time.process_time()
+law.command(450.0, -250.0)
+out["law dispatch"] = time.process_time() - t
 flights = [
     ("kinematic", law, Kinematic(speed=20.0), [[450.0, -250.0]], {}),
     ("course loop", law, CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5), [[450.0, -250.0]],
@@ -59,7 +67,7 @@ out["entry"] = entry
 print(json.dumps(out))
 """
 
-STEPS = ("import", "kinematic", "course loop", "OS4 (paper)", "vector course loop")
+STEPS = ("import", "law dispatch", "kinematic", "course loop", "OS4 (paper)", "vector course loop")
 
 
 def one_round() -> dict:

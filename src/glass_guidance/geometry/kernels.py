@@ -87,7 +87,7 @@ def curve_polar(cp, gamma):
     return _superellipse(c, s, a, b, cp[6])
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, forceinline=True)
 def norm2(x, y):
     """√(x² + y²), the length of the vector (x, y) (any unit; NaN if either is NaN and the
     other finite, like ``math.hypot``).
@@ -95,6 +95,11 @@ def norm2(x, y):
     The square root of the squares' sum, not ``math.hypot``: within 1 ulp of it and 4-7x
     faster (glibc's hypot is a correctly rounded library call), where the squares neither
     under- nor overflow; ``math.hypot`` beyond (lengths below 1e-150 or above 1e150).
+
+    Inlined by LLVM (``forceinline``), not by Numba: it has two dozen call sites in the law,
+    curve and vehicle kernels, and Numba's inlining typed a copy of its IR at each of them (up
+    to a fifth of the law dispatch's compile time); compiled once, it leaves the same machine
+    code.
     """
     d = math.sqrt(x * x + y * y)
     if not 1e-150 < d < 1e150:
