@@ -97,9 +97,9 @@ def norm2(x, y):
     under- nor overflow; ``math.hypot`` beyond (lengths below 1e-150 or above 1e150).
 
     Inlined by LLVM (``forceinline``), not by Numba: it has two dozen call sites in the law,
-    curve and vehicle kernels, and Numba's inlining typed a copy of its IR at each of them (up
-    to a fifth of the law dispatch's compile time); compiled once, it leaves the same machine
-    code.
+    curve and vehicle kernels and the online update, and Numba's inlining typed a copy of its
+    IR at each of them (about a sixth of the law dispatch's compile time); compiled once, it
+    leaves as many calls in the integrators' machine code and the same results to the bit.
     """
     d = math.sqrt(x * x + y * y)
     if not 1e-150 < d < 1e150:
