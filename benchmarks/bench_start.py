@@ -11,7 +11,11 @@ Each figure is measured in fresh processes, as a user meets it:
    registries were loaded (a cached load needs none);
 3. ``glass run examples/table3_row2_outside_paper.toml --out DIR`` end to end (the command's
    wall time, ``--repeat`` times after a first run), with the figure and with ``--no-figure``;
-4. with ``--cold``, every built-in law on the course loop, one after the other in one process
+4. a plug-in law, the custom-law tutorial's (``docs/tutorials/custom_law.py`` imported as a
+   module, its kernel compiled with ``cache=True``), on the course loop: the first result of
+   a first process (it compiles, unless the cache holds this version of the tutorial) and of
+   ``--repeat`` later ones, which load the loops keyed on the tutorial's source;
+5. with ``--cold``, every built-in law on the course loop, one after the other in one process
    on another fresh cache: each law's first result (the first compiles the vehicle's
    integrator, which serves every built-in law).
 
@@ -41,7 +45,8 @@ import tempfile
 import time
 from pathlib import Path
 
-SCENARIO = Path(__file__).resolve().parents[1] / "examples" / "table3_row2_outside_paper.toml"
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "examples" / "table3_row2_outside_paper.toml"
 
 _FIRST = r"""
 import json, sys, time
@@ -76,6 +81,21 @@ for name in LAW_INFO:
     res = simulate(make_law(name, Circle(radius=200.0)), veh, [[450.0, -250.0]], t_final=60.0)
     times[name] = time.perf_counter() - t
 print(json.dumps(times))
+"""
+
+_PLUGIN = r"""
+import json, sys, time
+sys.path.insert(0, sys.argv[1])
+t0 = time.perf_counter()
+from glass_guidance import Circle, CourseLoop, simulate
+from custom_law import TangentPursuit
+t1 = time.perf_counter()
+law = TangentPursuit(curve=Circle(radius=200.0), lookahead=80.0)
+res = simulate(law, CourseLoop(speed=20.0, k_chi=50.0, omega_max=0.5), [[450.0, -250.0]],
+               t_final=60.0)
+t2 = time.perf_counter()
+assert str(res.metric("status")[0]) == "ok"
+print(json.dumps({"import": t1 - t0, "first_result": t2 - t1}))
 """
 
 _IMPORT = "import time; t = time.perf_counter(); import glass_guidance; " \
@@ -163,6 +183,14 @@ def main() -> None:
     no_fig = [_glass_run(out, env, False) for _ in range(a.repeat)]
     print(f"glass run {SCENARIO.name}: first {t0:.2f} s; then with the figure {_span(with_fig)}, "
           f"with --no-figure {_span(no_fig)} (target <= 1.5 s)")
+    tutorials = str(ROOT / "docs" / "tutorials")
+    t = time.perf_counter()
+    first = json.loads(_python(_PLUGIN, env, tutorials))
+    print(f"plug-in law (docs/tutorials/custom_law.py): first process's first result "
+          f"{first['first_result']:.2f} s (whole process {time.perf_counter() - t:.2f} s)")
+    later = [json.loads(_python(_PLUGIN, env, tutorials)) for _ in range(a.repeat)]
+    print(f"  later processes: first result {_span([r['first_result'] for r in later])} after "
+          f"imports of {_span([r['import'] for r in later])} (target <= 0.5 s)")
     if a.cold:
         env["GLASS_GUIDANCE_CACHE_DIR"] = str(Path(tmp.name) / "cache-laws")
         laws = json.loads(_python(_LAWS, env))

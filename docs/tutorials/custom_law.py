@@ -28,7 +28,7 @@ from glass_guidance.geometry.kernels import polar_rates
 from glass_guidance.laws import LAWS, GuidanceLaw
 
 
-@nb.njit  # the kernel contract: (lp, cp, x, y, chi, speed, ideal) -> (chi_d, rate)
+@nb.njit(cache=True)  # the kernel contract: (lp, cp, x, y, chi, speed, ideal) -> (chi_d, rate)
 def tangent_pursuit_kernel(lp, cp, x, y, chi, speed, ideal):
     """Course at the point L ahead on the tangent; ``lp = [L, s]``, ``cp`` a packed circle."""
     lookahead, s = lp[0], lp[1]

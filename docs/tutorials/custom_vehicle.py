@@ -26,12 +26,12 @@ from glass_guidance.vehicles import VEHICLES, AuxMetric, Vehicle
 from glass_guidance.vehicles.base import U_CHI_D, U_RATE, U_RATE_NATIVE
 
 
-@nb.njit  # pose(vp, s) -> (x, y, course, ground speed) that the law sees
+@nb.njit(cache=True)  # pose(vp, s) -> (x, y, course, ground speed) that the law sees
 def speed_course_pose(vp, s):
     return s[0], s[1], s[2], s[3]
 
 
-@nb.njit  # rhs(vp, t, s, u, sdot, aux) -> (turn rate, 1.0 if rate-limited else 0.0)
+@nb.njit(cache=True)  # rhs(vp, t, s, u, sdot, aux) -> (turn rate, 1.0 if rate-limited else 0.0)
 def speed_course_rhs(vp, t, s, u, sdot, aux):
     v_nom, k_chi, w_max, tau_v = vp[0], vp[1], vp[2], vp[3]
     if u[U_RATE_NATIVE] > 0.5:  # a rate law (L1, NPFG) commands the turn rate itself

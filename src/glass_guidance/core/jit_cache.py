@@ -9,6 +9,9 @@ package that imports Numba, and every package module those import, transitively 
 kernels, the templates, the constants and layouts they read at compile time). An edit to any
 of them gives a fresh directory, so nothing stale is ever loaded and nothing needs deleting by
 hand; an edit elsewhere (plots, the command line, the report, I/O) keeps the compiled code.
+A plug-in's ``cache=True`` functions (a local module outside the package) are cached there
+too, in a folder named after the hash of their module's sources and of every local module it
+imports (:mod:`glass_guidance.core.plugin_sources`).
 
 Location: ``$GLASS_GUIDANCE_CACHE_DIR`` if set (``off`` disables the package's cache, Numba's
 defaults then apply), else ``$XDG_CACHE_HOME/glass-guidance`` or ``~/.cache/glass-guidance``.
@@ -36,7 +39,7 @@ from numba.core.runtime import rtsys
 
 __all__ = ["package_hash", "source_hash", "tree_stamp", "remembered_hash", "RACY_SECONDS",
            "compiled_sources", "cache_dir", "install", "PackageCacheLocator",
-           "PackageFunctionCache"]
+           "PackageFunctionCache", "adopt_plugin_caches"]
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
@@ -193,18 +196,23 @@ def cache_dir() -> Path | None:
 
 
 class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
-    """Numba cache locator for the package's files and its generated integrators."""
+    """Numba cache locator for the package's files, its generated integrators, and the
+    ``cache=True`` functions of a plug-in's modules (a local module with a
+    :func:`~glass_guidance.core.plugin_sources.plugin_key`: under ``numba/_plugins``, in a
+    folder named after that key, so an edit to any module it imports is a fresh cache)."""
 
-    def __init__(self, py_func: Any, py_file: str) -> None:
+    def __init__(self, py_func: Any, py_file: str, plugin: str | None = None) -> None:
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
+        self.plugin = plugin is not None
         root = cache_dir()
         assert root is not None
         src = Path(py_file).resolve()
-        try:
-            rel = src.parent.relative_to(PACKAGE_DIR)
-            sub = Path("numba") / rel
-        except ValueError:  # a generated integrator in the cache directory itself
+        if plugin is not None:
+            sub = Path("numba") / "_plugins" / plugin
+        elif src.is_relative_to(PACKAGE_DIR):
+            sub = Path("numba") / src.parent.relative_to(PACKAGE_DIR)
+        else:  # a generated integrator in the cache directory itself
             sub = Path("numba") / "_integrators"
         self._cache_path = str(root / sub)
 
@@ -217,9 +225,34 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
         if root is None:
             return None
         src = Path(py_file).resolve()
-        if not (src.is_relative_to(PACKAGE_DIR) or src.is_relative_to(root)):
-            return None  # somebody else's function: Numba's own locators
-        return super().from_function(py_func, py_file)
+        if src.is_relative_to(PACKAGE_DIR) or src.is_relative_to(root):
+            return super().from_function(py_func, py_file)
+        from glass_guidance.core.plugin_sources import is_local, plugin_key
+
+        module = getattr(py_func, "__module__", None)
+        key = plugin_key(module) if module and src.is_file() and is_local(src) else None
+        if key is None:
+            return None  # somebody else's function (an installed library's): Numba's own
+        self = cls(py_func, py_file, plugin=f"{module}-{key}")
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None
+        return self
+
+
+def adopt_plugin_caches(modules: tuple[str, ...]) -> None:
+    """Place the ``cache=True`` functions of ``modules`` that Numba's own locators placed
+    (decorated before this package was imported) with :class:`PackageCacheLocator`, keyed as
+    the plug-in is: Numba checks a cached function only against its own file, so one calling
+    a kernel of another edited module would load stale code into a loop compiled afresh."""
+    for name in modules:
+        for value in list(vars(sys.modules.get(name, object())).values()):
+            cache = getattr(value, "_cache", None)
+            impl = getattr(cache, "_impl", None)
+            if isinstance(value, dispatcher.Dispatcher) and impl is not None and \
+                    not isinstance(impl.locator, PackageCacheLocator):
+                value.enable_caching()
 
 
 class PackageFunctionCache(caching.FunctionCache):
@@ -244,13 +277,15 @@ _numba_enable_caching = dispatcher.Dispatcher.enable_caching
 
 def _enable_caching(self: Any) -> None:
     """``Dispatcher.enable_caching``, then :class:`PackageFunctionCache` for the package's
-    jitted functions (those :class:`PackageCacheLocator` places). A ``vectorize`` kernel keeps
-    Numba's cache: called from Python it builds its ufunc loop in every process, and that needs
-    the registries anyway."""
+    jitted functions (those :class:`PackageCacheLocator` places, a plug-in's excepted: they
+    may use any of Numba, and a loop that inlines them loads as the package's). A
+    ``vectorize`` kernel keeps Numba's cache: called from Python it builds its ufunc loop in
+    every process, and that needs the registries anyway."""
     _numba_enable_caching(self)
     cache = self._cache
-    if type(cache) is caching.FunctionCache and isinstance(cache._impl.locator,
-                                                           PackageCacheLocator):
+    locator = getattr(getattr(cache, "_impl", None), "locator", None)
+    if type(cache) is caching.FunctionCache and isinstance(locator, PackageCacheLocator) \
+            and not locator.plugin:
         cache.__class__ = PackageFunctionCache
 
 

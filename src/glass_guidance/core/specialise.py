@@ -4,14 +4,15 @@ Numba inlines a kernel into a loop only when the kernel is a compile-time consta
 loop (a global or a closure variable), and it cannot cache closures across processes. A
 *template* is a module whose bindings block (between ``# >>> bindings`` and ``# <<< bindings``)
 names the kernels it is specialised on. :func:`specialise` binds it: when every kernel is
-importable by name from a module of this package, or from a module it specialised itself from
-one of the package's templates (:func:`cacheable`), and the compile cache is
-available (:mod:`glass_guidance.core.jit_cache`), the bound template is written into the cache
-as a module and its functions compile with ``cache=True`` (the next process loads them);
-otherwise the same text runs in memory with the kernels bound as objects (a user's plug-in, a
-test's or a script's kernels), compiled once per process: the cache's key covers the package's
-sources only, so code inlining another module's kernel is never cached where an edit to that
-module could leave it stale.
+:func:`cacheable` (importable by name from a module of this package, from a module it
+specialised itself from one of the package's templates, or from a plug-in's module whose
+sources :mod:`glass_guidance.core.plugin_sources` can key, the kernel compiled with
+``cache=True``) and the compile cache is available (:mod:`glass_guidance.core.jit_cache`), the
+bound template is written into the cache as a module and its functions compile with
+``cache=True`` (the next process loads them). The text names the key of each plug-in module
+it imports, so an edit to that module or to one it imports is a new module, compiled afresh.
+Otherwise the same text runs in memory with the kernels bound as objects (a closure, a
+notebook's kernel, one without ``cache=True``), compiled once per process.
 The module's own bindings serve as placeholders, so a template is valid Python as it stands.
 """
 
@@ -26,21 +27,26 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from numba.core.caching import NullCache
+
 from glass_guidance.core import jit_cache
+from glass_guidance.core.plugin_sources import module_file, plugin_key, plugin_modules
 
 __all__ = ["specialise", "importable_name", "cacheable", "caches", "bound_source"]
 
 _END = "# <<< bindings"
+_PACKAGE = __name__.split(".")[0] + "."
 
 
 def importable_name(fn: Any) -> tuple[str, str] | None:
-    """``(module, name)`` of a compiled kernel importable by name, else None."""
+    """``(module, name)`` of a compiled kernel importable by name, else None (a closure, a
+    method, a notebook's kernel)."""
     fn = getattr(fn, "__func__", fn)
     py = getattr(fn, "py_func", None)
     if py is None:
         return None
     mod, name = py.__module__, py.__qualname__
-    if "<" in name or "." in name or mod == "__main__":
+    if "<" in name or "." in name or (mod == "__main__" and module_file(mod) is None):
         return None
     try:
         found = getattr(importlib.import_module(mod), name, None)
@@ -50,14 +56,18 @@ def importable_name(fn: Any) -> tuple[str, str] | None:
 
 
 def cacheable(fn: Any) -> bool:
-    """Whether a kernel may be compiled into the on-disk cache: importable by name from a
-    module of this package, or from a module :func:`specialise` wrote into the cache from a
-    template of this package (bound only to such kernels, and to a header the package's own
-    code writes, so covered by the same key). The
-    cache is keyed on the package's compiled sources
-    (:func:`glass_guidance.core.jit_cache.compiled_sources`); a kernel of another module (a
-    user's plug-in, a test's) is not covered by that key, so code inlining it is compiled in
-    memory, once per process, and never runs stale after that module is edited."""
+    """Whether a kernel may be compiled into the on-disk cache.
+
+    A kernel importable by name from a module of this package, or from a module
+    :func:`specialise` wrote into the cache from a template of this package (bound only to
+    cacheable kernels, and to a header the package's own code writes, so covered by the same
+    key); or a plug-in's kernel: importable by name, compiled with ``cache=True`` (its author
+    accepts that a global computed at import is frozen into cached code) and from a module
+    whose sources :func:`~glass_guidance.core.plugin_sources.plugin_key` names, which the
+    cached text then carries (:func:`bound_source`). The cache directory is keyed on the
+    package's compiled sources (:func:`glass_guidance.core.jit_cache.compiled_sources`), the
+    plug-in's text on its own; any other kernel (a closure, one without ``cache=True``, one
+    from a notebook) is compiled in memory, once per process, and never runs stale."""
     found = importable_name(fn)
     if found is None:
         return False
@@ -65,7 +75,17 @@ def cacheable(fn: Any) -> bool:
     path = getattr(module, "__file__", None)
     if path is None:
         return False
-    return found[0] in _TRUSTED or Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR)
+    if found[0] in _TRUSTED or Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR):
+        return True
+    root = jit_cache.cache_dir()
+    if root is not None and Path(path).resolve().is_relative_to(root):
+        return False  # specialised from a template outside the package: not trusted
+    fn = getattr(fn, "__func__", fn)
+    if isinstance(getattr(fn, "_cache", None), NullCache) or plugin_key(found[0]) is None:
+        return False
+    # its callees' own caches keyed as it is (those decorated before the package's import)
+    jit_cache.adopt_plugin_caches(plugin_modules(found[0]))
+    return True
 
 
 def caches(kernels: dict[str, Any]) -> bool:
@@ -94,6 +114,8 @@ def bound_source(template: Path, kernels: dict[str, Any], header: str, cache: bo
         for var, fn in kernels.items():
             mod, name = importable_name(fn)  # type: ignore[misc]
             lines.append(f"from {mod} import {name} as {var}")
+            if not (mod.startswith(_PACKAGE) or mod in _TRUSTED):
+                lines.append(f"# the sources of {mod}: {plugin_key(mod)}")
     lines.append(f"CACHE = {cache}")
     return "\n".join(lines) + "\n" + header + "\n" + _body(template)
 

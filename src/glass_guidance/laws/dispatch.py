@@ -9,12 +9,13 @@ results are the same to the bit.
 The table holds the laws the package itself defines and registers, whose kernels are the
 package's own (:func:`~glass_guidance.core.specialise.cacheable`), each kernel once, in name
 order: a user's registration never changes it, so an index read at run time always names the
-law the table was compiled with. A law class defined elsewhere that flies a built-in kernel
-(a subclass that inherits it) runs on that kernel's entry; any other law gets a template of
-its own, the same dispatch over a table of one law (index 0), compiled in memory, so the
-compile cache never holds code inlining a module its key does not cover. Callers bind the
-table's compiled dispatch into what they compile (:func:`law_dispatch`) and look indices up in
-that same table (:func:`law_index`; :func:`command_index` for a law's plain ``kernel``).
+law the table was compiled with. A law class defined elsewhere that flies a built-in kernel (a
+subclass that inherits it) runs on that kernel's entry; any other law gets a template of its
+own, the same dispatch over a table of one law (index 0), cached when the cache can key the
+plug-in's sources (:func:`~glass_guidance.core.specialise.cacheable`), else compiled in memory,
+so the compile cache never holds code inlining a module its key does not cover. Callers bind
+the table's compiled dispatch into what they compile (:func:`law_dispatch`) and look indices up
+in that same table (:func:`law_index`; :func:`command_index` for a law's plain ``kernel``).
 
 The branch itself, ``LAW_ID``, is compiled once per table (:func:`law_dispatch`): a module of
 its own, cached once per machine for the built-in table, and bound into every loop that flies
@@ -135,6 +136,7 @@ def dispatch_source(table: LawTable) -> str:
 def law_dispatch(table: LawTable) -> Any:
     """The compiled ``LAW_ID`` of ``table`` (:func:`dispatch_source`),
     built once per process: a module of its own, cached once per machine when every kernel of
-    ``table`` is the package's own (compiled in memory otherwise). Bound into a template as the
+    ``table`` is :func:`~glass_guidance.core.specialise.cacheable` (compiled in memory
+    otherwise). Bound into a template as the
     kernel ``LAW_ID``; it is ``forceinline``, so LLVM inlines it into the loop that calls it."""
     return specialise(_TEMPLATE, table_kernels(table), dispatch_source(table))["LAW_ID"]

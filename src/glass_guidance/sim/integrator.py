@@ -27,9 +27,11 @@ importable by name, the bound template is written as a module into the compile c
 (:mod:`glass_guidance.core.jit_cache`) and compiled with ``cache=True``: a second process loads
 it instead of compiling. The cache is keyed on the sources compiled code depends on
 (:func:`~glass_guidance.core.jit_cache.compiled_sources`), so an edited kernel is never run
-stale. Kernels defined outside the package (a user's plug-in, a test's or a script's function)
-get the same loop executed in memory, compiled once per process
-(:func:`~glass_guidance.core.specialise.cacheable`).
+stale. A plug-in's kernels (a user's module or script) compiled with ``cache=True`` are
+cached the same way, the text naming the hash of the plug-in's sources and the local modules
+they import (:mod:`glass_guidance.core.plugin_sources`); kernels the cache cannot key (a
+closure, a notebook's, one without ``cache=True``) get the same loop executed in memory,
+compiled once per process (:func:`~glass_guidance.core.specialise.cacheable`).
 """
 
 from __future__ import annotations

@@ -1,13 +1,13 @@
 """The batch integrator's run loop, as a template instantiated once per vehicle.
 
-:mod:`glass_guidance.sim.integrator` replaces the bindings block below with the kernels of
-one vehicle, the compiled dispatch on the laws it flies, and the vehicle's compile-time flags,
-and either writes
-the result as a module into the package's compile cache (``cache=True``: compiled once per
-machine, keyed on the sources compiled code depends on) or executes it in memory (kernels
-defined outside the package). ``LAW_ID(opts.law, ...)`` is the law: every built-in law behind
-a branch on the law's index (one integrator per vehicle serves them all, the index read at run
-time), or the one law of an integrator specialised on it (a user's plug-in).
+:mod:`glass_guidance.sim.integrator` replaces the bindings block below with the kernels of one
+vehicle, the compiled dispatch on the laws it flies, and the vehicle's compile-time flags, and
+either writes the result as a module into the package's compile cache (``cache=True``: compiled
+once per machine, keyed on the sources compiled code depends on) or executes it in memory
+(kernels the cache cannot key: a closure, a notebook's, one without ``cache=True``).
+``LAW_ID(opts.law, ...)`` is the law: every built-in law behind a branch on the law's index
+(one integrator per vehicle serves them all, the index read at run time), or the one law of an
+integrator specialised on it (a user's plug-in).
 Numba sees the bound kernels as compile-time constants, so the stages and the law kernels are
 inlined into the run loop. The file is also valid Python as it stands (its bindings are
 placeholders), so linters read it like any module; it is never called as it stands.

@@ -1,0 +1,192 @@
+"""A plug-in's kernels in the compile cache: keyed on its module's source and every local
+module it imports, loaded by a second process, compiled afresh after an edit anywhere along
+its imports; kept in memory when they cannot be keyed."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numba as nb
+import pytest
+
+from glass_guidance.core import plugin_sources
+from glass_guidance.core.specialise import bound_source, cacheable
+from glass_guidance.laws import dispatch
+
+# a three-module chain: the law's kernel calls a helper, which calls a leaf of a third module
+LEAF = """
+import numba as nb
+
+
+@nb.njit(cache=True)
+def value():
+    return 1.0
+"""
+HELPER = """
+import numba as nb
+
+from plug_leaf import value
+
+
+@nb.njit(cache=True)
+def scale(lookahead):
+    return lookahead * value()
+"""
+LAW = """
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+
+from glass_guidance.core.angles import wrap_angle
+from glass_guidance.core.plugin import param
+from glass_guidance.geometry.kernels import polar_rates
+from glass_guidance.laws import GuidanceLaw
+from plug_helper import scale
+
+
+@nb.njit(cache={cache})
+def pursuit_kernel(lp, cp, x, y, chi, speed, ideal):
+    lookahead, s = scale(lp[0]), lp[1]
+    px, py = x - cp[1], y - cp[2]
+    d = math.hypot(px, py)
+    g = math.atan2(py, px)
+    r_minus_d = cp[4] - d
+    chi_d = g + math.atan2(s * lookahead, r_minus_d)
+    if ideal:
+        chi = chi_d
+    ddot, gdot = polar_rates(chi, g, d, speed)
+    return wrap_angle(chi_d), gdot + s * lookahead * ddot / (r_minus_d**2 + lookahead**2)
+
+
+@dataclass(frozen=True)
+class Pursuit(GuidanceLaw):
+    lookahead: float = param(80.0, unit="m", gt=0, doc="look-ahead")
+    name: ClassVar[str] = "plug-pursuit"
+    kernel: ClassVar[Any] = pursuit_kernel
+    packed_layout: ClassVar[tuple[str, ...]] = ("L", "s")
+    circle_only: ClassVar[bool] = True
+
+    def params(self):
+        return np.array([float(self.lookahead), float(self.direction)])
+"""
+# the helpers imported before the package, so Numba's own locator first placed their caches
+SCRIPT = """
+import json
+import plug_helper  # noqa: F401
+from numba.core import event
+
+compiles = []
+class Count(event.Listener):
+    def on_start(self, ev): pass
+    def on_end(self, ev): compiles.append(ev.data["dispatcher"].py_func.__qualname__)
+event.register("numba:compile", Count())
+
+from glass_guidance import Circle, Kinematic, simulate
+from plug_law import Pursuit
+r = simulate(Pursuit(curve=Circle(radius=200.0)), Kinematic(speed=20.0), [450.0, -250.0],
+             t_final=90.0, tube=0.5)
+print(json.dumps({"t": float(r.metric("tube_entry_time_s")[0]), "compiles": compiles}))
+"""
+
+
+def _plugin(tmp_path: Path, cache: bool = True) -> Path:
+    for name, text in (("plug_leaf", LEAF), ("plug_helper", HELPER),
+                       ("plug_law", LAW.replace("{cache}", str(cache)))):
+        (tmp_path / f"{name}.py").write_text(textwrap.dedent(text))
+    return tmp_path
+
+
+def _run(folder: Path) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(folder), "PYTHONDONTWRITEBYTECODE": "1"}
+    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, cwd=folder, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_a_second_process_loads_a_plugin_and_an_edit_along_its_imports_compiles(tmp_path):
+    folder = _plugin(tmp_path)
+    first = _run(folder)
+    assert "run_batch" in first["compiles"] and "pursuit_kernel" in first["compiles"]
+    assert 10.0 < first["t"] < 60.0
+    again = _run(folder)
+    assert again == {"t": first["t"], "compiles": []}, "the second process compiled again"
+    # the helpers' own caches sit with the plug-in's key, not in Numba's __pycache__ (which
+    # checks a function against its own file only)
+    assert not list(folder.rglob("*.nbi"))
+    # the leaf, two imports away from the law, returns 2: the look-ahead doubles
+    leaf = folder / "plug_leaf.py"
+    leaf.write_text(leaf.read_text().replace("return 1.0", "return 2.0"))
+    edited = _run(folder)
+    assert "run_batch" in edited["compiles"] and "value" in edited["compiles"]
+    assert edited["t"] > first["t"] + 1.0, "the edited leaf did not reach the cached loop"
+
+
+@pytest.fixture(autouse=True)
+def _forget():
+    """The plug-in modules and their keys are this test's alone."""
+    yield
+    for name in [n for n in sys.modules if n.startswith("plug_")]:
+        del sys.modules[name]
+    plugin_sources._walk.cache_clear()
+
+
+def _import(folder: Path, name: str):
+    sys.path.insert(0, str(folder))
+    try:
+        __import__(name)
+        return sys.modules[name]
+    finally:
+        sys.path.remove(str(folder))
+
+
+def test_the_key_covers_the_local_imports_and_follows_their_edits(tmp_path):
+    folder = _plugin(tmp_path)
+    law = _import(folder, "plug_law")
+    key = plugin_sources.plugin_key("plug_law")
+    assert key is not None
+    # the package, numpy, Numba and the standard library are keyed elsewhere
+    assert set(plugin_sources.plugin_modules("plug_law")) == {"plug_law", "plug_helper",
+                                                              "plug_leaf"}
+    assert cacheable(law.pursuit_kernel)
+    template = Path(dispatch.__file__).with_name("dispatch_template.py")
+    text = bound_source(template, {"K": law.pursuit_kernel}, "", True)
+    assert f"from plug_law import pursuit_kernel as K\n# the sources of plug_law: {key}" in text
+    leaf = folder / "plug_leaf.py"
+    leaf.write_text(leaf.read_text() + "\n# an edit two imports away\n")
+    plugin_sources._walk.cache_clear()
+    assert plugin_sources.plugin_key("plug_law") not in (None, key)
+    # an installed distribution is keyed on its version; a relative import a module cannot
+    # resolve gives no key
+    (folder / "plug_installed.py").write_text("import pytest\n")
+    (folder / "plug_relative.py").write_text("from . import nowhere\n")
+    _import(folder, "plug_installed")
+    assert plugin_sources.plugin_key("plug_installed") is not None
+    sys.path.insert(0, str(folder))
+    try:
+        assert plugin_sources.module_file("plug_relative") == folder / "plug_relative.py"
+        assert plugin_sources.plugin_key("plug_relative") is None
+    finally:
+        sys.path.remove(str(folder))
+
+
+def test_kernels_that_cannot_be_keyed_stay_in_memory(tmp_path):
+    law = _import(_plugin(tmp_path, cache=False), "plug_law")
+    assert not cacheable(law.pursuit_kernel), "a kernel without cache=True was cached"
+
+    def closure():
+        @nb.njit(cache=True)
+        def inner(x):
+            return x
+
+        return inner
+
+    assert not cacheable(closure())
