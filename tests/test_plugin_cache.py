@@ -4,6 +4,7 @@ its imports; kept in memory when they cannot be keyed."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import subprocess
@@ -134,9 +135,12 @@ def test_a_second_process_loads_a_plugin_and_an_edit_along_its_imports_compiles(
 def _forget():
     """The plug-in modules and their keys are this test's alone."""
     yield
+    from glass_guidance.core import jit_cache
+
     for name in [n for n in sys.modules if n.startswith("plug_")]:
         del sys.modules[name]
-    plugin_sources._walk.cache_clear()
+        jit_cache._ADOPTED.discard(name)
+    plugin_sources._KEYS.clear()
 
 
 def _import(folder: Path, name: str):
@@ -162,14 +166,17 @@ def test_the_key_covers_the_local_imports_and_follows_their_edits(tmp_path):
     assert f"from plug_law import pursuit_kernel as K\n# the sources of plug_law: {key}" in text
     leaf = folder / "plug_leaf.py"
     leaf.write_text(leaf.read_text() + "\n# an edit two imports away\n")
-    plugin_sources._walk.cache_clear()
-    assert plugin_sources.plugin_key("plug_law") not in (None, key)
+    assert plugin_sources.plugin_key("plug_law") not in (None, key), "the key kept its value"
     # an installed distribution is keyed on its version; a relative import a module cannot
     # resolve gives no key
     (folder / "plug_installed.py").write_text("import pytest\n")
     (folder / "plug_relative.py").write_text("from . import nowhere\n")
     _import(folder, "plug_installed")
-    assert plugin_sources.plugin_key("plug_installed") is not None
+    installed = plugin_sources.plugin_key("plug_installed")
+    assert installed is not None
+    from importlib.metadata import version
+
+    assert plugin_sources._version("pytest").startswith(f"pytest=={version('pytest')} ")
     sys.path.insert(0, str(folder))
     try:
         assert plugin_sources.module_file("plug_relative") == folder / "plug_relative.py"
@@ -190,3 +197,85 @@ def test_kernels_that_cannot_be_keyed_stay_in_memory(tmp_path):
         return inner
 
     assert not cacheable(closure())
+
+
+def test_a_later_import_joins_the_key_and_a_reload_never_reuses_old_bindings(tmp_path,
+                                                                             monkeypatch):
+    from glass_guidance.core.specialise import specialise
+
+    folder = _plugin(tmp_path)
+    monkeypatch.syspath_prepend(str(folder))
+    (folder / "plug_late.py").write_text("X = 1\n")
+    law = folder / "plug_law.py"
+    law.write_text(law.read_text() + "\n\ndef late():\n    import plug_late  # noqa: F401\n")
+    mod = _import(folder, "plug_law")
+    assert "plug_late" not in sys.modules
+    assert cacheable(mod.pursuit_kernel)  # a module not imported yet is read, not imported
+    assert "plug_late" in plugin_sources.plugin_modules("plug_law")
+    assert "plug_late" not in sys.modules
+    key = plugin_sources.plugin_key("plug_law")
+    (folder / "plug_late.py").write_text("X = 22\n")
+    assert plugin_sources.plugin_key("plug_law") not in (None, key)
+    # a kernel reloaded unchanged is another object: the module bound to the old one is not
+    # reused for it
+    template = tmp_path / "plug_template.py"
+    template.write_text("# >>> bindings\nK = None\nCACHE = False\n# <<< bindings\n")
+    first = specialise(template, {"K": mod.pursuit_kernel})
+    assert first["K"] is mod.pursuit_kernel and "specialised" in first["__name__"]
+    importlib.reload(mod)
+    again = specialise(template, {"K": mod.pursuit_kernel})
+    assert again["K"] is mod.pursuit_kernel and "local" in again["__name__"]
+
+
+def test_the_plugins_functions_are_placed_with_its_key_only_once_adopted(tmp_path):
+    from numba.core.caching import FunctionCache
+
+    from glass_guidance.core import jit_cache
+
+    folder = _plugin(tmp_path)
+    mod = _import(folder, "plug_law")
+    helper = sys.modules["plug_helper"]
+    # decorated after the package's import, but not a plug-in yet: Numba's own locator
+    assert not isinstance(helper.scale._cache._impl.locator, jit_cache.PackageCacheLocator)
+    assert cacheable(mod.pursuit_kernel)
+    for fn in (helper.scale, mod.pursuit_kernel, sys.modules["plug_leaf"].value):
+        locator = fn._cache._impl.locator
+        assert isinstance(locator, jit_cache.PackageCacheLocator) and locator.is_plugin
+        assert f"_plugins/{fn.py_func.__module__}-" in locator.get_cache_path()
+        # loaded by Numba's own cache class, not the package's lean one
+        assert type(fn._cache) is FunctionCache
+
+
+@pytest.mark.slow
+def test_a_helper_loaded_from_numbas_own_cache_keeps_the_plugin_in_memory(tmp_path):
+    folder = _plugin(tmp_path)
+    env = {**os.environ, "PYTHONPATH": str(folder)}
+    warm = "import plug_leaf; plug_leaf.value()"  # without the package: Numba's __pycache__
+    subprocess.run([sys.executable, "-c", warm], env=env, check=True, cwd=folder)
+    assert list(folder.rglob("plug_leaf.value-*.nbi"))
+    leaf = _import(folder, "plug_leaf")
+    leaf.value()
+    assert sum(leaf.value.stats.cache_hits.values()) == 1
+    law = _import(folder, "plug_law")
+    assert not cacheable(law.pursuit_kernel), "a loop inlining code of Numba's cache was cached"
+
+
+def test_a_scripts_kernel_is_importable_from_main(tmp_path, monkeypatch):
+    import importlib.util
+
+    from glass_guidance.core.specialise import importable_name
+
+    folder = _plugin(tmp_path)
+    script = folder / "plug_script.py"
+    script.write_text(LAW.replace("{cache}", "True"))
+    monkeypatch.syspath_prepend(str(folder))
+    spec = importlib.util.spec_from_file_location("__main__", script)
+    main = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "__main__", main)
+    spec.loader.exec_module(main)
+    assert importable_name(main.pursuit_kernel) == ("__main__", "pursuit_kernel")
+    assert cacheable(main.pursuit_kernel)
+    assert plugin_sources.module_file("__main__") == script.resolve()
+    monkeypatch.setattr(main, "__file__", None)  # a notebook's: no source to key
+    plugin_sources._KEYS.clear()
+    assert importable_name(main.pursuit_kernel) is None and not cacheable(main.pursuit_kernel)

@@ -37,6 +37,8 @@ import numba
 from numba.core import caching, dispatcher
 from numba.core.runtime import rtsys
 
+from glass_guidance.core.plugin_sources import module_file, plugin_key
+
 __all__ = ["package_hash", "source_hash", "tree_stamp", "remembered_hash", "RACY_SECONDS",
            "compiled_sources", "cache_dir", "install", "PackageCacheLocator",
            "PackageFunctionCache", "adopt_plugin_caches"]
@@ -197,14 +199,16 @@ def cache_dir() -> Path | None:
 
 class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
     """Numba cache locator for the package's files, its generated integrators, and the
-    ``cache=True`` functions of a plug-in's modules (a local module with a
-    :func:`~glass_guidance.core.plugin_sources.plugin_key`: under ``numba/_plugins``, in a
-    folder named after that key, so an edit to any module it imports is a fresh cache)."""
+    ``cache=True`` functions of a plug-in's modules once :func:`adopt_plugin_caches` took
+    them: under ``numba/_plugins``, in a folder named after the plug-in's
+    :func:`~glass_guidance.core.plugin_sources.plugin_key`, so an edit to any module it
+    imports is a fresh cache."""
 
     def __init__(self, py_func: Any, py_file: str, plugin: str | None = None) -> None:
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
-        self.plugin = plugin is not None
+        #: whether it places a plug-in's function (loaded by Numba's own cache class)
+        self.is_plugin = plugin is not None
         root = cache_dir()
         assert root is not None
         src = Path(py_file).resolve()
@@ -227,32 +231,48 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
         src = Path(py_file).resolve()
         if src.is_relative_to(PACKAGE_DIR) or src.is_relative_to(root):
             return super().from_function(py_func, py_file)
-        from glass_guidance.core.plugin_sources import is_local, plugin_key
-
         module = getattr(py_func, "__module__", None)
-        key = plugin_key(module) if module and src.is_file() and is_local(src) else None
-        if key is None:
-            return None  # somebody else's function (an installed library's): Numba's own
-        self = cls(py_func, py_file, plugin=f"{module}-{key}")
+        if module not in _ADOPTED:
+            return None  # somebody else's function: Numba's own locators
+        key = plugin_key(module)
+        if key is None or module_file(module) != src:
+            return None
+        locator = cls(py_func, py_file, plugin=f"{module}-{key}")
         try:
-            self.ensure_cache_path()
+            locator.ensure_cache_path()
         except OSError:
             return None
-        return self
+        return locator
 
 
-def adopt_plugin_caches(modules: tuple[str, ...]) -> None:
-    """Place the ``cache=True`` functions of ``modules`` that Numba's own locators placed
-    (decorated before this package was imported) with :class:`PackageCacheLocator`, keyed as
-    the plug-in is: Numba checks a cached function only against its own file, so one calling
-    a kernel of another edited module would load stale code into a loop compiled afresh."""
-    for name in modules:
-        for value in list(vars(sys.modules.get(name, object())).values()):
-            cache = getattr(value, "_cache", None)
-            impl = getattr(cache, "_impl", None)
-            if isinstance(value, dispatcher.Dispatcher) and impl is not None and \
-                    not isinstance(impl.locator, PackageCacheLocator):
+#: the plug-in modules whose ``cache=True`` functions :class:`PackageCacheLocator` places
+_ADOPTED: set[str] = set()
+
+
+def adopt_plugin_caches(modules: tuple[str, ...]) -> bool:
+    """Place the ``cache=True`` functions of the plug-in's local ``modules`` (its
+    :func:`~glass_guidance.core.plugin_sources.plugin_modules`) with
+    :class:`PackageCacheLocator`, keyed as the plug-in is, those decorated before too.
+
+    Numba checks a cached function only against its own file, so one calling a kernel of
+    another, edited module would bring stale code into a loop compiled afresh. False when a
+    function of theirs already loaded code from Numba's own cache this process (that code
+    may be stale, and a loop compiled now would inline it: not to be cached)."""
+    names = [name for name in modules if name in sys.modules]
+    _ADOPTED.update(names)
+    fresh = True
+    for name in names:
+        for value in list(vars(sys.modules[name]).values()):
+            impl = getattr(getattr(value, "_cache", None), "_impl", None)
+            if not isinstance(value, dispatcher.Dispatcher) or impl is None or \
+                    isinstance(impl.locator, PackageCacheLocator) or \
+                    value.py_func.__module__ not in _ADOPTED:
+                continue
+            if sum(value.stats.cache_hits.values()):
+                fresh = False
+            else:
                 value.enable_caching()
+    return fresh
 
 
 class PackageFunctionCache(caching.FunctionCache):
@@ -285,7 +305,7 @@ def _enable_caching(self: Any) -> None:
     cache = self._cache
     locator = getattr(getattr(cache, "_impl", None), "locator", None)
     if type(cache) is caching.FunctionCache and isinstance(locator, PackageCacheLocator) \
-            and not locator.plugin:
+            and not locator.is_plugin:
         cache.__class__ = PackageFunctionCache
 
 

@@ -2,13 +2,16 @@
 
 A kernel defined outside the package (a user's law or vehicle, in a module or a script) is
 cached once per machine like the package's own when :func:`plugin_key` can name everything
-its compiled code may read. The key is a hash of the source of the kernel's module and of
-every module it imports, transitively, that is neither the package (whose sources name the
-cache directory, :mod:`glass_guidance.core.jit_cache`) nor the standard library (Python's
-version is in that name too): a local module by its path and contents, an installed one by
-its distribution's name and version. A module that cannot be named so (no source file, as
-in a notebook; an installed module of no known distribution) has no key, and code inlining
-its kernels is compiled in memory, once per process.
+its compiled code may read. The key is a hash of NumPy's version, of the source of the
+kernel's module and of every module it imports, transitively, that is neither the package,
+Numba (their sources and version name the cache directory,
+:mod:`glass_guidance.core.jit_cache`) nor the standard library (Python's version is in that
+name too): a local module by its path and contents, an installed one by its distribution's
+name, version and file records (``RECORD``). A module that cannot be named so (no source
+file, as in a notebook; a local extension module; an installed module of no known
+distribution, or one without records) has no key, and code inlining its kernels is compiled
+in memory, once per process. A key is computed once per process and again when a file it
+read changed (a module edited and reloaded).
 
 The imports are read from the source (``import`` and ``from ... import`` statements anywhere
 in it, relative ones resolved against the module's package), not from what ran: a module
@@ -28,42 +31,93 @@ import importlib.metadata
 import importlib.util
 import sys
 import sysconfig
+import threading
 from pathlib import Path
+from typing import Any
 
 __all__ = ["plugin_key", "plugin_modules", "module_file", "is_local"]
 
 _PACKAGE = __name__.split(".")[0]
-#: top-level names whose versions the cache directory's name already holds, or that compiled
-#: code reads only through Numba (their versions are in the key below)
+#: top-level names keyed elsewhere: the package (the cache directory's name), Numba and
+#: llvmlite (Numba's version is in that name too), NumPy (its version opens every key below)
 _KNOWN = {_PACKAGE, "numba", "llvmlite", "numpy"}
-_INSTALLED = tuple(Path(p).resolve() for p in {
-    sysconfig.get_paths()[k] for k in ("stdlib", "platstdlib", "purelib", "platlib")})
+
+
+@functools.cache
+def _installed() -> tuple[Path, ...]:
+    """The interpreter's library and site-packages directories (read once: 20 ms)."""
+    paths = sysconfig.get_paths()
+    return tuple(Path(paths[k]).resolve() for k in ("stdlib", "platstdlib", "purelib",
+                                                    "platlib"))
+
+
+def _find_spec(name: str) -> Any:
+    """The spec of module ``name``, found without importing it or its parent packages (as
+    ``importlib.util.find_spec`` would for a dotted name), or None."""
+    module = sys.modules.get(name)
+    if module is not None:
+        return getattr(module, "__spec__", None)
+    parent = name.rpartition(".")[0]
+    try:
+        if not parent:
+            return importlib.util.find_spec(name)  # a top-level name imports nothing
+        pmod = sys.modules.get(parent)
+        if pmod is not None:
+            search = getattr(pmod, "__path__", None)
+        else:
+            pspec = _find_spec(parent)
+            search = None if pspec is None else pspec.submodule_search_locations
+        if search is None:
+            return None  # the parent is not a package: ``name`` is an attribute of it
+        for finder in sys.meta_path:
+            find = getattr(finder, "find_spec", None)
+            spec = find(name, list(search)) if find is not None else None
+            if spec is not None:
+                return spec
+    except Exception:  # a finder's own failure: found nothing
+        return None
+    return None
+
+
+def _locate(name: str) -> tuple[str, Path | None]:
+    """``("source", file)`` for a module with a ``.py`` source, ``("other", file)`` for one
+    with another file (an extension, bytecode only), ``("nofile", None)`` for one without (a
+    namespace package, a built-in, a notebook's ``__main__``), ``("missing", None)``."""
+    module = sys.modules.get(name)
+    if module is not None:
+        path = getattr(module, "__file__", None)
+        if path is None:
+            return "nofile", None
+    elif name == "__main__":
+        return "missing", None
+    else:
+        spec = _find_spec(name)
+        if spec is None:
+            return "missing", None
+        if not spec.has_location or spec.origin is None:
+            return "nofile", None
+        path = spec.origin
+    file = Path(path).resolve()
+    if not file.is_file():
+        return "nofile", None
+    return ("source" if file.suffix == ".py" else "other"), file
 
 
 def module_file(name: str) -> Path | None:
-    """The source file of module ``name`` (imported or importable), else None (a built-in,
-    frozen or namespace module, a notebook's ``__main__``, or no such module)."""
-    module = sys.modules.get(name)
-    path = getattr(module, "__file__", None) if module is not None else None
-    if path is None and module is None and name != "__main__":
-        try:
-            spec = importlib.util.find_spec(name)
-        except (ImportError, ValueError):
-            spec = None
-        path = spec.origin if spec is not None and spec.has_location else None
-    if path is None or not str(path).endswith(".py"):
-        return None
-    file = Path(path).resolve()
-    return file if file.is_file() else None
+    """The ``.py`` source of module ``name`` (imported, or found without importing it), else
+    None (a built-in, extension or namespace module, a notebook's ``__main__``, none such)."""
+    kind, file = _locate(name)
+    return file if kind == "source" else None
 
 
 def is_local(file: Path) -> bool:
     """Whether ``file`` is a local source (not under the interpreter's library or
     site-packages directories)."""
-    return not any(file.is_relative_to(root) for root in _INSTALLED)
+    return not any(file.is_relative_to(root) for root in _installed())
 
 
 def _package_of(name: str, file: Path) -> str:
+    """The package a relative import in module ``name`` (source ``file``) is resolved in."""
     if name == "__main__":
         return getattr(sys.modules.get("__main__"), "__package__", None) or ""
     return name if file.name == "__init__.py" else name.rpartition(".")[0]
@@ -96,62 +150,115 @@ def _imported(name: str, file: Path, tree: ast.AST) -> set[str]:
     return found
 
 
-def _version(top: str) -> str | None:
-    dists = importlib.metadata.packages_distributions().get(top)
-    if not dists:
-        return None
+_LOCK = threading.Lock()
+#: ``{module: (key or None, local modules, ((file, size, mtime_ns), ...))}``
+_KEYS: dict[str, tuple[str | None, tuple[str, ...], tuple[tuple[Path, int, int], ...]]] = {}
+
+
+def _stamp(file: Path) -> tuple[Path, int, int]:
+    """``(file, size, modification time [ns])``; -1, -1 for a file that cannot be read."""
     try:
-        return ",".join(f"{d}=={importlib.metadata.version(d)}" for d in sorted(set(dists)))
-    except importlib.metadata.PackageNotFoundError:
-        return None
+        st = file.stat()
+    except OSError:
+        return file, -1, -1
+    return file, st.st_size, st.st_mtime_ns
+
+
+def _current(name: str) -> tuple[str | None, tuple[str, ...]]:
+    """The key and local modules of ``name``, computed again when a file it read changed
+    (a module edited and reloaded in a long-lived process)."""
+    with _LOCK:
+        known = _KEYS.get(name)
+        if known is not None and all(_stamp(st[0]) == st for st in known[2]):
+            return known[0], known[1]
+    try:
+        key, local, stamps = _walk(name)
+    except Exception:  # an unreadable or unparsable source, a finder's failure: no key
+        key, local, stamps = None, (), ()
+    with _LOCK:
+        _KEYS[name] = (key, local, stamps)
+    return key, local
 
 
 def plugin_key(name: str) -> str | None:
     """SHA-256 (first 16 hex digits) of what module ``name``'s compiled code may read (see
     the module docstring), or None when some of it cannot be named."""
-    found = _walk(name)
-    return None if found is None else found[0]
+    return _current(name)[0]
 
 
 def plugin_modules(name: str) -> tuple[str, ...]:
     """The local modules :func:`plugin_key` hashed for module ``name`` (none without a key)."""
-    found = _walk(name)
-    return () if found is None else found[1]
+    return _current(name)[1]
 
 
-@functools.cache
-def _walk(name: str) -> tuple[str, tuple[str, ...]] | None:
+def _walk(name: str) -> tuple[str | None, tuple[str, ...], tuple[tuple[Path, int, int], ...]]:
+    """The key, local modules and stamps of the local files read for module ``name``."""
     h = hashlib.sha256(f"numpy {importlib.metadata.version('numpy')}".encode())
-    todo, seen, local = [name], {name}, []
+    todo, seen, local, stamps = [name], {name}, [], []
     while todo:
         current = todo.pop()
         top = current.split(".")[0]
         if current != name and (top in _KNOWN or top in sys.stdlib_module_names):
             continue
         if current.startswith("<unresolved"):
-            return None
-        file = module_file(current)
-        if file is None:
+            return None, (), ()
+        kind, file = _locate(current)
+        if kind in ("missing", "nofile"):
             if current == name:
-                return None
-            # a name imported from a module, not a module of its own (or not installed)
-            h.update(f"absent {current}\n".encode())
+                return None, (), ()
+            # a name imported from a module rather than a module, none such, or a namespace
+            # package (its submodules are walked by their own names)
+            h.update(f"{kind} {current}\n".encode())
             continue
+        assert file is not None
         if not is_local(file):
             version = _version(top)
             if version is None:
-                return None
+                return None, (), ()
             h.update(f"installed {top} {version}\n".encode())
             continue
+        if kind != "source":
+            return None, (), ()  # a local extension or bytecode: its source is not ours to read
+        stamps.append(_stamp(file))
         source = file.read_bytes()
         h.update(f"local {current} {file}\n".encode())
         h.update(hashlib.sha256(source).digest())
         local.append(current)
-        try:
-            tree = ast.parse(source, filename=str(file))
-        except SyntaxError:
-            return None
-        for dep in sorted(_imported(current, file, tree) - seen):
+        for dep in sorted(_imported(current, file, ast.parse(source, str(file))) - seen):
             seen.add(dep)
             todo.append(dep)
-    return h.hexdigest()[:16], tuple(local)
+    return h.hexdigest()[:16], tuple(local), tuple(stamps)
+
+
+@functools.cache
+def _version(top: str) -> str | None:
+    """``name==version`` and a hash of the file records of the distributions that install the
+    top-level module ``top`` (a reinstall at the same version with other files changes it),
+    or None (none found, or one without records)."""
+    try:  # most distributions are named as their module: one record read
+        dist = importlib.metadata.distribution(top)
+        if any(f.parts and f.parts[0] in (top, f"{top}.py") for f in dist.files or ()):
+            return _record(dist)
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    names = sorted(set(_owners().get(top, ())))  # every distribution's records (0.3 s here)
+    try:
+        found = [_record(importlib.metadata.distribution(n)) for n in names]
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    return None if not found or None in found else ",".join(f for f in found if f)
+
+
+def _record(dist: Any) -> str | None:
+    """``name==version`` of ``dist`` and a hash of its ``RECORD`` (None without one)."""
+    record = dist.read_text("RECORD")
+    if record is None:
+        return None
+    digest = hashlib.sha256(record.encode()).hexdigest()[:16]
+    return f"{dist.metadata['Name']}=={dist.version} {digest}"
+
+
+@functools.cache
+def _owners() -> dict[str, list[str]]:
+    """``{top-level module: [distribution, ...]}`` of every installed distribution."""
+    return dict(importlib.metadata.packages_distributions())

@@ -83,9 +83,10 @@ def cacheable(fn: Any) -> bool:
     fn = getattr(fn, "__func__", fn)
     if isinstance(getattr(fn, "_cache", None), NullCache) or plugin_key(found[0]) is None:
         return False
-    # its callees' own caches keyed as it is (those decorated before the package's import)
-    jit_cache.adopt_plugin_caches(plugin_modules(found[0]))
-    return True
+    if module_file(found[0]) != Path(fn.py_func.__code__.co_filename).resolve():
+        return False  # code compiled from another text than its module's file (exec, %run -i)
+    # its callees' own caches keyed as it is, and none of them loaded from Numba's own cache
+    return jit_cache.adopt_plugin_caches(plugin_modules(found[0]))
 
 
 def caches(kernels: dict[str, Any]) -> bool:
@@ -154,9 +155,14 @@ def specialise(template: Path, kernels: dict[str, Any], header: str = "") -> dic
                         raise
                     if template.resolve().is_relative_to(jit_cache.PACKAGE_DIR):
                         _TRUSTED.add(name)
-                return vars(sys.modules[name])
-    namespace: dict[str, Any] = {**{k: getattr(v, "__func__", v) for k, v in kernels.items()},
-                                 "__name__": f"glass_guidance_local_{template.stem}"}
+                namespace = vars(sys.modules[name])
+            # bound to these very kernels (a kernel reloaded unchanged is another object,
+            # which the module imported before would not be: it runs in memory instead)
+            if all(namespace.get(var) is getattr(fn, "__func__", fn)
+                   for var, fn in kernels.items()):
+                return namespace
+    namespace = {**{k: getattr(v, "__func__", v) for k, v in kernels.items()},
+                 "__name__": f"glass_guidance_local_{template.stem}"}
     code = bound_source(template, kernels, header, cache=False)
     exec(compile(code, f"<glass_guidance {template.stem}>", "exec"), namespace)  # noqa: S102
     return namespace
