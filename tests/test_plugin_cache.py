@@ -90,8 +90,13 @@ class Count(event.Listener):
     def on_end(self, ev): compiles.append(ev.data["dispatcher"].py_func.__qualname__)
 event.register("numba:compile", Count())
 
+import numpy as np
 from glass_guidance import Circle, Kinematic, simulate
-from plug_law import Pursuit
+from plug_law import Pursuit, pursuit_kernel
+# the kernel called from Python first (as check_law and the tutorials do): it loads from the
+# cache itself, which must not keep its loops from the cache
+pursuit_kernel(np.array([80.0, 1.0]), Circle(radius=200.0).params(), 450.0, -250.0, 0.0, 20.0,
+               False)
 r = simulate(Pursuit(curve=Circle(radius=200.0)), Kinematic(speed=20.0), [450.0, -250.0],
              t_final=90.0, tube=0.5)
 print(json.dumps({"t": float(r.metric("tube_entry_time_s")[0]), "compiles": compiles}))
@@ -135,11 +140,8 @@ def test_a_second_process_loads_a_plugin_and_an_edit_along_its_imports_compiles(
 def _forget():
     """The plug-in modules and their keys are this test's alone."""
     yield
-    from glass_guidance.core import jit_cache
-
     for name in [n for n in sys.modules if n.startswith("plug_")]:
         del sys.modules[name]
-        jit_cache._ADOPTED.discard(name)
     plugin_sources._KEYS.clear()
 
 
@@ -227,37 +229,44 @@ def test_a_later_import_joins_the_key_and_a_reload_never_reuses_old_bindings(tmp
     assert again["K"] is mod.pursuit_kernel and "local" in again["__name__"]
 
 
-def test_the_plugins_functions_are_placed_with_its_key_only_once_adopted(tmp_path):
+def test_local_functions_are_placed_with_their_key_as_they_are_decorated(tmp_path):
     from numba.core.caching import FunctionCache
 
     from glass_guidance.core import jit_cache
 
     folder = _plugin(tmp_path)
     mod = _import(folder, "plug_law")
-    helper = sys.modules["plug_helper"]
-    # decorated after the package's import, but not a plug-in yet: Numba's own locator
-    assert not isinstance(helper.scale._cache._impl.locator, jit_cache.PackageCacheLocator)
-    assert cacheable(mod.pursuit_kernel)
-    for fn in (helper.scale, mod.pursuit_kernel, sys.modules["plug_leaf"].value):
+    # decorated after the package's import: placed at once, each with its own module's key
+    # (those decorated before it are placed when a plug-in needs them: the slow test above)
+    for fn in (sys.modules["plug_helper"].scale, mod.pursuit_kernel,
+               sys.modules["plug_leaf"].value):
         locator = fn._cache._impl.locator
         assert isinstance(locator, jit_cache.PackageCacheLocator) and locator.is_plugin
-        assert f"_plugins/{fn.py_func.__module__}-" in locator.get_cache_path()
+        name = fn.py_func.__module__
+        assert locator.get_cache_path().endswith(
+            f"_plugins/{name}-{plugin_sources.plugin_key(name)}")
         # loaded by Numba's own cache class, not the package's lean one
         assert type(fn._cache) is FunctionCache
+    assert cacheable(mod.pursuit_kernel)
+    # a function of an installed library's file keeps Numba's own locators
+    assert jit_cache.PackageCacheLocator.from_function(_plugin, nb.__file__) is None
 
 
 @pytest.mark.slow
-def test_a_helper_loaded_from_numbas_own_cache_keeps_the_plugin_in_memory(tmp_path):
+def test_a_helper_loaded_from_numbas_own_cache_keeps_the_plugin_out_of_it(tmp_path):
     folder = _plugin(tmp_path)
     env = {**os.environ, "PYTHONPATH": str(folder)}
     warm = "import plug_leaf; plug_leaf.value()"  # without the package: Numba's __pycache__
     subprocess.run([sys.executable, "-c", warm], env=env, check=True, cwd=folder)
     assert list(folder.rglob("plug_leaf.value-*.nbi"))
-    leaf = _import(folder, "plug_leaf")
-    leaf.value()
-    assert sum(leaf.value.stats.cache_hits.values()) == 1
-    law = _import(folder, "plug_law")
-    assert not cacheable(law.pursuit_kernel), "a loop inlining code of Numba's cache was cached"
+    check = (warm + "; assert sum(plug_leaf.value.stats.cache_hits.values()) == 1\n"
+             "from glass_guidance.core.jit_cache import PackageCacheLocator\n"
+             "from glass_guidance.core.specialise import cacheable\n"
+             "import plug_law\n"
+             "assert not cacheable(plug_law.pursuit_kernel), 'cached over Numba-cache code'\n"
+             "loc = plug_law.pursuit_kernel._cache._impl.locator\n"
+             "assert not isinstance(loc, PackageCacheLocator), 'the kernel placed with its key'\n")
+    subprocess.run([sys.executable, "-c", check], env=env, check=True, cwd=folder)
 
 
 def test_a_scripts_kernel_is_importable_from_main(tmp_path, monkeypatch):

@@ -9,9 +9,10 @@ package that imports Numba, and every package module those import, transitively 
 kernels, the templates, the constants and layouts they read at compile time). An edit to any
 of them gives a fresh directory, so nothing stale is ever loaded and nothing needs deleting by
 hand; an edit elsewhere (plots, the command line, the report, I/O) keeps the compiled code.
-A plug-in's ``cache=True`` functions (a local module outside the package) are cached there
-too, in a folder named after the hash of their module's sources and of every local module it
-imports (:mod:`glass_guidance.core.plugin_sources`).
+The ``cache=True`` functions of local modules outside the package (a plug-in's) are cached
+there too, in a folder named after the hash of their module's sources and of every module it
+imports (:mod:`glass_guidance.core.plugin_sources`); ``NUMBA_CACHE_DIR`` does not apply to
+them.
 
 Location: ``$GLASS_GUIDANCE_CACHE_DIR`` if set (``off`` disables the package's cache, Numba's
 defaults then apply), else ``$XDG_CACHE_HOME/glass-guidance`` or ``~/.cache/glass-guidance``.
@@ -37,7 +38,7 @@ import numba
 from numba.core import caching, dispatcher
 from numba.core.runtime import rtsys
 
-from glass_guidance.core.plugin_sources import module_file, plugin_key
+from glass_guidance.core.plugin_sources import is_local, module_file, plugin_key, plugin_modules
 
 __all__ = ["package_hash", "source_hash", "tree_stamp", "remembered_hash", "RACY_SECONDS",
            "compiled_sources", "cache_dir", "install", "PackageCacheLocator",
@@ -199,10 +200,15 @@ def cache_dir() -> Path | None:
 
 class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
     """Numba cache locator for the package's files, its generated integrators, and the
-    ``cache=True`` functions of a plug-in's modules once :func:`adopt_plugin_caches` took
-    them: under ``numba/_plugins``, in a folder named after the plug-in's
-    :func:`~glass_guidance.core.plugin_sources.plugin_key`, so an edit to any module it
-    imports is a fresh cache."""
+    ``cache=True`` functions of local modules outside it (a plug-in's, and any whose sources
+    :func:`~glass_guidance.core.plugin_sources.plugin_key` can key): under
+    ``numba/_plugins``, in a folder named after that key, so an edit to any module it imports
+    is a fresh cache. Numba's own locators key a function on its own file only, and a
+    plug-in's loop compiled afresh after an edit two imports away would load a helper, stale,
+    from them. A function is placed as it is decorated, and the functions of the modules it
+    imports that were decorated before the package's import with it
+    (:func:`adopt_plugin_caches`); not at all if one of those already loaded code from Numba's
+    own cache."""
 
     def __init__(self, py_func: Any, py_file: str, plugin: str | None = None) -> None:
         self._py_file = py_file
@@ -232,11 +238,13 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
         if src.is_relative_to(PACKAGE_DIR) or src.is_relative_to(root):
             return super().from_function(py_func, py_file)
         module = getattr(py_func, "__module__", None)
-        if module not in _ADOPTED:
-            return None  # somebody else's function: Numba's own locators
+        if module is None or not src.is_file() or not is_local(src):
+            return None  # an installed library's function: Numba's own locators
         key = plugin_key(module)
         if key is None or module_file(module) != src:
-            return None
+            return None  # sources it cannot key (see plugin_sources): Numba's own locators
+        if not adopt_plugin_caches(plugin_modules(module)):
+            return None  # it could inline code loaded from Numba's cache: not cached by us
         locator = cls(py_func, py_file, plugin=f"{module}-{key}")
         try:
             locator.ensure_cache_path()
@@ -245,34 +253,36 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
         return locator
 
 
-#: the plug-in modules whose ``cache=True`` functions :class:`PackageCacheLocator` places
-_ADOPTED: set[str] = set()
-
-
 def adopt_plugin_caches(modules: tuple[str, ...]) -> bool:
     """Place the ``cache=True`` functions of the plug-in's local ``modules`` (its
-    :func:`~glass_guidance.core.plugin_sources.plugin_modules`) with
-    :class:`PackageCacheLocator`, keyed as the plug-in is, those decorated before too.
+    :func:`~glass_guidance.core.plugin_sources.plugin_modules`) that Numba's own locators
+    placed (decorated before the package's import) with :class:`PackageCacheLocator`.
 
-    Numba checks a cached function only against its own file, so one calling a kernel of
-    another, edited module would bring stale code into a loop compiled afresh. False when a
-    function of theirs already loaded code from Numba's own cache this process (that code
-    may be stale, and a loop compiled now would inline it: not to be cached)."""
-    names = [name for name in modules if name in sys.modules]
-    _ADOPTED.update(names)
+    False when one of them already loaded code from Numba's own cache in this process: that
+    code may be stale (Numba checks a function only against its own file), and a loop
+    compiled now would inline it, so it must not be cached."""
+    names = {name for name in modules if name in sys.modules}
     fresh = True
     for name in names:
         for value in list(vars(sys.modules[name]).values()):
             impl = getattr(getattr(value, "_cache", None), "_impl", None)
             if not isinstance(value, dispatcher.Dispatcher) or impl is None or \
                     isinstance(impl.locator, PackageCacheLocator) or \
-                    value.py_func.__module__ not in _ADOPTED:
+                    value.py_func.__module__ not in names:
                 continue
             if sum(value.stats.cache_hits.values()):
                 fresh = False
-            else:
-                value.enable_caching()
+            elif id(value) not in _ADOPTING:  # its own placement adopts the others too
+                _ADOPTING.add(id(value))
+                try:
+                    value.enable_caching()
+                finally:
+                    _ADOPTING.discard(id(value))
     return fresh
+
+
+#: the functions :func:`adopt_plugin_caches` is placing (their placement calls it again)
+_ADOPTING: set[int] = set()
 
 
 class PackageFunctionCache(caching.FunctionCache):
