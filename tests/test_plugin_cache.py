@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numba as nb
@@ -106,8 +107,16 @@ print(json.dumps({"t": float(r.metric("tube_entry_time_s")[0]), "compiles": comp
 def _plugin(tmp_path: Path, cache: bool = True) -> Path:
     for name, text in (("plug_leaf", LEAF), ("plug_helper", HELPER),
                        ("plug_law", LAW.replace("{cache}", str(cache)))):
-        (tmp_path / f"{name}.py").write_text(textwrap.dedent(text))
+        _write(tmp_path / f"{name}.py", textwrap.dedent(text))
     return tmp_path
+
+
+def _write(path: Path, text: str) -> None:
+    """Write ``path`` as a file saved before this process started (a source modified since
+    gives no key: the code in memory may predate the edit)."""
+    path.write_text(text)
+    old = time.time() - 3600.0
+    os.utime(path, (old, old))
 
 
 def _run(folder: Path) -> dict:
@@ -166,13 +175,20 @@ def test_the_key_covers_the_local_imports_and_follows_their_edits(tmp_path):
     template = Path(dispatch.__file__).with_name("dispatch_template.py")
     text = bound_source(template, {"K": law.pursuit_kernel}, "", True)
     assert f"from plug_law import pursuit_kernel as K\n# the sources of plug_law: {key}" in text
+    # an edit two imports away: the sources give another key (another process would use it),
+    # and this process, whose code may predate the edit, none
     leaf = folder / "plug_leaf.py"
-    leaf.write_text(leaf.read_text() + "\n# an edit two imports away\n")
-    assert plugin_sources.plugin_key("plug_law") not in (None, key), "the key kept its value"
-    # an installed distribution is keyed on its version; a relative import a module cannot
-    # resolve gives no key
-    (folder / "plug_installed.py").write_text("import pytest\n")
-    (folder / "plug_relative.py").write_text("from . import nowhere\n")
+    _write(leaf, leaf.read_text() + "\n# an edit two imports away\n")
+    assert plugin_sources._walk("plug_law")[0] not in (None, key), "the key kept its value"
+    assert plugin_sources.plugin_key("plug_law") is None
+    leaf.write_text(leaf.read_text())  # saved now, after this process started
+    plugin_sources._KEYS.clear()
+    assert plugin_sources.plugin_key("plug_law") is None
+    # an installed distribution is keyed on its version and records; a relative import a
+    # module cannot resolve, or a top-level module not found, gives no key
+    _write(folder / "plug_installed.py", "import pytest\n")
+    _write(folder / "plug_relative.py", "from . import nowhere\n")
+    _write(folder / "plug_missing.py", "import plug_not_there_yet\n")
     _import(folder, "plug_installed")
     installed = plugin_sources.plugin_key("plug_installed")
     assert installed is not None
@@ -183,6 +199,14 @@ def test_the_key_covers_the_local_imports_and_follows_their_edits(tmp_path):
     try:
         assert plugin_sources.module_file("plug_relative") == folder / "plug_relative.py"
         assert plugin_sources.plugin_key("plug_relative") is None
+        assert plugin_sources.plugin_key("plug_missing") is None
+        # a local module named as one of the standard library's (not imported: what would
+        # run is the local file) is read like any other
+        shadow = next(n for n in ("wave", "sndhdr", "mailcap", "nntplib", "cgitb")
+                      if n not in sys.modules)
+        _write(folder / "plug_shadow.py", f"import {shadow}\n")
+        _write(folder / f"{shadow}.py", "X = 1\n")
+        assert shadow in plugin_sources._walk("plug_shadow")[1]
     finally:
         sys.path.remove(str(folder))
 
@@ -207,26 +231,26 @@ def test_a_later_import_joins_the_key_and_a_reload_never_reuses_old_bindings(tmp
 
     folder = _plugin(tmp_path)
     monkeypatch.syspath_prepend(str(folder))
-    (folder / "plug_late.py").write_text("X = 1\n")
+    _write(folder / "plug_late.py", "X = 1\n")
     law = folder / "plug_law.py"
-    law.write_text(law.read_text() + "\n\ndef late():\n    import plug_late  # noqa: F401\n")
+    _write(law, law.read_text() + "\n\ndef late():\n    import plug_late  # noqa: F401\n")
     mod = _import(folder, "plug_law")
     assert "plug_late" not in sys.modules
     assert cacheable(mod.pursuit_kernel)  # a module not imported yet is read, not imported
     assert "plug_late" in plugin_sources.plugin_modules("plug_law")
     assert "plug_late" not in sys.modules
-    key = plugin_sources.plugin_key("plug_law")
-    (folder / "plug_late.py").write_text("X = 22\n")
-    assert plugin_sources.plugin_key("plug_law") not in (None, key)
     # a kernel reloaded unchanged is another object: the module bound to the old one is not
     # reused for it
     template = tmp_path / "plug_template.py"
-    template.write_text("# >>> bindings\nK = None\nCACHE = False\n# <<< bindings\n")
+    _write(template, "# >>> bindings\nK = None\nCACHE = False\n# <<< bindings\n")
     first = specialise(template, {"K": mod.pursuit_kernel})
     assert first["K"] is mod.pursuit_kernel and "specialised" in first["__name__"]
     importlib.reload(mod)
     again = specialise(template, {"K": mod.pursuit_kernel})
     assert again["K"] is mod.pursuit_kernel and "local" in again["__name__"]
+    key = plugin_sources.plugin_key("plug_law")
+    _write(folder / "plug_late.py", "X = 22\n")
+    assert plugin_sources._walk("plug_law")[0] not in (None, key)
 
 
 def test_local_functions_are_placed_with_their_key_as_they_are_decorated(tmp_path):
@@ -276,7 +300,7 @@ def test_a_scripts_kernel_is_importable_from_main(tmp_path, monkeypatch):
 
     folder = _plugin(tmp_path)
     script = folder / "plug_script.py"
-    script.write_text(LAW.replace("{cache}", "True"))
+    _write(script, LAW.replace("{cache}", "True"))
     monkeypatch.syspath_prepend(str(folder))
     spec = importlib.util.spec_from_file_location("__main__", script)
     main = importlib.util.module_from_spec(spec)
@@ -288,3 +312,25 @@ def test_a_scripts_kernel_is_importable_from_main(tmp_path, monkeypatch):
     monkeypatch.setattr(main, "__file__", None)  # a notebook's: no source to key
     plugin_sources._KEYS.clear()
     assert importable_name(main.pursuit_kernel) is None and not cacheable(main.pursuit_kernel)
+
+
+def test_a_module_attribute_that_raises_does_not_stop_a_decoration(tmp_path):
+    _write(tmp_path / "plug_proxy.py", textwrap.dedent("""
+        import numba as nb
+
+
+        class Proxy:
+            def __getattr__(self, name):
+                raise RuntimeError("a lazy proxy")
+
+
+        proxy = Proxy()
+
+
+        @nb.njit(cache=True)
+        def after(x):
+            return x + 1.0
+        """))
+    mod = _import(tmp_path, "plug_proxy")
+    assert mod.after(1.0) == 2.0
+    assert plugin_sources.plugin_key("plug_proxy") is not None

@@ -30,6 +30,7 @@ import hashlib
 import os
 import re
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -202,13 +203,13 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
     """Numba cache locator for the package's files, its generated integrators, and the
     ``cache=True`` functions of local modules outside it (a plug-in's, and any whose sources
     :func:`~glass_guidance.core.plugin_sources.plugin_key` can key): under
-    ``numba/_plugins``, in a folder named after that key, so an edit to any module it imports
-    is a fresh cache. Numba's own locators key a function on its own file only, and a
-    plug-in's loop compiled afresh after an edit two imports away would load a helper, stale,
-    from them. A function is placed as it is decorated, and the functions of the modules it
-    imports that were decorated before the package's import with it
-    (:func:`adopt_plugin_caches`); not at all if one of those already loaded code from Numba's
-    own cache."""
+    ``numba/_plugins``, in a folder named after that key, so the next process after an edit
+    to any module it imports has a fresh cache. Numba's own locators key a function on its
+    own file only, and a plug-in's loop compiled afresh after an edit two imports away would
+    load a helper, stale, from them. A function is placed as it is decorated, and the
+    functions of the modules it imports that were decorated before the package's import with
+    it (:func:`adopt_plugin_caches`); not at all if one of those already loaded code from
+    Numba's own cache."""
 
     def __init__(self, py_func: Any, py_file: str, plugin: str | None = None) -> None:
         self._py_file = py_file
@@ -256,33 +257,41 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
 def adopt_plugin_caches(modules: tuple[str, ...]) -> bool:
     """Place the ``cache=True`` functions of the plug-in's local ``modules`` (its
     :func:`~glass_guidance.core.plugin_sources.plugin_modules`) that Numba's own locators
-    placed (decorated before the package's import) with :class:`PackageCacheLocator`.
+    placed (decorated before the package's import) with :class:`PackageCacheLocator`; once
+    per module (functions decorated later are placed as they are).
 
     False when one of them already loaded code from Numba's own cache in this process: that
     code may be stale (Numba checks a function only against its own file), and a loop
-    compiled now would inline it, so it must not be cached."""
+    compiled now would inline it, so it must not be cached. Only a module's own attributes
+    are looked at: a function kept in a container or a class is not (see the docs)."""
     names = {name for name in modules if name in sys.modules}
-    fresh = True
-    for name in names:
-        for value in list(vars(sys.modules[name]).values()):
+    with _ADOPTING:
+        todo = [name for name in names if name not in _ADOPTED]
+        for name in todo:  # first whether each holds only fresh code, then the placing
+            _ADOPTED[name] = not any(sum(fn.stats.cache_hits.values())
+                                     for fn in _foreign(sys.modules[name], names))
+        for name in todo:
+            if _ADOPTED[name]:  # a module of fresh code only: its later loads keyed too
+                for fn in _foreign(sys.modules[name], names):
+                    fn.enable_caching()  # its placement comes back here: nothing left to do
+        return all(_ADOPTED[name] for name in names)
+
+
+def _foreign(module: Any, names: set[str]) -> list[Any]:
+    """The compiled functions of ``module`` (defined in one of ``names``) that Numba's own
+    cache locators placed."""
+    found = []
+    for value in list(vars(module).values()):
+        if isinstance(value, dispatcher.Dispatcher) and value.py_func.__module__ in names:
             impl = getattr(getattr(value, "_cache", None), "_impl", None)
-            if not isinstance(value, dispatcher.Dispatcher) or impl is None or \
-                    isinstance(impl.locator, PackageCacheLocator) or \
-                    value.py_func.__module__ not in names:
-                continue
-            if sum(value.stats.cache_hits.values()):
-                fresh = False
-            elif id(value) not in _ADOPTING:  # its own placement adopts the others too
-                _ADOPTING.add(id(value))
-                try:
-                    value.enable_caching()
-                finally:
-                    _ADOPTING.discard(id(value))
-    return fresh
+            if impl is not None and not isinstance(impl.locator, PackageCacheLocator):
+                found.append(value)
+    return found
 
 
-#: the functions :func:`adopt_plugin_caches` is placing (their placement calls it again)
-_ADOPTING: set[int] = set()
+#: whether each module :func:`adopt_plugin_caches` looked at had only fresh code, and its lock
+_ADOPTED: dict[str, bool] = {}
+_ADOPTING = threading.RLock()
 
 
 class PackageFunctionCache(caching.FunctionCache):

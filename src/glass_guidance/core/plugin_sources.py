@@ -10,8 +10,11 @@ name too): a local module by its path and contents, an installed one by its dist
 name, version and file records (``RECORD``). A module that cannot be named so (no source
 file, as in a notebook; a local extension module; an installed module of no known
 distribution, or one without records) has no key, and code inlining its kernels is compiled
-in memory, once per process. A key is computed once per process and again when a file it
-read changed (a module edited and reloaded).
+in memory, once per process. The key describes the sources as the process imported them:
+computed once per process, it is None once a file it read changed, and so is the key of
+sources modified after the process started (or, without ``/proc``, after this module's
+import, and of modules imported before it), whose code in memory may predate the edit. A
+top-level import not found (``sys.path`` may still change) gives no key either.
 
 The imports are read from the source (``import`` and ``from ... import`` statements anywhere
 in it, relative ones resolved against the module's package), not from what ran: a module
@@ -29,11 +32,16 @@ import functools
 import hashlib
 import importlib.metadata
 import importlib.util
+import os
+import site
 import sys
 import sysconfig
 import threading
+import time
 from pathlib import Path
 from typing import Any
+
+from glass_guidance.core.interrupts import raise_if_interrupt
 
 __all__ = ["plugin_key", "plugin_modules", "module_file", "is_local"]
 
@@ -45,10 +53,12 @@ _KNOWN = {_PACKAGE, "numba", "llvmlite", "numpy"}
 
 @functools.cache
 def _installed() -> tuple[Path, ...]:
-    """The interpreter's library and site-packages directories (read once: 20 ms)."""
+    """The interpreter's library and site-packages directories, the user's and the
+    distribution's (``dist-packages``) too (read once: 20 ms)."""
     paths = sysconfig.get_paths()
-    return tuple(Path(paths[k]).resolve() for k in ("stdlib", "platstdlib", "purelib",
-                                                    "platlib"))
+    roots = [paths[k] for k in ("stdlib", "platstdlib", "purelib", "platlib")]
+    roots += [*site.getsitepackages(), site.getusersitepackages()]
+    return tuple(Path(p).resolve() for p in roots)
 
 
 def _find_spec(name: str) -> Any:
@@ -74,7 +84,8 @@ def _find_spec(name: str) -> Any:
             spec = find(name, list(search)) if find is not None else None
             if spec is not None:
                 return spec
-    except Exception:  # a finder's own failure: found nothing
+    except Exception as exc:  # a finder's own failure: found nothing
+        raise_if_interrupt(exc)
         return None
     return None
 
@@ -118,8 +129,11 @@ def is_local(file: Path) -> bool:
 
 def _package_of(name: str, file: Path) -> str:
     """The package a relative import in module ``name`` (source ``file``) is resolved in."""
-    if name == "__main__":
-        return getattr(sys.modules.get("__main__"), "__package__", None) or ""
+    package = getattr(sys.modules.get(name), "__package__", None)
+    if isinstance(package, str):
+        return package
+    if name in ("__main__", "__mp_main__"):
+        return ""
     return name if file.name == "__init__.py" else name.rpartition(".")[0]
 
 
@@ -150,6 +164,25 @@ def _imported(name: str, file: Path, tree: ast.AST) -> set[str]:
     return found
 
 
+def _process_start() -> tuple[int, bool]:
+    """This process's start [ns since the epoch] from ``/proc`` (Linux; rounded down to the
+    second the system clock counts its boot from), else the time this module was imported,
+    and whether it is the process's start."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            ticks = int(f.read().rsplit(")", 1)[1].split()[19])  # field 22: start, clock ticks
+        with open("/proc/stat", encoding="ascii") as f:
+            boot = next(int(line.split()[1]) for line in f if line.startswith("btime "))
+        return (boot * 10**9 + ticks * 10**9 // os.sysconf("SC_CLK_TCK")), True
+    except (OSError, ValueError, IndexError, StopIteration):
+        return time.time_ns(), False
+
+
+#: a source modified after this [ns] may not be the code the process runs (edited since it was
+#: imported): it gives no key; without ``/proc``, modules imported before this one give none
+_START, _START_KNOWN = _process_start()
+_BEFORE = frozenset(sys.modules) if not _START_KNOWN else frozenset()
+
 _LOCK = threading.Lock()
 #: ``{module: (key or None, local modules, ((file, size, mtime_ns), ...))}``
 _KEYS: dict[str, tuple[str | None, tuple[str, ...], tuple[tuple[Path, int, int], ...]]] = {}
@@ -165,18 +198,21 @@ def _stamp(file: Path) -> tuple[Path, int, int]:
 
 
 def _current(name: str) -> tuple[str | None, tuple[str, ...]]:
-    """The key and local modules of ``name``, computed again when a file it read changed
-    (a module edited and reloaded in a long-lived process)."""
+    """The key and local modules of ``name``, computed once per process; none once a file it
+    read changed (the code in memory may predate the edit, reloaded or not)."""
     with _LOCK:
         known = _KEYS.get(name)
-        if known is not None and all(_stamp(st[0]) == st for st in known[2]):
-            return known[0], known[1]
-    try:
-        key, local, stamps = _walk(name)
-    except Exception:  # an unreadable or unparsable source, a finder's failure: no key
-        key, local, stamps = None, (), ()
-    with _LOCK:
-        _KEYS[name] = (key, local, stamps)
+    if known is None:
+        try:
+            known = _walk(name)
+        except Exception as exc:  # an unreadable source, a finder's failure: no key
+            raise_if_interrupt(exc)
+            known = (None, (), ())
+        with _LOCK:
+            known = _KEYS.setdefault(name, known)
+    key, local, stamps = known
+    if key is not None and not all(_stamp(st[0]) == st for st in stamps):
+        return None, ()
     return key, local
 
 
@@ -198,16 +234,20 @@ def _walk(name: str) -> tuple[str | None, tuple[str, ...], tuple[tuple[Path, int
     while todo:
         current = todo.pop()
         top = current.split(".")[0]
-        if current != name and (top in _KNOWN or top in sys.stdlib_module_names):
+        if current != name and top in _KNOWN:
             continue
         if current.startswith("<unresolved"):
             return None, (), ()
         kind, file = _locate(current)
+        if top in sys.stdlib_module_names and (file is None or not is_local(file)):
+            continue  # the standard library (a local module of its name is read below)
+        if kind == "missing" and "." not in current:
+            return None, (), ()  # not found yet (sys.path may change): no key
         if kind in ("missing", "nofile"):
             if current == name:
                 return None, (), ()
-            # a name imported from a module rather than a module, none such, or a namespace
-            # package (its submodules are walked by their own names)
+            # a name imported from a module rather than a module, or a namespace package
+            # (its submodules are walked by their own names)
             h.update(f"{kind} {current}\n".encode())
             continue
         assert file is not None
@@ -219,7 +259,13 @@ def _walk(name: str) -> tuple[str | None, tuple[str, ...], tuple[tuple[Path, int
             continue
         if kind != "source":
             return None, (), ()  # a local extension or bytecode: its source is not ours to read
-        stamps.append(_stamp(file))
+        stamp = _stamp(file)
+        if stamp[2] >= _START or current in _BEFORE:
+            return None, (), ()  # edited since the process started: maybe not what runs
+        module = sys.modules.get(current)
+        if module is not None and Path(getattr(module, "__file__", "") or "").resolve() != file:
+            return None, (), ()
+        stamps.append(stamp)
         source = file.read_bytes()
         h.update(f"local {current} {file}\n".encode())
         h.update(hashlib.sha256(source).digest())
