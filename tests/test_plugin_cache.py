@@ -334,3 +334,17 @@ def test_a_module_attribute_that_raises_does_not_stop_a_decoration(tmp_path):
     mod = _import(tmp_path, "plug_proxy")
     assert mod.after(1.0) == 2.0
     assert plugin_sources.plugin_key("plug_proxy") is not None
+
+
+def test_another_module_under_the_same_name_gets_its_own_key(tmp_path):
+    first, second = tmp_path / "a", tmp_path / "b"
+    for folder, value in ((first, "1.0"), (second, "2.0")):
+        folder.mkdir()
+        _write(folder / "plug_same.py", f"import numba as nb\n\n\n@nb.njit(cache=True)\n"
+                                        f"def value():\n    return {value}\n")
+    one = _import(first, "plug_same")
+    key = plugin_sources.plugin_key("plug_same")
+    del sys.modules["plug_same"]  # as a second `%run`, or runpy, would replace it
+    two = _import(second, "plug_same")
+    assert one is not two and plugin_sources.plugin_key("plug_same") not in (None, key)
+    assert two.value() == 2.0

@@ -32,6 +32,7 @@ import re
 import sys
 import threading
 import time
+import weakref
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,7 @@ import numba
 from numba.core import caching, dispatcher
 from numba.core.runtime import rtsys
 
+from glass_guidance.core import plugin_sources
 from glass_guidance.core.plugin_sources import is_local, module_file, plugin_key, plugin_modules
 
 __all__ = ["package_hash", "source_hash", "tree_stamp", "remembered_hash", "RACY_SECONDS",
@@ -99,7 +101,7 @@ def source_hash(package_dir: Path = PACKAGE_DIR) -> str:
 
 #: a tree's stamp is remembered only once its newest file is this much older [s]: a file edited
 #: again within one tick of a coarse file clock would keep its stamp (git's "racy" rule)
-RACY_SECONDS = 2.0
+RACY_SECONDS = plugin_sources.RACY_SECONDS
 _HASH = re.compile(r"[0-9a-f]{16}")
 
 
@@ -264,17 +266,18 @@ def adopt_plugin_caches(modules: tuple[str, ...]) -> bool:
     code may be stale (Numba checks a function only against its own file), and a loop
     compiled now would inline it, so it must not be cached. Only a module's own attributes
     are looked at: a function kept in a container or a class is not (see the docs)."""
-    names = {name for name in modules if name in sys.modules}
+    found = {name: sys.modules[name] for name in modules if name in sys.modules}
+    names = set(found)
     with _ADOPTING:
-        todo = [name for name in names if name not in _ADOPTED]
-        for name in todo:  # first whether each holds only fresh code, then the placing
-            _ADOPTED[name] = not any(sum(fn.stats.cache_hits.values())
-                                     for fn in _foreign(sys.modules[name], names))
-        for name in todo:
-            if _ADOPTED[name]:  # a module of fresh code only: its later loads keyed too
-                for fn in _foreign(sys.modules[name], names):
+        todo = [m for m in found.values() if m not in _ADOPTED]
+        for module in todo:  # first whether each holds only fresh code, then the placing
+            _ADOPTED[module] = not any(sum(fn.stats.cache_hits.values())
+                                       for fn in _foreign(module, names))
+        for module in todo:
+            if _ADOPTED[module]:  # a module of fresh code only: its later loads keyed too
+                for fn in _foreign(module, names):
                     fn.enable_caching()  # its placement comes back here: nothing left to do
-        return all(_ADOPTED[name] for name in names)
+        return all(_ADOPTED[m] for m in found.values())
 
 
 def _foreign(module: Any, names: set[str]) -> list[Any]:
@@ -282,15 +285,17 @@ def _foreign(module: Any, names: set[str]) -> list[Any]:
     cache locators placed."""
     found = []
     for value in list(vars(module).values()):
-        if isinstance(value, dispatcher.Dispatcher) and value.py_func.__module__ in names:
+        if issubclass(type(value), dispatcher.Dispatcher) and \
+                value.py_func.__module__ in names:
             impl = getattr(getattr(value, "_cache", None), "_impl", None)
             if impl is not None and not isinstance(impl.locator, PackageCacheLocator):
                 found.append(value)
     return found
 
 
-#: whether each module :func:`adopt_plugin_caches` looked at had only fresh code, and its lock
-_ADOPTED: dict[str, bool] = {}
+#: whether each module :func:`adopt_plugin_caches` looked at (the module object: another one
+#: under the same name is looked at again) had only fresh code, and its lock
+_ADOPTED: weakref.WeakKeyDictionary[Any, bool] = weakref.WeakKeyDictionary()
 _ADOPTING = threading.RLock()
 
 

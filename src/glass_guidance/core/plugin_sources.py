@@ -11,10 +11,12 @@ name, version and file records (``RECORD``). A module that cannot be named so (n
 file, as in a notebook; a local extension module; an installed module of no known
 distribution, or one without records) has no key, and code inlining its kernels is compiled
 in memory, once per process. The key describes the sources as the process imported them:
-computed once per process, it is None once a file it read changed, and so is the key of
-sources modified after the process started (or, without ``/proc``, after this module's
-import, and of modules imported before it), whose code in memory may predate the edit. A
-top-level import not found (``sys.path`` may still change) gives no key either.
+computed once per module object, it is None once a file it read changed, and so is the key
+of sources modified after the process started (less :data:`RACY_SECONDS`; a forked child's
+from the process it was forked from), whose code in memory may predate the edit. Without
+``/proc`` (macOS, Windows) the start is this module's import, and modules imported before it
+(a script, a plug-in importing the package at its top) get no key. A top-level import not
+found (``sys.path`` may still change) gives no key either.
 
 The imports are read from the source (``import`` and ``from ... import`` statements anywhere
 in it, relative ones resolved against the module's package), not from what ran: a module
@@ -164,28 +166,56 @@ def _imported(name: str, file: Path, tree: ast.AST) -> set[str]:
     return found
 
 
+#: a file clock's coarsest tick [s]: a file saved within it of a time may read as saved before
+#: it (one-second and two-second file systems; git's "racy" rule)
+RACY_SECONDS = 2.0
+
+
+def _stat_of(pid: str) -> list[str]:
+    """The fields of ``/proc/<pid>/stat`` after the command name (field 3 onwards)."""
+    with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as f:
+        return f.read().rsplit(")", 1)[1].split()
+
+
+def _image(pid: str) -> tuple[str, bytes]:
+    """The executable and command line of process ``pid``: a forked child shares both."""
+    with open(f"/proc/{pid}/cmdline", "rb") as f:
+        return os.readlink(f"/proc/{pid}/exe"), f.read()
+
+
 def _process_start() -> tuple[int, bool]:
-    """This process's start [ns since the epoch] from ``/proc`` (Linux; rounded down to the
-    second the system clock counts its boot from), else the time this module was imported,
-    and whether it is the process's start."""
+    """The start [ns since the epoch] of this process or, for a forked child (the same
+    executable and command line as its parent), of the first process it was forked from,
+    which imported the modules it inherited: from ``/proc`` (Linux; rounded down), else the
+    time this module was imported; and whether it came from ``/proc``."""
     try:
-        with open("/proc/self/stat", encoding="ascii") as f:
-            ticks = int(f.read().rsplit(")", 1)[1].split()[19])  # field 22: start, clock ticks
         with open("/proc/stat", encoding="ascii") as f:
             boot = next(int(line.split()[1]) for line in f if line.startswith("btime "))
-        return (boot * 10**9 + ticks * 10**9 // os.sysconf("SC_CLK_TCK")), True
+        pid, fields = "self", _stat_of("self")
+        while int(fields[1]) > 1:  # field 4: the parent
+            parent = fields[1]
+            try:
+                if _image(parent) != _image(pid):
+                    break
+                pid, fields = parent, _stat_of(parent)
+            except OSError:  # the parent is gone or not ours to read
+                break
+        ticks = int(fields[19])  # field 22: the start, in clock ticks after the boot
+        return boot * 10**9 + ticks * 10**9 // os.sysconf("SC_CLK_TCK"), True
     except (OSError, ValueError, IndexError, StopIteration):
         return time.time_ns(), False
 
 
 #: a source modified after this [ns] may not be the code the process runs (edited since it was
 #: imported): it gives no key; without ``/proc``, modules imported before this one give none
-_START, _START_KNOWN = _process_start()
+_START_NS, _START_KNOWN = _process_start()
+_START = _START_NS - int(RACY_SECONDS * 1e9)
 _BEFORE = frozenset(sys.modules) if not _START_KNOWN else frozenset()
 
 _LOCK = threading.Lock()
-#: ``{module: (key or None, local modules, ((file, size, mtime_ns), ...))}``
-_KEYS: dict[str, tuple[str | None, tuple[str, ...], tuple[tuple[Path, int, int], ...]]] = {}
+_Found = tuple[str | None, tuple[str, ...], tuple[tuple[Path, int, int], ...]]
+#: ``{module: (module object, (key or None, local modules, ((file, size, mtime_ns), ...)))}``
+_KEYS: dict[str, tuple[Any, _Found]] = {}
 
 
 def _stamp(file: Path) -> tuple[Path, int, int]:
@@ -200,17 +230,20 @@ def _stamp(file: Path) -> tuple[Path, int, int]:
 def _current(name: str) -> tuple[str | None, tuple[str, ...]]:
     """The key and local modules of ``name``, computed once per process; none once a file it
     read changed (the code in memory may predate the edit, reloaded or not)."""
+    module = sys.modules.get(name)
     with _LOCK:
-        known = _KEYS.get(name)
-    if known is None:
+        entry = _KEYS.get(name)
+    if entry is None or entry[0] is not module:  # another module under that name: its own
         try:
-            known = _walk(name)
+            found = _walk(name)
         except Exception as exc:  # an unreadable source, a finder's failure: no key
             raise_if_interrupt(exc)
-            known = (None, (), ())
+            found = (None, (), ())
         with _LOCK:
-            known = _KEYS.setdefault(name, known)
-    key, local, stamps = known
+            entry = _KEYS.get(name)
+            if entry is None or entry[0] is not module:
+                entry = _KEYS[name] = (module, found)
+    key, local, stamps = entry[1]
     if key is not None and not all(_stamp(st[0]) == st for st in stamps):
         return None, ()
     return key, local
@@ -227,7 +260,7 @@ def plugin_modules(name: str) -> tuple[str, ...]:
     return _current(name)[1]
 
 
-def _walk(name: str) -> tuple[str | None, tuple[str, ...], tuple[tuple[Path, int, int], ...]]:
+def _walk(name: str) -> _Found:
     """The key, local modules and stamps of the local files read for module ``name``."""
     h = hashlib.sha256(f"numpy {importlib.metadata.version('numpy')}".encode())
     todo, seen, local, stamps = [name], {name}, [], []
