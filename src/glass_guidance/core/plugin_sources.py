@@ -228,8 +228,8 @@ def _stamp(file: Path) -> tuple[Path, int, int]:
 
 
 def _current(name: str) -> tuple[str | None, tuple[str, ...]]:
-    """The key and local modules of ``name``, computed once per process; none once a file it
-    read changed (the code in memory may predate the edit, reloaded or not)."""
+    """The key and local modules of ``name``, computed once per module object under that
+    name; none once a file it read changed (the code in memory may predate the edit)."""
     module = sys.modules.get(name)
     with _LOCK:
         entry = _KEYS.get(name)
