@@ -27,8 +27,6 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from numba.core.caching import NullCache
-
 from glass_guidance.core import jit_cache
 from glass_guidance.core.plugin_sources import module_file, plugin_key, plugin_modules
 
@@ -77,16 +75,16 @@ def cacheable(fn: Any) -> bool:
         return False
     if found[0] in _TRUSTED or Path(path).resolve().is_relative_to(jit_cache.PACKAGE_DIR):
         return True
-    root = jit_cache.cache_dir()
-    if root is not None and Path(path).resolve().is_relative_to(root):
-        return False  # specialised from a template outside the package: not trusted
-    fn = getattr(fn, "__func__", fn)
-    if isinstance(getattr(fn, "_cache", None), NullCache) or plugin_key(found[0]) is None:
+    # a plug-in's: its sources keyed still (none edited since), its callees' caches keyed as
+    # it is and none of them loaded from Numba's own cache, and its own cache placed with the
+    # key (which a kernel without cache=True, code exec'd from another text than its module's
+    # file, or one specialised from a template outside the package never is)
+    if plugin_key(found[0]) is None or not jit_cache.adopt_plugin_caches(
+            plugin_modules(found[0])):
         return False
-    if module_file(found[0]) != Path(fn.py_func.__code__.co_filename).resolve():
-        return False  # code compiled from another text than its module's file (exec, %run -i)
-    # its callees' own caches keyed as it is, and none of them loaded from Numba's own cache
-    return jit_cache.adopt_plugin_caches(plugin_modules(found[0]))
+    impl = getattr(getattr(getattr(fn, "__func__", fn), "_cache", None), "_impl", None)
+    locator = getattr(impl, "locator", None)
+    return isinstance(locator, jit_cache.PackageCacheLocator) and locator.is_plugin
 
 
 def caches(kernels: dict[str, Any]) -> bool:
